@@ -1,0 +1,127 @@
+"""Evaluation metrics against hand-built trajectories and hazard masks (issue 5, section 4)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nanuk_sim.metrics import (MetricParams, Trajectory, distance_to_polyline, evaluate_trial, is_stuck,
+                               resample_by_distance)
+from nanuk_sim.terrain import Terrain
+
+RES = 0.1
+
+
+def flat_terrain(rows: int = 100, cols: int = 500, height: np.ndarray | None = None) -> Terrain:
+    """x from -5 to 45 m, y from -5 to 5 m at 0.1 m."""
+    h = np.zeros((rows, cols), np.float32) if height is None else height
+    return Terrain(height=h, hazard=np.zeros((rows, cols), bool), resolution=RES, x_west=-5.0, y_north=5.0)
+
+
+def add_square_hazard(t: Terrain, cx: float, cy: float, half: float) -> None:
+    xs, ys = t.cell_centres()
+    cols = (xs >= cx - half) & (xs <= cx + half)
+    rows = (ys >= cy - half) & (ys <= cy + half)
+    t.hazard[np.ix_(rows, cols)] = True
+
+
+def straight(x0: float, x1: float, y: float, speed: float = 1.0, dt: float = 0.1) -> Trajectory:
+    n = int(round((x1 - x0) / (speed * dt))) + 1
+    x = np.linspace(x0, x1, n)
+    return Trajectory(t=np.arange(n) * dt, x=x, y=np.full(n, y), yaw=np.zeros(n))
+
+
+REFERENCE = np.array([[0.0, 0.0], [40.0, 0.0]])
+
+
+def test_through_one_pit_of_three_gives_two_thirds():
+    t = flat_terrain()
+    for cx in (10.0, 20.0, 30.0):
+        add_square_hazard(t, cx, 0.0, 0.5)
+    # Drive straight through the first pit, then swerve around the other two (lateral offset 2 m).
+    xs = np.arange(0.0, 40.01, 0.1)
+    ys = np.where((xs > 17.0) & (xs < 33.0), 2.0, 0.0)
+    traj = Trajectory(t=np.arange(len(xs)) * 0.1, x=xs, y=ys, yaw=np.zeros(len(xs)))
+    m = evaluate_trial(t, traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert m.hazards_on_route == 3
+    assert m.hazards_on_route_entered == 1
+    assert m.avoidance_rate == pytest.approx(2 / 3)
+    assert m.reached_goal and not m.success          # entered a hazard
+    assert m.min_clearance_m == 0.0
+
+
+def test_hazard_off_the_route_is_not_counted():
+    t = flat_terrain()
+    add_square_hazard(t, 20.0, 3.5, 0.4)   # 3.1 m off the line: outside the 0.335 m half corridor
+    m = evaluate_trial(t, straight(0, 40, 0.0), REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert m.hazards_on_route == 0 and m.avoidance_rate is None   # the paper's "*"
+    assert m.success
+    # Clearance: footprint edge at y = 0.335, hazard cells start at y = 3.1 (edge) -> about 2.77 m.
+    assert m.min_clearance_m == pytest.approx(3.1 - 0.335, abs=0.1)
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 5.0, 12.0])
+def test_average_slope_on_a_tilted_plane(angle_deg):
+    probe = flat_terrain()
+    xs, ys = probe.cell_centres()
+    gx, gy = np.meshgrid(xs, ys)
+    # Plane rising along a direction 30 degrees from +x.
+    d = math.cos(math.radians(30)) * gx + math.sin(math.radians(30)) * gy
+    t = flat_terrain(height=(math.tan(math.radians(angle_deg)) * d).astype(np.float32))
+    m = evaluate_trial(t, straight(0, 30, 0.0), REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert m.average_slope_deg == pytest.approx(angle_deg, abs=0.05)
+    assert m.max_slope_deg == pytest.approx(angle_deg, abs=0.05)
+
+
+def test_deviation_from_a_known_path():
+    t = flat_terrain()
+    m = evaluate_trial(t, straight(0, 40, 0.5), REFERENCE, goal=(40.0, 0.5), time_limit_s=100.0)
+    assert m.deviation_mean_m == pytest.approx(0.5, abs=1e-6)
+    assert m.deviation_max_m == pytest.approx(0.5, abs=1e-6)
+    assert m.path_length_m == pytest.approx(40.0, abs=1e-6)
+    assert m.reference_length_m == pytest.approx(40.0)
+    assert m.time_to_goal_s == pytest.approx(39.0, abs=0.11)   # within 1 m of the goal at x = 39
+
+
+def test_deviation_uses_nearest_segment_at_a_corner():
+    path = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+    pts = np.array([[5.0, 1.0], [11.0, 5.0], [12.0, -1.0], [9.0, 1.0]])
+    np.testing.assert_allclose(distance_to_polyline(pts, path), [1.0, 1.0, math.hypot(2, 1), 1.0])
+
+
+def test_standing_still_does_not_weigh_on_distance_sampled_metrics():
+    x = np.concatenate([np.linspace(0, 10, 101), np.full(500, 10.0)])
+    traj = Trajectory(t=np.arange(len(x)) * 0.1, x=x, y=np.zeros(len(x)), yaw=np.zeros(len(x)))
+    sx, _, _, s = resample_by_distance(traj, 0.25)
+    assert len(sx) == 41 and s[-1] == pytest.approx(10.0)
+
+
+def test_stuck_when_no_progress_for_the_window():
+    p = MetricParams(stuck_window_s=10.0, stuck_progress_m=0.5)
+    moving = straight(0, 40, 0.0, speed=1.0)
+    assert not is_stuck(moving, (40.0, 0.0), p)
+    # Drives 10 m then sits for 20 s.
+    x = np.concatenate([np.linspace(0, 10, 101), np.full(200, 10.0)])
+    halted = Trajectory(t=np.arange(len(x)) * 0.1, x=x, y=np.zeros(len(x)), yaw=np.zeros(len(x)))
+    assert is_stuck(halted, (40.0, 0.0), p)
+    m = evaluate_trial(flat_terrain(), halted, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0, p=p)
+    assert m.stuck and not m.reached_goal and not m.success and m.time_to_goal_s is None
+
+
+def test_late_arrival_is_not_a_success():
+    m = evaluate_trial(flat_terrain(), straight(0, 40, 0.0, speed=0.5), REFERENCE, goal=(40.0, 0.0),
+                       time_limit_s=30.0)
+    assert not m.reached_goal and not m.success
+
+
+def test_tipped_from_tilt():
+    traj = straight(0, 40, 0.0)
+    traj.tilt = np.where(traj.x > 20, math.radians(60), 0.0)
+    m = evaluate_trial(flat_terrain(), traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert m.tipped and not m.success
+
+
+def test_rejects_bad_trajectory():
+    with pytest.raises(ValueError):
+        Trajectory(t=[0.0, 1.0], x=[0.0, float("nan")], y=[0.0, 0.0], yaw=[0.0, 0.0])
