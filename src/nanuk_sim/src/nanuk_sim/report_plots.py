@@ -1,0 +1,167 @@
+"""Plots of the evaluation report (PNG, matplotlib Agg): trajectories over the terrain with hazards,
+slope along the route, the obstacle-height histogram (the paper's Fig. 3), per-terrain bars."""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from nanuk_sim.geotiff import read_terrain_tif  # noqa: E402
+from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial  # noqa: E402
+from nanuk_sim.report import Figure, METHOD_TITLES  # noqa: E402
+
+LOG = logging.getLogger(__name__)
+COLOURS = {"paper": "tab:blue", "baseline": "tab:orange"}
+
+
+def _recording(trial_dir: Path):
+    f = trial_dir / "recording.npz"
+    return np.load(f) if f.exists() else None
+
+
+def _showcase(rows: list[dict]) -> list[tuple[str, int]]:
+    """(terrain, seed) pairs to draw: the lowest seed of each terrain that both methods ran."""
+    by: dict[tuple[str, int], set[str]] = {}
+    for r in rows:
+        if r.get("status") == "ok":
+            by.setdefault((r["terrain"], r["seed"]), set()).add(r["method"])
+    picks: dict[str, int] = {}
+    for (terrain, seed), methods in sorted(by.items(), key=lambda kv: kv[0][1]):
+        if len(methods) >= 2 and terrain not in picks:
+            picks[terrain] = seed
+    return sorted(picks.items())
+
+
+def plot_trajectories(rows: list[dict], trial_dirs: dict[str, Path], out: Path) -> None:
+    picks = _showcase(rows)
+    if not picks:
+        return
+    fig, axes = plt.subplots(len(picks), 1, figsize=(10, 3.2 * len(picks)), squeeze=False)
+    for ax, (terrain, seed) in zip(axes[:, 0], picks):
+        drawn = False
+        for r in rows:
+            if r["terrain"] != terrain or r["seed"] != seed or r.get("status") != "ok":
+                continue
+            d = trial_dirs[r["key"]]
+            if not drawn:
+                t = read_terrain_tif(d / "terrain.tif")
+                ext = (t.x_west, t.x_east, t.y_south, t.y_north)
+                ax.imshow(t.height, extent=ext, cmap="gray", origin="upper")
+                haz = np.ma.masked_where(~t.hazard, t.hazard.astype(float))
+                ax.imshow(haz, extent=ext, cmap="autumn", alpha=0.7, origin="upper", vmin=0, vmax=1)
+                drawn = True
+            rec = _recording(d)
+            if rec is None:
+                continue
+            if len(rec["path"]) >= 2 and r["method"] == "paper":
+                ax.plot(rec["path"][:, 0], rec["path"][:, 1], "w--", lw=1, label="global path")
+            p = rec["poses"]
+            ax.plot(p[:, 1], p[:, 2], color=COLOURS.get(r["method"], "k"), lw=1.6,
+                    label=f"{METHOD_TITLES.get(r['method'], r['method'])} ({'goal' if r['reached_goal'] else r['end_reason']})")
+        ax.set_title(f"{Path(terrain).stem if terrain.startswith('file:') else terrain}, seed {seed} (hazards in red)")
+        ax.set_xlabel("x (m, east)")
+        ax.set_ylabel("y (m, north)")
+        ax.set_aspect("equal")
+        ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "trajectories.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_slope_profile(rows: list[dict], trial_dirs: dict[str, Path], out: Path, params: MetricParams) -> None:
+    picks = [p for p in _showcase(rows) if p[0] != "flat"] or _showcase(rows)
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    if picks:
+        terrain, seed = picks[0]
+        for r in rows:
+            if r["terrain"] != terrain or r["seed"] != seed or r.get("status") != "ok":
+                continue
+            d = trial_dirs[r["key"]]
+            rec = _recording(d)
+            if rec is None:
+                continue
+            t = read_terrain_tif(d / "terrain.tif")
+            p = rec["poses"]
+            ref = rec["path"] if len(rec["path"]) >= 2 else np.array([t.start[:2], t.goal])
+            m = evaluate_trial(t, Trajectory(p[:, 0], p[:, 1], p[:, 2], p[:, 3]), ref, t.goal, 1e9, params)
+            s, slope = np.array(m.slope_profile).T
+            ax.plot(s, slope, color=COLOURS.get(r["method"], "k"),
+                    label=f"{METHOD_TITLES.get(r['method'], r['method'])} (mean {m.average_slope_deg:.2f}°)")
+        ax.set_title(f"Terrain slope under the vehicle along its route: {terrain}, seed {seed}")
+    ax.set_xlabel("distance travelled (m)")
+    ax.set_ylabel("slope (°)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "slope_profile.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_obstacle_heights(rows: list[dict], trial_dirs: dict[str, Path], out: Path) -> None:
+    hs = []
+    for r in rows:
+        if r.get("status") == "ok" and r["method"] == "paper" and r["terrain"] != "flat":
+            rec = _recording(trial_dirs[r["key"]])
+            if rec is not None and len(rec["heights"]):
+                hs.append(rec["heights"])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if hs:
+        h = np.concatenate(hs)
+        ax.hist(h, bins=80, color="tab:blue", alpha=0.8)
+        mean, med = float(np.mean(h)), float(np.median(h))
+        ax.axvline(mean, color="red", ls="--", label=f"mean {mean:.2f} m")
+        ax.axvline(med, color="green", ls="--", label=f"median {med:.2f} m")
+        sd = float(np.std(h))
+        skew = 3 * (mean - med) / sd if sd > 0 else 0.0
+        ax.set_title(f"Obstacle point heights seen by the corrector (n={len(h)}, S={skew:.2f})")
+        ax.legend()
+    else:
+        ax.set_title("Obstacle point heights: none recorded")
+    ax.set_xlabel("height relative to the ground plane (m)")
+    ax.set_ylabel("points")
+    fig.tight_layout()
+    fig.savefig(out / "obstacle_heights.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_per_terrain(agg: dict, out: Path) -> None:
+    keys = sorted(agg["by_terrain"])
+    terrains = sorted({k.split("/", 1)[1] for k in keys})
+    methods = sorted({k.split("/", 1)[0] for k in keys})
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, (metric, label, scale) in zip(axes, (("success_rate", "success (%)", 100),
+                                                 ("avoidance_rate", "avoidance (%)", 100),
+                                                 ("average_slope_deg", "average slope (°)", 1))):
+        w = 0.8 / max(1, len(methods))
+        for i, m in enumerate(methods):
+            vals, errs = [], [[], []]
+            for t in terrains:
+                s = agg["by_terrain"].get(f"{m}/{t}")
+                f = Figure(**s[metric]) if s else Figure(None, None, None, 0)
+                v = (f.value or 0.0) * scale
+                vals.append(v)
+                errs[0].append(max(0.0, v - (f.low if f.low is not None else f.value or 0.0) * scale))
+                errs[1].append(max(0.0, (f.high if f.high is not None else f.value or 0.0) * scale - v))
+            ax.bar(np.arange(len(terrains)) + i * w, vals, w, yerr=errs, capsize=3,
+                   color=COLOURS.get(m), label=METHOD_TITLES.get(m, m))
+        ax.set_xticks(np.arange(len(terrains)) + w * (len(methods) - 1) / 2)
+        ax.set_xticklabels(terrains, rotation=20)
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Per terrain (95 % intervals)")
+    fig.tight_layout()
+    fig.savefig(out / "per_terrain.png", dpi=110)
+    plt.close(fig)
+
+
+def plot_all(rows: list[dict], trial_dirs: dict[str, Path], agg: dict, out: Path, params: MetricParams) -> None:
+    for fn, args in ((plot_trajectories, (rows, trial_dirs, out)), (plot_slope_profile, (rows, trial_dirs, out, params)),
+                     (plot_obstacle_heights, (rows, trial_dirs, out)), (plot_per_terrain, (agg, out))):
+        try:
+            fn(*args)
+        except Exception:   # a plot must never lose the report
+            LOG.exception("plot %s failed", fn.__name__)
