@@ -1,0 +1,11 @@
+# Parameters of global_planner_node / GlobalPlannerNodelet (private namespace). See README_node.md.
+# ~bundle (the cost-map bundle directory) is set by the launch file's bundle:=DIR argument.
+cost_weight: 1.0              # k in the step cost step_length_m * (1 + k * (C_a + C_b) / 2), dimensionless, >= 0
+                              # (C in [0, 1]: k = 1 makes the costliest cells twice as expensive per metre)
+snap_to_traversable: false    # true: an untraversable start/goal moves to the nearest traversable cell (bool)
+snap_radius_m: 50.0           # largest snapping distance, metres
+local_costmap_size_m: 30.0    # side of the square local_costmap around the robot, metres
+local_costmap_rate_hz: 1.0    # local_costmap publishing rate, Hz (0 = off)
+map_frame: map                # frame of the cost map, paths and grids (frame id)
+robot_frame: base_link        # robot frame looked up in TF for the start and the local_costmap (frame id)
+tf_timeout_s: 0.5             # how long a goal or make_plan request waits for TF, seconds

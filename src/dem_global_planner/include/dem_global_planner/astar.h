@@ -1,0 +1,134 @@
+// 8-connected grid A* over a cost map (ROS-free core).
+//
+// Step cost from cell a to its neighbour b (DESIGN.md section 6):
+//   step_length_m * (1 + k * (C_a + C_b) / 2),  step_length_m = resolution_m or resolution_m * sqrt(2)
+// Heuristic: octile distance in metres, admissible and consistent because every step costs at least its
+// length (k >= 0, C >= 0). Non-finite cells (NaN, +-inf) are impassable.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dem_global_planner
+{
+/// A grid cell in raster order: row 0 is the first row of the array (north for a north-up raster).
+struct Cell
+{
+  int row = 0;
+  int col = 0;
+  bool operator==(const Cell& o) const { return row == o.row && col == o.col; }
+  bool operator!=(const Cell& o) const { return !(*this == o); }
+};
+
+/// A read-only view of a row-major float32 cost grid (not owned, not copied).
+struct CostGrid
+{
+  const float* data = nullptr;  ///< rows * cols values, row-major; non-finite = impassable
+  int rows = 0;                 ///< number of rows (cells)
+  int cols = 0;                 ///< number of columns (cells)
+
+  bool contains(Cell c) const { return c.row >= 0 && c.row < rows && c.col >= 0 && c.col < cols; }
+  float at(Cell c) const { return data[static_cast<std::size_t>(c.row) * cols + c.col]; }
+};
+
+struct AStarParams
+{
+  double resolution_m = 1.0;       ///< side length of one cell, metres (> 0)
+  double cost_weight = 1.0;        ///< k in the step cost, dimensionless (>= 0); 0 = shortest path
+  bool snap_to_traversable = false;  ///< move an impassable start/goal to the nearest traversable cell
+  int snap_radius_cells = 50;      ///< largest snapping distance, cells (Chebyshev ring radius, >= 0)
+};
+
+struct AStarResult
+{
+  bool found = false;              ///< true when a path from start to goal exists
+  std::vector<Cell> path;          ///< cells from start to goal inclusive; empty when !found
+  double total_cost = 0.0;         ///< sum of step costs, metres-equivalent; +inf when !found
+  std::size_t expansions = 0;      ///< number of cells taken off the open list and expanded
+  std::string reason;              ///< why no path was found ("" when found)
+  Cell start;                      ///< start actually used (after snapping)
+  Cell goal;                       ///< goal actually used (after snapping)
+};
+
+/// Nearest traversable (finite) cell to `from` by Euclidean distance within a Chebyshev radius of
+/// `radius_cells`; `from` itself when it is traversable; nullopt when there is none within the radius.
+std::optional<Cell> nearestTraversable(const CostGrid& grid, Cell from, int radius_cells);
+
+/// A* planner that keeps its search buffers between calls (one object per thread).
+class AStar
+{
+public:
+  explicit AStar(const AStarParams& params = AStarParams());
+
+  /// Plans from start to goal. Throws std::invalid_argument when the grid is empty or holds a negative
+  /// finite cost (checked in one pass over the grid), or when start/goal are out of bounds, or impassable
+  /// and snapping is off (or finds nothing). An unreachable goal is a result with found == false and a
+  /// reason. The grid is read in place, never copied.
+  AStarResult plan(const CostGrid& grid, Cell start, Cell goal);
+
+  const AStarParams& params() const { return params_; }
+  void setParams(const AStarParams& params);
+
+private:
+  // Monotone bucket queue over f = g + h. With a consistent heuristic, a cell popped with key f_min
+  // pushes keys of at most f_min + window, window = sqrt(2) * resolution * (2 + k * max cost); so all
+  // queued keys lie in [f_min, f_min + window]. The window is cut into kBuckets - 4 slices held in a
+  // ring of buckets; the slice being popped is kept as a binary min-heap on the exact key, so the pop
+  // order is exact, each entry is moved once (bucket -> heap) and no per-node allocation happens once
+  // the vectors have grown. A bitmap of non-empty buckets skips empty slices.
+  struct QueueEntry
+  {
+    double f;             // g + h, metres
+    std::int32_t index;   // flat cell index
+    std::int32_t row;     // row of the cell (saves a division per expansion)
+  };
+  class BucketQueue
+  {
+  public:
+    // Empties the queue; window_m > 0 bounds the spread of queued keys, first_f is the first key pushed.
+    void reset(double window_m, double first_f);
+    bool empty() const { return size_ == 0; }
+    void push(double f, std::int32_t index, std::int32_t row);
+    QueueEntry pop();  // an entry with the smallest f; requires !empty()
+
+  private:
+    static constexpr std::int64_t kBuckets = 1 << 14;  // ring size (power of two)
+    static constexpr std::int64_t kWords = kBuckets / 64;
+    std::int64_t nextUsedSlice() const;  // absolute slice of the next non-empty ring bucket
+    struct alignas(64) Bucket  // one cache line; most buckets hold at most kInline entries
+    {
+      static constexpr std::uint32_t kInline = 2;
+      std::uint32_t size = 0;
+      QueueEntry first[kInline];
+      std::vector<QueueEntry> more;  // entries beyond the first kInline
+    };
+    std::vector<Bucket> ring_ = std::vector<Bucket>(kBuckets);
+    std::uint64_t used_[kWords] = {};  // bit set = ring bucket non-empty
+    std::vector<QueueEntry> current_;  // min-heap of the slice being popped
+    std::int64_t current_slice_ = 0;   // absolute slice number floor(f / slice width) of current_
+    double inv_width_ = 1.0;           // 1 / slice width, 1/metres
+    double last_ = 0.0;                // f of the last pop, metres
+    std::size_t size_ = 0;
+  };
+
+  Cell resolveEndpoint(const CostGrid& grid, Cell c, const char* name) const;
+  void prepareBuffers(std::size_t cells);  // grows and invalidates the search state
+  std::vector<Cell> tracePath(std::int32_t goal_index, int cols) const;
+
+  AStarParams params_;
+  // Search state of one cell; the fields a neighbour test reads share one cache line.
+  struct Node
+  {
+    double g;             // best known cost from the start, metres (valid when stamp >= seen)
+    std::uint32_t stamp;  // 2*generation: seen in this call, 2*generation+1: closed
+    std::uint8_t parent;  // neighbour direction 0..7 the cell was reached by (255 = start)
+  };
+  std::vector<Node> nodes_;
+  std::uint32_t generation_ = 0;
+  BucketQueue open_;
+};
+
+}  // namespace dem_global_planner

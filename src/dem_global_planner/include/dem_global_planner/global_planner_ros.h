@@ -1,0 +1,74 @@
+// The global planner ROS wrapper: loads a cost-map bundle, publishes it, plans with the A* core.
+// Used by both global_planner_node and the GlobalPlannerNodelet (the same class, given NodeHandles).
+#pragma once
+
+#include <mutex>
+#include <string>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/GetPlan.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nav_msgs/Path.h>
+#include <ros/ros.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "dem_global_planner/astar.h"
+#include "dem_global_planner/costmap_bundle.h"
+
+namespace dem_global_planner
+{
+struct GlobalPlannerRosParams
+{
+  std::string bundle;                  ///< cost-map bundle directory (or its costmap.tif)
+  double cost_weight = 1.0;            ///< k in the A* step cost, dimensionless (>= 0)
+  bool snap_to_traversable = false;    ///< move an untraversable start/goal to the nearest traversable cell
+  double snap_radius_m = 50.0;         ///< largest snapping distance, metres
+  double local_costmap_size_m = 30.0;  ///< side of the square local_costmap around the robot, metres
+  double local_costmap_rate_hz = 1.0;  ///< local_costmap publishing rate, Hz (0 = off)
+  std::string map_frame = "map";       ///< frame of the cost map, the paths and the grids
+  std::string robot_frame = "base_link";  ///< robot frame looked up in TF for the start and local_costmap
+  double tf_timeout_s = 0.5;           ///< how long a goal or plan request waits for TF, seconds
+};
+
+/// Reads the private parameters (see README_node.md); throws std::runtime_error on invalid values.
+GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh);
+
+/// Cost value in [0, 1] (NaN = not traversable) -> OccupancyGrid value 0..100, -1 = unknown/not traversable.
+int8_t occupancyOf(float cost);
+
+class GlobalPlanner
+{
+public:
+  /// Loads the bundle and advertises everything; throws std::runtime_error with the reason on failure.
+  GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh);
+
+private:
+  void onGoal(const geometry_msgs::PoseStampedConstPtr& goal);
+  bool onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res);
+  void onLocalTimer(const ros::TimerEvent&);
+
+  bool robotPose(const ros::Duration& timeout, geometry_msgs::PoseStamped& pose, std::string& why) const;
+  bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out, std::string& why) const;
+  bool cellOf(const geometry_msgs::PoseStamped& pose, const char* what, Cell& cell, std::string& why) const;
+  /// Plans between two poses in the map frame; goal_tolerance_m > 0 lets an untraversable goal move.
+  bool plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal, double goal_tolerance_m,
+            nav_msgs::Path& path, std::string& why);
+  nav_msgs::Path toPath(const AStarResult& result, const geometry_msgs::PoseStamped& goal) const;
+  void buildGlobalGrid();
+
+  GlobalPlannerRosParams params_;
+  CostmapBundle bundle_;
+  AStar astar_;
+  std::mutex plan_mutex_;                 // one search at a time (the A* object keeps its buffers)
+  nav_msgs::OccupancyGrid global_grid_;   // row 0 = south (ROS convention)
+  nav_msgs::OccupancyGrid local_grid_;    // reused by every local_costmap message
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  ros::Publisher global_costmap_pub_, local_costmap_pub_, path_pub_;
+  ros::Subscriber goal_sub_;
+  ros::ServiceServer make_plan_srv_;
+  ros::Timer local_timer_;
+};
+
+}  // namespace dem_global_planner

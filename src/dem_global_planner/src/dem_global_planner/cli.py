@@ -1,0 +1,188 @@
+"""Command-line front ends of preprocess_dem and plan_path (the scripts call main_*)."""
+from __future__ import annotations
+
+import argparse
+import logging
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+from .errors import DemError, NoPathError, OutputError, PlanError
+from .region import DEFAULT_CENTER_LAT, DEFAULT_CENTER_LON, DEFAULT_RADIUS_M, Region, parse_lat_lon
+
+EXIT_ERROR = 2  # bad input, bad arguments, unusable output directory
+EXIT_NO_PATH = 3  # a valid request with no traversable path
+
+NEGATIVE_NOTE = ("Coordinates starting with '-' may be written --center -35.5,149.1 or --center=-35.5,149.1.")
+POINT_OPTIONS = ("--center", "--start", "--goal")
+_NEGATIVE_PAIR = re.compile(r"^-\d[\d.eE+-]*,")
+
+
+def attach_negative_values(argv: Sequence[str]) -> list[str]:
+    """Join '--center -35.5,149.1' into '--center=-35.5,149.1' (argparse would take it for an option)."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] in POINT_OPTIONS and _NEGATIVE_PAIR.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Show defaults only where there is one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if action.required or action.default in (None, False) or action.default is argparse.SUPPRESS:
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse exits 2 as well; keep its usage line
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def _fail(prog: str, message: str, code: int = EXIT_ERROR) -> int:
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return code
+
+
+def _lat_lon_arg(text: str) -> tuple[float, float]:
+    try:
+        return parse_lat_lon(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v > 0.0 or v != v or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def preprocess_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="preprocess_dem", formatter_class=_Formatter,
+                description="Turn DEM tiles into a cost-map bundle (costmap.tif, costmap.yaml, quicklook.png) "
+                            "over a circular region, per section III.A of the paper. " + NEGATIVE_NOTE,
+                epilog="Exit codes: 0 ok; 2 bad arguments, unreadable/non-DEM file, region outside the "
+                       "DEM coverage or entirely void, unusable --out (nothing is written into DIR then).")
+    p.add_argument("--dem", nargs="+", required=True, metavar="FILE",
+                   help="SRTM .hgt (1\" or 3\", void -32768) or GeoTIFF DEM(s) in any CRS; several are mosaicked")
+    p.add_argument("--center", type=_lat_lon_arg, default=(DEFAULT_CENTER_LAT, DEFAULT_CENTER_LON),
+                   metavar="LAT,LON", help="region centre, degrees WGS84")
+    p.add_argument("--radius", type=_positive, default=DEFAULT_RADIUS_M, metavar="M", help="region radius, metres")
+    p.add_argument("--resolution", type=_positive, default=1.0, metavar="M", help="output cell size, metres")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="bundle directory (new, empty, or a previous bundle)")
+    p.add_argument("--w-s", type=float, default=1.0, help="slope weight w_s, dimensionless (eq. 2)")
+    p.add_argument("--w-z", type=float, default=0.5, help="elevation weight w_z, dimensionless (eq. 2)")
+    p.add_argument("--penalty", type=float, default=10.0,
+                   help="penalty P added where z > z_H or z < z_L, dimensionless")
+    p.add_argument("--z-high", type=float, default=0.95, help="z_H, normalised elevation [0,1]")
+    p.add_argument("--z-low", type=float, default=0.05, help="z_L, normalised elevation [0,1]")
+    p.add_argument("--max-slope-deg", type=float, default=None,
+                   help="vehicle slope limit, degrees; steeper cells are not traversable (default: no limit)")
+    p.add_argument("--interpolation", choices=("cubic", "bilinear"), default="cubic",
+                   help="resampling to the local grid (cubic: smooth slope field)")
+    p.add_argument("--no-quicklook", action="store_true", help="skip quicklook.png")
+    p.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    return p
+
+
+def main_preprocess(argv: Optional[Sequence[str]] = None) -> int:
+    args = preprocess_parser().parse_args(attach_negative_values(sys.argv[1:] if argv is None else argv))
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(message)s")
+    from .costmap import CostParams
+    from .preprocess import preprocess
+    params = CostParams(args.w_s, args.w_z, args.penalty, args.z_high, args.z_low, args.max_slope_deg,
+                        args.interpolation)
+    t0 = time.perf_counter()
+    try:
+        region = Region(args.center[0], args.center[1], args.radius)
+        cm = preprocess(args.dem, region, args.out, args.resolution, params, quicklook=not args.no_quicklook)
+    except (DemError, OutputError) as exc:
+        return _fail("preprocess_dem", str(exc))
+    import numpy as np
+    n_trav = int(np.isfinite(cm.cost).sum())
+    print(f"bundle: {Path(args.out).absolute()}")
+    print(f"grid: {cm.grid.size}x{cm.grid.size} cells of {cm.grid.resolution_m:g} m; "
+          f"traversable cells: {n_trav}")
+    print(f"elevation in the circle: {cm.elevation_range_m[0]:.1f}..{cm.elevation_range_m[1]:.1f} m; "
+          f"slope median {float(np.median(cm.slope_deg[np.isfinite(cm.cost)])):.2f} deg")
+    print(f"time: {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+def plan_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="plan_path", formatter_class=_Formatter,
+                description="Plan an A* path on a cost-map bundle and export it (path.geojson, path.gpx in "
+                            "WGS84; path.csv in map metres; path.png). Points are LAT,LON in degrees WGS84, "
+                            "or map:X,Y in metres of the map frame (origin at the region centre, x east, "
+                            "y north). " + NEGATIVE_NOTE,
+                epilog="Exit codes: 0 ok; 2 bad arguments, unreadable bundle, start/goal outside the map or "
+                       "not traversable (try --snap), unusable --out; 3 no path exists. Nothing is written "
+                       "into DIR on error.")
+    p.add_argument("--costmap", required=True, metavar="DIR", help="bundle directory made by preprocess_dem")
+    p.add_argument("--start", required=True, metavar="LAT,LON|map:X,Y",
+                   help="start: LAT,LON in degrees WGS84, or map:X,Y in metres")
+    p.add_argument("--goal", required=True, metavar="LAT,LON|map:X,Y",
+                   help="goal: LAT,LON in degrees WGS84, or map:X,Y in metres")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output directory (new, empty, or a previous output)")
+    p.add_argument("--cost-weight", type=float, default=1.0,
+                   help="k in the step cost step_length_m * (1 + k (C_a + C_b)/2), dimensionless")
+    p.add_argument("--snap", action="store_true",
+                   help="move a non-traversable start/goal to the nearest traversable cell")
+    return p
+
+
+def main_plan(argv: Optional[Sequence[str]] = None) -> int:
+    args = plan_parser().parse_args(attach_negative_values(sys.argv[1:] if argv is None else argv))
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(message)s")
+    from .planning import parse_point
+    try:
+        start, goal = parse_point(args.start), parse_point(args.goal)
+    except ValueError as exc:
+        return _fail("plan_path", str(exc))
+    try:
+        result = _plan_and_export(args, start, goal)
+    except NoPathError as exc:
+        return _fail("plan_path", str(exc), EXIT_NO_PATH)
+    except (DemError, PlanError, OutputError) as exc:
+        return _fail("plan_path", str(exc))
+    print(f"path: {len(result.path_rc)} cells, length {result.length_m:.1f} m, cost {result.total_cost:.3f} "
+          f"(k = {result.cost_weight:g}), time {result.time_s * 1000:.1f} ms, {result.expansions} expansions")
+    print(f"outputs: {Path(args.out).absolute()}/path.geojson path.gpx path.csv path.png")
+    return 0
+
+
+def _plan_and_export(args: argparse.Namespace, start, goal):
+    from .bundle import load_bundle
+    from .fsutil import atomic_output_dir, check_output_dir
+    from .path_export import write_csv, write_geojson, write_gpx
+    from .planning import plan_on_bundle
+    from .quicklook import render_quicklook
+    check_output_dir(Path(args.out).absolute(), "path.geojson")
+    bundle = load_bundle(args.costmap)
+    result = plan_on_bundle(bundle, start, goal, cost_weight=args.cost_weight, snap=args.snap)
+    props = {"length_m": result.length_m, "total_cost": result.total_cost, "cost_weight": result.cost_weight,
+             "cells": int(len(result.path_rc)), "planning_time_s": result.time_s,
+             "costmap": str(Path(args.costmap).absolute()), "start": args.start, "goal": args.goal}
+    with atomic_output_dir(args.out, marker="path.geojson") as tmp:
+        write_geojson(tmp / "path.geojson", result, props)
+        write_gpx(tmp / "path.gpx", result, f"dem_global_planner path {args.start} -> {args.goal}")
+        write_csv(tmp / "path.csv", result, bundle.cost)
+        half = float(bundle.bounds["xmax"])
+        render_quicklook(tmp / "path.png", bundle.elevation_m, bundle.cost, bundle.resolution_m, half,
+                         path_xy=result.path_xy,
+                         title=f"path {result.length_m:.0f} m, cost {result.total_cost:.1f}")
+    return result

@@ -1,0 +1,116 @@
+"""Planning on a cost-map bundle with the C++ A* binding (dem_global_planner.astar)."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from .bundle import Bundle
+from .errors import NoPathError, PlanError
+
+
+@dataclass
+class Point:
+    """A user-given point: frame 'wgs84' (a = lat, b = lon, degrees) or 'map' (a = x, b = y, metres)."""
+
+    frame: str
+    a: float
+    b: float
+
+    def describe(self) -> str:
+        return f"lat {self.a:.6f}, lon {self.b:.6f}" if self.frame == "wgs84" else f"map x {self.a:.2f} m, y {self.b:.2f} m"
+
+
+def parse_point(text: str) -> Point:
+    """'LAT,LON' (degrees, WGS84) or 'map:X,Y' (metres in the map frame)."""
+    frame, body = ("map", text[4:]) if text.lower().startswith("map:") else ("wgs84", text)
+    parts = body.split(",")
+    try:
+        a, b = (float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"expected LAT,LON (degrees) or map:X,Y (metres), got {text!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b)):
+        raise ValueError(f"coordinates must be finite, got {text!r}")
+    if frame == "wgs84" and not (-90.0 <= a <= 90.0 and -180.0 <= b <= 180.0):
+        raise ValueError(f"LAT,LON {text!r} out of range; for map metres write map:X,Y")
+    return Point(frame, a, b)
+
+
+@dataclass
+class PlanResult:
+    path_rc: np.ndarray  # int [n, 2] (row, col), start..goal
+    path_xy: np.ndarray  # float [n, 2] map metres (cell centres)
+    lat: np.ndarray  # degrees
+    lon: np.ndarray  # degrees
+    elevation_m: np.ndarray  # metres, per path cell
+    length_m: float  # sum of step lengths
+    total_cost: float  # sum of step costs (metres-equivalent) from the A*
+    expansions: int
+    time_s: float  # wall time of the A* call
+    cost_weight: float  # k of the step cost
+
+
+def to_map(bundle: Bundle, point: Point) -> Tuple[float, float]:
+    if point.frame == "map":
+        return point.a, point.b
+    x, y = bundle.wgs84_to_map(point.a, point.b)
+    return float(x), float(y)
+
+
+def _cell_of(bundle: Bundle, name: str, point: Point, snap: bool) -> Tuple[int, int]:
+    x, y = to_map(bundle, point)
+    row, col = (int(v) for v in bundle.map_to_pixel(x, y))
+    b = bundle.bounds
+    if not bundle.in_bounds(row, col):
+        raise PlanError(f"{name} ({point.describe()}; map x {x:.1f} m, y {y:.1f} m) is outside the map "
+                        f"x [{b['xmin']:g}, {b['xmax']:g}] m, y [{b['ymin']:g}, {b['ymax']:g}] m")
+    if not snap and not np.isfinite(bundle.cost[row, col]):
+        raise PlanError(f"{name} ({point.describe()}; map x {x:.1f} m, y {y:.1f} m) is on a cell that is "
+                        f"not traversable (outside the {bundle.meta['radius_m']:g} m circle or too steep); "
+                        "use --snap to move it to the nearest traversable cell")
+    return row, col
+
+
+def _astar():
+    try:
+        from . import astar
+    except ImportError as exc:
+        raise PlanError(f"the A* binding dem_global_planner.astar is not available ({exc}); build the "
+                        "workspace (catkin_make) and source devel/setup.bash") from None
+    return astar
+
+
+def path_length_m(path_rc: np.ndarray, resolution_m: float) -> float:
+    if len(path_rc) < 2:
+        return 0.0
+    d = np.diff(path_rc.astype(float), axis=0)
+    return float(np.hypot(d[:, 0], d[:, 1]).sum() * resolution_m)
+
+
+def plan_on_bundle(bundle: Bundle, start: Point, goal: Point, cost_weight: float = 1.0,
+                   snap: bool = False) -> PlanResult:
+    """Plan with the C++ A*; raises PlanError on bad start/goal, NoPathError when none exists."""
+    if not (np.isfinite(cost_weight) and cost_weight >= 0.0):
+        raise PlanError(f"cost weight k must be >= 0, got {cost_weight}")
+    s = _cell_of(bundle, "start", start, snap)
+    g = _cell_of(bundle, "goal", goal, snap)
+    astar = _astar()
+    cost = np.ascontiguousarray(bundle.cost, dtype=np.float32)
+    t0 = time.perf_counter()
+    try:
+        res = astar.plan_detailed(cost, s, g, resolution_m=bundle.resolution_m, cost_weight=cost_weight,
+                                  snap=snap)
+    except ValueError as exc:
+        raise PlanError(str(exc)) from None
+    elapsed = time.perf_counter() - t0
+    if not res.found:
+        raise NoPathError(f"no traversable path from cell {tuple(res.start)} to {tuple(res.goal)}: {res.reason}")
+    path = np.asarray(res.path, dtype=int).reshape(-1, 2)
+    x, y = bundle.pixel_to_map(path[:, 0], path[:, 1])
+    lat, lon = bundle.map_to_wgs84(x, y)
+    return PlanResult(path, np.column_stack([x, y]), np.asarray(lat), np.asarray(lon),
+                      bundle.elevation_m[path[:, 0], path[:, 1]].astype(float),
+                      path_length_m(path, bundle.resolution_m), float(res.total_cost), int(res.expansions),
+                      elapsed, cost_weight)

@@ -1,0 +1,345 @@
+#include "dem_global_planner/global_planner_ros.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+
+namespace dem_global_planner
+{
+namespace
+{
+std::string trim(const std::string& s)
+{
+  const auto b = s.find_first_not_of(" \t\r\n");
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+std::string fmt(double x, double y)
+{
+  std::ostringstream s;
+  s.precision(2);
+  s << std::fixed << "(" << x << ", " << y << ") m";
+  return s.str();
+}
+
+bool validQuaternion(const geometry_msgs::Quaternion& q)
+{
+  const double n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+  return std::isfinite(n) && n > 0.25;
+}
+}  // namespace
+
+int8_t occupancyOf(float cost)
+{
+  if (!std::isfinite(cost))
+    return -1;
+  const long v = std::lround(static_cast<double>(cost) * 100.0);
+  return static_cast<int8_t>(std::clamp(v, 0L, 100L));
+}
+
+GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
+{
+  GlobalPlannerRosParams p;
+  pnh.param("bundle", p.bundle, p.bundle);
+  p.bundle = trim(p.bundle);
+  pnh.param("cost_weight", p.cost_weight, p.cost_weight);
+  pnh.param("snap_to_traversable", p.snap_to_traversable, p.snap_to_traversable);
+  pnh.param("snap_radius_m", p.snap_radius_m, p.snap_radius_m);
+  pnh.param("local_costmap_size_m", p.local_costmap_size_m, p.local_costmap_size_m);
+  pnh.param("local_costmap_rate_hz", p.local_costmap_rate_hz, p.local_costmap_rate_hz);
+  pnh.param("map_frame", p.map_frame, p.map_frame);
+  pnh.param("robot_frame", p.robot_frame, p.robot_frame);
+  pnh.param("tf_timeout_s", p.tf_timeout_s, p.tf_timeout_s);
+  const std::string ns = pnh.getNamespace();
+  if (p.bundle.empty())
+    throw std::runtime_error(ns + "/bundle is not set: give the cost-map bundle directory written by "
+                                  "preprocess_dem (launch argument bundle:=DIR)");
+  if (!(p.cost_weight >= 0.0))
+    throw std::runtime_error(ns + "/cost_weight must be >= 0 (dimensionless), got " + std::to_string(p.cost_weight));
+  if (!(p.snap_radius_m >= 0.0))
+    throw std::runtime_error(ns + "/snap_radius_m must be >= 0 m, got " + std::to_string(p.snap_radius_m));
+  if (!(p.local_costmap_size_m > 0.0))
+    throw std::runtime_error(ns + "/local_costmap_size_m must be > 0 m, got " +
+                             std::to_string(p.local_costmap_size_m));
+  if (!(p.local_costmap_rate_hz >= 0.0))
+    throw std::runtime_error(ns + "/local_costmap_rate_hz must be >= 0 Hz (0 = off), got " +
+                             std::to_string(p.local_costmap_rate_hz));
+  if (!(p.tf_timeout_s >= 0.0))
+    throw std::runtime_error(ns + "/tf_timeout_s must be >= 0 s, got " + std::to_string(p.tf_timeout_s));
+  return p;
+}
+
+GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
+  : params_(loadGlobalPlannerParams(pnh)), bundle_(loadCostmapBundle(params_.bundle)), tf_listener_(tf_buffer_)
+{
+  AStarParams ap;
+  ap.resolution_m = bundle_.resolution_m;
+  ap.cost_weight = params_.cost_weight;
+  ap.snap_to_traversable = params_.snap_to_traversable;
+  ap.snap_radius_cells = static_cast<int>(std::ceil(params_.snap_radius_m / bundle_.resolution_m));
+  astar_.setParams(ap);
+  buildGlobalGrid();
+
+  global_costmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("global_costmap", 1, true);
+  local_costmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("local_costmap", 1);
+  path_pub_ = nh.advertise<nav_msgs::Path>("global_path", 1, true);
+  goal_sub_ = nh.subscribe("move_base_simple/goal", 1, &GlobalPlanner::onGoal, this);
+  make_plan_srv_ = nh.advertiseService("make_plan", &GlobalPlanner::onMakePlan, this);
+  global_costmap_pub_.publish(global_grid_);
+  if (params_.local_costmap_rate_hz > 0.0)
+    local_timer_ = nh.createTimer(ros::Duration(1.0 / params_.local_costmap_rate_hz), &GlobalPlanner::onLocalTimer, this);
+
+  ROS_INFO("global planner: cost map %s, %d x %d cells of %.3f m, x [%.1f, %.1f] y [%.1f, %.1f] m in '%s', "
+           "cost_weight %.3f",
+           bundle_.tif_path.c_str(), bundle_.cols, bundle_.rows, bundle_.resolution_m, bundle_.xmin, bundle_.xmax(),
+           bundle_.ymin(), bundle_.ymax, params_.map_frame.c_str(), params_.cost_weight);
+}
+
+void GlobalPlanner::buildGlobalGrid()
+{
+  global_grid_.header.frame_id = params_.map_frame;
+  global_grid_.header.stamp = ros::Time::now();
+  nav_msgs::MapMetaData& info = global_grid_.info;
+  info.map_load_time = global_grid_.header.stamp;
+  info.resolution = static_cast<float>(bundle_.resolution_m);
+  info.width = static_cast<uint32_t>(bundle_.cols);
+  info.height = static_cast<uint32_t>(bundle_.rows);
+  info.origin.position.x = bundle_.xmin;
+  info.origin.position.y = bundle_.ymin();
+  info.origin.orientation.w = 1.0;
+  global_grid_.data.resize(static_cast<std::size_t>(bundle_.rows) * bundle_.cols);
+  // Raster row 0 is north; OccupancyGrid row 0 is south.
+  for (int i = 0; i < bundle_.rows; ++i)
+  {
+    const float* src = bundle_.cost.data() + static_cast<std::size_t>(bundle_.rows - 1 - i) * bundle_.cols;
+    int8_t* dst = global_grid_.data.data() + static_cast<std::size_t>(i) * bundle_.cols;
+    for (int j = 0; j < bundle_.cols; ++j)
+      dst[j] = occupancyOf(src[j]);
+  }
+  const int n = std::max(1, static_cast<int>(std::lround(params_.local_costmap_size_m / bundle_.resolution_m)));
+  local_grid_.header.frame_id = params_.map_frame;
+  local_grid_.info = info;
+  local_grid_.info.width = local_grid_.info.height = static_cast<uint32_t>(n);
+  local_grid_.data.assign(static_cast<std::size_t>(n) * n, -1);
+}
+
+bool GlobalPlanner::robotPose(const ros::Duration& timeout, geometry_msgs::PoseStamped& pose, std::string& why) const
+{
+  try
+  {
+    const geometry_msgs::TransformStamped t =
+        tf_buffer_.lookupTransform(params_.map_frame, params_.robot_frame, ros::Time(0), timeout);
+    pose.header = t.header;
+    pose.pose.position.x = t.transform.translation.x;
+    pose.pose.position.y = t.transform.translation.y;
+    pose.pose.position.z = t.transform.translation.z;
+    pose.pose.orientation = t.transform.rotation;
+    return true;
+  }
+  catch (const tf2::TransformException& e)
+  {
+    why = "no transform " + params_.map_frame + " -> " + params_.robot_frame + " (" + e.what() +
+          "); is the robot's localisation publishing TF?";
+    return false;
+  }
+}
+
+bool GlobalPlanner::toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out,
+                               std::string& why) const
+{
+  if (in.header.frame_id.empty() || in.header.frame_id == params_.map_frame)
+  {
+    out = in;
+    out.header.frame_id = params_.map_frame;
+    return true;
+  }
+  try
+  {
+    geometry_msgs::PoseStamped latest = in;
+    latest.header.stamp = ros::Time(0);  // the latest transform: map-fixed frames do not move
+    out = tf_buffer_.transform(latest, params_.map_frame, ros::Duration(params_.tf_timeout_s));
+    return true;
+  }
+  catch (const tf2::TransformException& e)
+  {
+    why = "cannot transform a pose from '" + in.header.frame_id + "' to '" + params_.map_frame + "': " + e.what();
+    return false;
+  }
+}
+
+bool GlobalPlanner::cellOf(const geometry_msgs::PoseStamped& pose, const char* what, Cell& cell,
+                           std::string& why) const
+{
+  const double x = pose.pose.position.x, y = pose.pose.position.y;
+  const std::optional<Cell> c = bundle_.cellAt(x, y);
+  if (!c)
+  {
+    why = std::string(what) + " " + fmt(x, y) + " is outside the cost map x [" + std::to_string(bundle_.xmin) +
+          ", " + std::to_string(bundle_.xmax()) + "] y [" + std::to_string(bundle_.ymin()) + ", " +
+          std::to_string(bundle_.ymax) + "] m in '" + params_.map_frame + "'";
+    return false;
+  }
+  cell = *c;
+  return true;
+}
+
+bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
+                         double goal_tolerance_m, nav_msgs::Path& path, std::string& why)
+{
+  Cell s, g;
+  if (!cellOf(start, "start", s, why) || !cellOf(goal, "goal", g, why))
+    return false;
+  const CostGrid grid = bundle_.grid();
+  if (goal_tolerance_m > 0.0 && !std::isfinite(grid.at(g)))
+  {
+    const int radius = static_cast<int>(std::floor(goal_tolerance_m / bundle_.resolution_m));
+    if (const std::optional<Cell> moved = nearestTraversable(grid, g, radius))
+      g = *moved;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  AStarResult result;
+  try
+  {
+    std::lock_guard<std::mutex> lock(plan_mutex_);
+    result = astar_.plan(grid, s, g);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    why = std::string(e.what()) + " (start " + fmt(start.pose.position.x, start.pose.position.y) + ", goal " +
+          fmt(goal.pose.position.x, goal.pose.position.y) + "; a goal in an untraversable cell can be moved with "
+          "~snap_to_traversable or the GetPlan tolerance)";
+    return false;
+  }
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!result.found)
+  {
+    why = result.reason;
+    return false;
+  }
+  path = toPath(result, goal);
+  double length = 0.0;
+  for (std::size_t i = 1; i < path.poses.size(); ++i)
+    length += std::hypot(path.poses[i].pose.position.x - path.poses[i - 1].pose.position.x,
+                         path.poses[i].pose.position.y - path.poses[i - 1].pose.position.y);
+  ROS_INFO("global planner: path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms", path.poses.size(),
+           length, result.total_cost, result.expansions, ms);
+  return true;
+}
+
+nav_msgs::Path GlobalPlanner::toPath(const AStarResult& result, const geometry_msgs::PoseStamped& goal) const
+{
+  nav_msgs::Path path;
+  path.header.frame_id = params_.map_frame;
+  path.header.stamp = ros::Time::now();
+  path.poses.resize(result.path.size());
+  for (std::size_t i = 0; i < result.path.size(); ++i)
+  {
+    geometry_msgs::PoseStamped& p = path.poses[i];
+    p.header = path.header;
+    bundle_.cellCentre(result.path[i], p.pose.position.x, p.pose.position.y);
+  }
+  // Orientation along the path: towards the next pose; the last pose keeps the goal's orientation.
+  double yaw = 0.0;
+  for (std::size_t i = 0; i < path.poses.size(); ++i)
+  {
+    if (i + 1 < path.poses.size())
+      yaw = std::atan2(path.poses[i + 1].pose.position.y - path.poses[i].pose.position.y,
+                       path.poses[i + 1].pose.position.x - path.poses[i].pose.position.x);
+    else if (validQuaternion(goal.pose.orientation))
+      yaw = tf2::getYaw(goal.pose.orientation);
+    tf2::Quaternion q;
+    q.setRPY(0.0, 0.0, yaw);
+    path.poses[i].pose.orientation = tf2::toMsg(q);
+  }
+  return path;
+}
+
+void GlobalPlanner::onGoal(const geometry_msgs::PoseStampedConstPtr& goal_msg)
+{
+  geometry_msgs::PoseStamped start, goal;
+  std::string why;
+  nav_msgs::Path path;
+  if (!toMapFrame(*goal_msg, goal, why) || !robotPose(ros::Duration(params_.tf_timeout_s), start, why) ||
+      !plan(start, goal, 0.0, path, why))
+  {
+    ROS_ERROR_THROTTLE(2.0, "global planner: no path for the goal on move_base_simple/goal: %s", why.c_str());
+    path.header.frame_id = params_.map_frame;  // an empty path tells followers there is no plan
+    path.header.stamp = ros::Time::now();
+    path.poses.clear();
+  }
+  path_pub_.publish(path);
+}
+
+bool GlobalPlanner::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res)
+{
+  // Start: from the request, or from TF (map -> robot_frame) when the request's start has an empty frame_id.
+  // Goal: an empty frame_id means the map frame. tolerance (m) lets an untraversable goal move that far.
+  res.plan.header.frame_id = params_.map_frame;
+  res.plan.header.stamp = ros::Time::now();
+  geometry_msgs::PoseStamped start, goal;
+  std::string why;
+  const bool start_ok = req.start.header.frame_id.empty() ?
+                            robotPose(ros::Duration(params_.tf_timeout_s), start, why) :
+                            toMapFrame(req.start, start, why);
+  nav_msgs::Path path;
+  if (start_ok && toMapFrame(req.goal, goal, why) && plan(start, goal, req.tolerance, path, why))
+  {
+    res.plan = path;
+    path_pub_.publish(path);
+  }
+  else
+  {
+    ROS_WARN_THROTTLE(1.0, "global planner: make_plan returns an empty plan: %s", why.c_str());
+  }
+  return true;
+}
+
+void GlobalPlanner::onLocalTimer(const ros::TimerEvent&)
+{
+  geometry_msgs::PoseStamped robot;
+  std::string why;
+  if (!robotPose(ros::Duration(0), robot, why))
+  {
+    ROS_ERROR_THROTTLE(10.0, "global planner: local_costmap not published: %s", why.c_str());
+    return;
+  }
+  if (!std::isfinite(robot.pose.position.x) || !std::isfinite(robot.pose.position.y))
+  {
+    ROS_ERROR_THROTTLE(10.0, "global planner: local_costmap not published: the robot pose from TF is not finite");
+    return;
+  }
+  // The window is aligned with the global grid so its cells are the global cells around the robot.
+  const int n = static_cast<int>(local_grid_.info.width);
+  const double res = bundle_.resolution_m;
+  // Cell of the robot counted from the south-west corner, clamped so that a far-away robot stays an int.
+  const double limit = 1e8;
+  const double fc = std::clamp(std::floor((robot.pose.position.x - bundle_.xmin) / res), -limit, limit);
+  const double fr = std::clamp(std::floor((robot.pose.position.y - bundle_.ymin()) / res), -limit, limit);
+  const int col0 = static_cast<int>(fc) - n / 2;
+  const int row0 = static_cast<int>(fr) - n / 2;
+  local_grid_.header.stamp = robot.header.stamp.isZero() ? ros::Time::now() : robot.header.stamp;
+  local_grid_.info.map_load_time = global_grid_.info.map_load_time;
+  local_grid_.info.origin.position.x = bundle_.xmin + col0 * res;
+  local_grid_.info.origin.position.y = bundle_.ymin() + row0 * res;
+  for (int i = 0; i < n; ++i)
+  {
+    const int gr = row0 + i;
+    for (int j = 0; j < n; ++j)
+    {
+      const int gc = col0 + j;
+      const bool inside = gr >= 0 && gr < bundle_.rows && gc >= 0 && gc < bundle_.cols;
+      local_grid_.data[static_cast<std::size_t>(i) * n + j] =
+          inside ? global_grid_.data[static_cast<std::size_t>(gr) * bundle_.cols + gc] : int8_t(-1);
+    }
+  }
+  local_costmap_pub_.publish(local_grid_);
+}
+
+}  // namespace dem_global_planner

@@ -1,0 +1,174 @@
+#!/usr/bin/python3
+"""rostest of the global planner (node or nodelet) on the synthetic ridge bundle of make_synthetic_bundle.py.
+
+Expected values come from the GeoTIFF itself (read here with rasterio), not from the planner's code.
+The robot sits at ROBOT_XY in map (static TF published by the .test file).
+"""
+import math
+import os
+import shutil
+import sys
+import unittest
+
+import numpy as np
+import rasterio
+import rospy
+import rostest
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.srv import GetPlan, GetPlanRequest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import make_synthetic_bundle as synth  # noqa: E402  (the map's layout constants)
+
+ROBOT_XY = (-60.0, -20.0)  # metres in map, as in the .test files
+WAIT_S = 60.0
+
+
+def pose(x: float, y: float, frame: str = "map") -> PoseStamped:
+    p = PoseStamped()
+    p.header.frame_id = frame
+    p.pose.position.x = x
+    p.pose.position.y = y
+    p.pose.orientation.w = 1.0
+    return p
+
+
+def expected_occupancy(cost: np.ndarray) -> np.ndarray:
+    """OccupancyGrid rule: round(100 * cost) clamped to 0..100, NaN -> -1, rows flipped (row 0 = south)."""
+    occ = np.where(np.isfinite(cost), np.clip(np.floor(cost.astype(np.float64) * 100.0 + 0.5), 0, 100), -1)
+    return occ[::-1, :].astype(np.int8)
+
+
+class GlobalPlannerTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_global_planner")
+        cls.bundle = rospy.get_param("/synthetic_bundle").strip()
+        with rasterio.open(os.path.join(cls.bundle, "costmap.tif")) as ds:
+            bands = dict(zip(ds.descriptions, range(1, ds.count + 1)))
+            cls.cost = ds.read(bands["cost"])
+            cls.res = ds.transform.a
+            cls.xmin, cls.ymax = ds.transform.c, ds.transform.f
+        cls.rows, cls.cols = cls.cost.shape
+
+    @classmethod
+    def tearDownClass(cls):
+        if os.path.basename(cls.bundle).startswith("dem_synthetic_bundle"):
+            shutil.rmtree(cls.bundle, ignore_errors=True)
+
+    # ---- helpers ---------------------------------------------------------------------------------
+    def cell(self, x: float, y: float) -> tuple:
+        return int(math.floor((self.ymax - y) / self.res)), int(math.floor((x - self.xmin) / self.res))
+
+    def make_plan(self, start: PoseStamped, goal: PoseStamped, tolerance: float = 0.0):
+        rospy.wait_for_service("make_plan", timeout=WAIT_S)
+        req = GetPlanRequest(start=start, goal=goal, tolerance=tolerance)
+        return rospy.ServiceProxy("make_plan", GetPlan)(req).plan
+
+    def assert_valid_path(self, path: Path, start_xy: tuple, goal_xy: tuple):
+        self.assertEqual(path.header.frame_id, "map")
+        self.assertGreater(len(path.poses), 1)
+        xy = np.array([[p.pose.position.x, p.pose.position.y] for p in path.poses])
+        self.assertEqual(self.cell(*xy[0]), self.cell(*start_xy))
+        self.assertEqual(self.cell(*xy[-1]), self.cell(*goal_xy))
+        steps = np.hypot(*np.diff(xy, axis=0).T)
+        self.assertTrue(np.all(steps <= self.res * math.sqrt(2) + 1e-6), "poses are not neighbouring cells")
+        self.assertTrue(np.all(steps >= self.res - 1e-6), "repeated poses")
+        for p, q in zip(path.poses[:-1], path.poses[1:]):  # orientation along the path
+            dx, dy = q.pose.position.x - p.pose.position.x, q.pose.position.y - p.pose.position.y
+            yaw = 2.0 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)
+            self.assertAlmostEqual(math.remainder(yaw - math.atan2(dy, dx), 2 * math.pi), 0.0, places=5)
+        for x, y in xy:  # every pose is a traversable cell centre
+            r, c = self.cell(x, y)
+            self.assertTrue(np.isfinite(self.cost[r, c]))
+            self.assertAlmostEqual(x, self.xmin + (c + 0.5) * self.res, places=6)
+            self.assertAlmostEqual(y, self.ymax - (r + 0.5) * self.res, places=6)
+        return xy
+
+    # ---- tests -----------------------------------------------------------------------------------
+    def test_global_costmap(self):
+        grid = rospy.wait_for_message("global_costmap", OccupancyGrid, timeout=WAIT_S)
+        self.assertEqual(grid.header.frame_id, "map")
+        self.assertEqual((grid.info.width, grid.info.height), (self.cols, self.rows))
+        self.assertAlmostEqual(grid.info.resolution, self.res, places=6)
+        self.assertAlmostEqual(grid.info.origin.position.x, self.xmin)
+        self.assertAlmostEqual(grid.info.origin.position.y, self.ymax - self.rows * self.res)
+        data = np.array(grid.data, dtype=np.int8).reshape(self.rows, self.cols)
+        np.testing.assert_array_equal(data, expected_occupancy(self.cost))
+        # Outside the circle is -1, the ridge 100, the plain 5 (cost 0.05).
+        self.assertEqual(data[0, 0], -1)
+        self.assertEqual(data[-1, -1], -1)
+        self.assertEqual(int(np.sum(data == -1)), int(np.sum(~np.isfinite(self.cost))))
+        self.assertEqual(data[self.rows // 2, self.cols // 2], 100)
+        self.assertEqual(data[self.rows // 2, 10], 5)
+
+    def test_path_goes_around_the_ridge_through_the_gap(self):
+        start, goal = (-60.0, 0.0), (60.0, 0.0)
+        path = self.make_plan(pose(*start), pose(*goal))
+        xy = self.assert_valid_path(path, start, goal)
+        cells = [self.cell(x, y) for x, y in xy]
+        ridge = [(r, c) for r, c in cells if self.cost[r, c] >= synth.RIDGE_COST]
+        self.assertEqual(ridge, [], "the path crosses ridge cells")
+        in_gap = [(x, y) for x, y in xy if synth.RIDGE_X_M[0] <= x < synth.RIDGE_X_M[1]]
+        self.assertTrue(in_gap, "the path never crosses the ridge line")
+        self.assertTrue(all(synth.GAP_Y_M[0] <= y < synth.GAP_Y_M[1] for _, y in in_gap),
+                        f"the path crosses x = 0 outside the gap: {in_gap}")
+
+    def test_start_from_tf_when_start_frame_is_empty(self):
+        goal = (50.0, -40.0)
+        path = self.make_plan(pose(0.0, 0.0, frame=""), pose(*goal))
+        self.assert_valid_path(path, ROBOT_XY, goal)
+
+    def test_goal_in_untraversable_cell_gives_empty_plan(self):
+        corner = (95.0, 95.0)  # inside the raster, outside the circle: NaN
+        r, c = self.cell(*corner)
+        self.assertFalse(np.isfinite(self.cost[r, c]))
+        self.assertEqual(len(self.make_plan(pose(-60.0, 0.0), pose(*corner)).poses), 0)
+        # With a tolerance the goal may move to the nearest traversable cell (within 40 m here).
+        path = self.make_plan(pose(-60.0, 0.0), pose(*corner), tolerance=40.0)
+        self.assertGreater(len(path.poses), 1)
+        end = path.poses[-1].pose.position
+        self.assertLessEqual(math.hypot(end.x - corner[0], end.y - corner[1]), 40.0)
+
+    def test_goal_outside_map_gives_empty_plan(self):
+        self.assertEqual(len(self.make_plan(pose(-60.0, 0.0), pose(500.0, 0.0)).poses), 0)
+
+    def test_goal_topic_plans_from_tf(self):
+        goal = (30.0, -50.0)
+        received = []
+        sub = rospy.Subscriber("global_path", Path, lambda m: received.append(m))
+        pub = rospy.Publisher("move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+
+        def reached() -> bool:
+            return any(m.poses and self.cell(m.poses[-1].pose.position.x, m.poses[-1].pose.position.y)
+                       == self.cell(*goal) for m in received)
+
+        deadline = rospy.Time.now() + rospy.Duration(WAIT_S)
+        while not reached() and rospy.Time.now() < deadline and not rospy.is_shutdown():
+            pub.publish(pose(*goal))
+            rospy.sleep(0.5)
+        sub.unregister()
+        self.assertTrue(reached(), "no global_path to the goal sent on move_base_simple/goal")
+        path = next(m for m in received if m.poses and self.cell(m.poses[-1].pose.position.x,
+                                                                  m.poses[-1].pose.position.y) == self.cell(*goal))
+        self.assert_valid_path(path, ROBOT_XY, goal)
+
+    def test_local_costmap_is_the_window_around_the_robot(self):
+        grid = rospy.wait_for_message("local_costmap", OccupancyGrid, timeout=WAIT_S)
+        n = int(round(30.0 / self.res))
+        self.assertEqual((grid.info.width, grid.info.height), (n, n))
+        self.assertEqual(grid.header.frame_id, "map")
+        ox, oy = grid.info.origin.position.x, grid.info.origin.position.y
+        # The window holds the robot near its centre and is aligned with the global cells.
+        self.assertLess(abs(ox + n * self.res / 2 - ROBOT_XY[0]), self.res + 1e-6)
+        self.assertLess(abs(oy + n * self.res / 2 - ROBOT_XY[1]), self.res + 1e-6)
+        data = np.array(grid.data, dtype=np.int8).reshape(n, n)
+        full = expected_occupancy(self.cost)  # row 0 = south
+        ymin = self.ymax - self.rows * self.res
+        c0, r0 = int(round((ox - self.xmin) / self.res)), int(round((oy - ymin) / self.res))
+        np.testing.assert_array_equal(data, full[r0:r0 + n, c0:c0 + n])
+
+
+if __name__ == "__main__":
+    rostest.rosrun("dem_global_planner", "global_planner", GlobalPlannerTest)

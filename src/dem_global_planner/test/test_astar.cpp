@@ -1,0 +1,425 @@
+// Tests of the A* core against an independent Dijkstra written here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dem_global_planner/astar.h"
+
+using dem_global_planner::AStar;
+using dem_global_planner::AStarParams;
+using dem_global_planner::AStarResult;
+using dem_global_planner::Cell;
+using dem_global_planner::CostGrid;
+using dem_global_planner::nearestTraversable;
+
+namespace
+{
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+
+// The step cost of DESIGN.md section 6, written out again so the test does not trust the code under test.
+double oracleStep(const std::vector<float>& cost, int cols, Cell a, Cell b, double res, double k)
+{
+  const bool diagonal = a.row != b.row && a.col != b.col;
+  const double length = diagonal ? res * std::sqrt(2.0) : res;
+  const double ca = cost[a.row * cols + a.col], cb = cost[b.row * cols + b.col];
+  return length * (1.0 + k * (ca + cb) / 2.0);
+}
+
+// Plain Dijkstra over the 8-connected grid: the cost of the cheapest path, +inf when unreachable.
+double dijkstra(const std::vector<float>& cost, int rows, int cols, Cell s, Cell t, double res, double k)
+{
+  std::vector<double> dist(cost.size(), kInf);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
+  dist[s.row * cols + s.col] = 0.0;
+  pq.push({ 0.0, s.row * cols + s.col });
+  while (!pq.empty())
+  {
+    const auto [d, i] = pq.top();
+    pq.pop();
+    if (d > dist[i])
+      continue;
+    const Cell a{ i / cols, i % cols };
+    if (a == t)
+      return d;
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc)
+      {
+        const Cell b{ a.row + dr, a.col + dc };
+        if ((dr == 0 && dc == 0) || b.row < 0 || b.row >= rows || b.col < 0 || b.col >= cols)
+          continue;
+        const int j = b.row * cols + b.col;
+        if (!std::isfinite(cost[j]))
+          continue;
+        const double nd = d + oracleStep(cost, cols, a, b, res, k);
+        if (nd < dist[j])
+        {
+          dist[j] = nd;
+          pq.push({ nd, j });
+        }
+      }
+  }
+  return kInf;
+}
+
+// Checks that the path runs from start to goal through traversable, 8-adjacent cells and that its step
+// costs add up to the reported total.
+void expectValidPath(const AStarResult& r, const std::vector<float>& cost, int rows, int cols, double res, double k)
+{
+  ASSERT_TRUE(r.found);
+  ASSERT_FALSE(r.path.empty());
+  EXPECT_EQ(r.path.front(), r.start);
+  EXPECT_EQ(r.path.back(), r.goal);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < r.path.size(); ++i)
+  {
+    const Cell c = r.path[i];
+    ASSERT_TRUE(c.row >= 0 && c.row < rows && c.col >= 0 && c.col < cols);
+    ASSERT_TRUE(std::isfinite(cost[c.row * cols + c.col])) << "path enters an impassable cell";
+    if (i == 0)
+      continue;
+    const Cell p = r.path[i - 1];
+    const int dr = std::abs(c.row - p.row), dc = std::abs(c.col - p.col);
+    ASSERT_TRUE(dr <= 1 && dc <= 1 && (dr + dc) > 0) << "consecutive cells are not 8-adjacent";
+    sum += oracleStep(cost, cols, p, c, res, k);
+  }
+  EXPECT_NEAR(sum, r.total_cost, 1e-9 * std::max(1.0, r.total_cost));
+}
+
+std::vector<float> randomGrid(std::mt19937& rng, int rows, int cols, double blocked, float scale)
+{
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<float> cost(static_cast<std::size_t>(rows) * cols);
+  for (float& c : cost)
+    c = u(rng) < blocked ? kNaN : scale * u(rng);
+  return cost;
+}
+
+Cell randomTraversable(std::mt19937& rng, const std::vector<float>& cost, int rows, int cols)
+{
+  std::uniform_int_distribution<int> ur(0, rows - 1), uc(0, cols - 1);
+  for (int tries = 0; tries < 10000; ++tries)
+  {
+    const Cell c{ ur(rng), uc(rng) };
+    if (std::isfinite(cost[c.row * cols + c.col]))
+      return c;
+  }
+  return Cell{ -1, -1 };
+}
+}  // namespace
+
+TEST(AStar, MatchesDijkstraOnRandomGrids)
+{
+  std::mt19937 rng(12345);
+  const double blocked_fractions[] = { 0.0, 0.15, 0.35 };
+  const double resolutions[] = { 0.5, 1.0, 30.0 };
+  const double weights[] = { 0.0, 1.0, 7.5 };
+  const float scales[] = { 1.0f, 50.0f };
+  AStar astar;
+  int found = 0, unreachable = 0;
+  for (int trial = 0; trial < 300; ++trial)
+  {
+    std::uniform_int_distribution<int> size(1, 45);
+    const int rows = size(rng), cols = size(rng);
+    const double blocked = blocked_fractions[trial % 3];
+    const double res = resolutions[(trial / 3) % 3];
+    const double k = weights[(trial / 9) % 3];
+    const std::vector<float> cost = randomGrid(rng, rows, cols, blocked, scales[(trial / 27) % 2]);
+    const Cell s = randomTraversable(rng, cost, rows, cols), t = randomTraversable(rng, cost, rows, cols);
+    if (s.row < 0 || t.row < 0)
+      continue;
+    AStarParams p;
+    p.resolution_m = res;
+    p.cost_weight = k;
+    astar.setParams(p);
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+    const double expected = dijkstra(cost, rows, cols, s, t, res, k);
+    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + std::to_string(rows) + "x" + std::to_string(cols));
+    if (std::isinf(expected))
+    {
+      ++unreachable;
+      EXPECT_FALSE(r.found);
+      EXPECT_TRUE(r.path.empty());
+      EXPECT_TRUE(std::isinf(r.total_cost));
+      EXPECT_FALSE(r.reason.empty());
+      continue;
+    }
+    ++found;
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * std::max(1.0, expected));
+    expectValidPath(r, cost, rows, cols, res, k);
+  }
+  EXPECT_GT(found, 200);      // the sample covers both outcomes
+  EXPECT_GT(unreachable, 5);
+}
+
+TEST(AStar, LongNonSquareGridMatchesDijkstra)
+{
+  std::mt19937 rng(7);
+  const int rows = 37, cols = 611;
+  const std::vector<float> cost = randomGrid(rng, rows, cols, 0.2, 1.0f);
+  const Cell s = randomTraversable(rng, cost, rows, cols);
+  Cell t{ rows / 2, cols - 1 };
+  while (!std::isfinite(cost[t.row * cols + t.col]))
+    --t.col;
+  AStar astar(AStarParams{ 2.0, 3.0, false, 0 });
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+  const double expected = dijkstra(cost, rows, cols, s, t, 2.0, 3.0);
+  ASSERT_FALSE(std::isinf(expected));
+  EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+  expectValidPath(r, cost, rows, cols, 2.0, 3.0);
+}
+
+TEST(AStar, ZeroCostGridGivesOctileDistance)
+{
+  const int rows = 20, cols = 50;
+  const std::vector<float> cost(rows * cols, 0.0f);
+  AStar astar(AStarParams{ 1.5, 4.0, false, 0 });
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 2, 3 }, Cell{ 17, 45 });
+  // 15 diagonal steps and 27 straight ones.
+  EXPECT_NEAR(r.total_cost, 1.5 * (15 * std::sqrt(2.0) + 27), 1e-9);
+  EXPECT_EQ(r.path.size(), 43u);
+}
+
+TEST(AStar, WallMakesGoalUnreachable)
+{
+  const int rows = 12, cols = 15;
+  std::vector<float> cost(rows * cols, 0.3f);
+  for (int r = 0; r < rows; ++r)
+    cost[r * cols + 7] = kNaN;
+  AStar astar;
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  EXPECT_FALSE(r.found);
+  EXPECT_TRUE(r.path.empty());
+  EXPECT_TRUE(std::isinf(r.total_cost));
+  EXPECT_NE(r.reason.find("unreachable"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.expansions, static_cast<std::size_t>(rows * 7));  // every cell west of the wall
+  // A gap in the wall opens it, and the path passes through the gap.
+  cost[11 * cols + 7] = 0.3f;
+  const AStarResult open = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  ASSERT_TRUE(open.found);
+  bool through_gap = false;
+  for (const Cell& c : open.path)
+    through_gap = through_gap || (c == Cell{ 11, 7 });
+  EXPECT_TRUE(through_gap);
+}
+
+TEST(AStar, StartEqualsGoal)
+{
+  const std::vector<float> cost(9, 0.5f);
+  AStar astar;
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), 3, 3 }, Cell{ 1, 2 }, Cell{ 1, 2 });
+  ASSERT_TRUE(r.found);
+  ASSERT_EQ(r.path.size(), 1u);
+  EXPECT_EQ(r.path[0], (Cell{ 1, 2 }));
+  EXPECT_EQ(r.total_cost, 0.0);
+}
+
+TEST(AStar, OneCellGrid)
+{
+  const std::vector<float> cost(1, 0.0f);
+  AStar astar;
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), 1, 1 }, Cell{ 0, 0 }, Cell{ 0, 0 });
+  ASSERT_TRUE(r.found);
+  EXPECT_EQ(r.path.size(), 1u);
+  EXPECT_EQ(r.total_cost, 0.0);
+}
+
+TEST(AStar, OutOfBoundsStartIsAnError)
+{
+  const std::vector<float> cost(20, 0.1f);
+  AStar astar;
+  try
+  {
+    astar.plan(CostGrid{ cost.data(), 4, 5 }, Cell{ 4, 0 }, Cell{ 0, 0 });
+    FAIL() << "expected std::invalid_argument";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("start cell (row 4, col 0) is outside the grid of 4 rows x 5 cols"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(astar.plan(CostGrid{ cost.data(), 4, 5 }, Cell{ 0, 0 }, Cell{ 0, -1 }), std::invalid_argument);
+}
+
+TEST(AStar, ImpassableEndpointsAreErrorsWithoutSnapping)
+{
+  std::vector<float> cost(25, 0.1f);
+  cost[2 * 5 + 2] = kNaN;
+  AStar astar;
+  try
+  {
+    astar.plan(CostGrid{ cost.data(), 5, 5 }, Cell{ 2, 2 }, Cell{ 0, 0 });
+    FAIL() << "expected std::invalid_argument";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("start cell (row 2, col 2) is not traversable (cost = nan)"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("snapping"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(astar.plan(CostGrid{ cost.data(), 5, 5 }, Cell{ 0, 0 }, Cell{ 2, 2 }), std::invalid_argument);
+}
+
+TEST(AStar, SnappingMovesEndpointsToTheNearestTraversableCell)
+{
+  // A 7x7 impassable block around (7, 7) with a traversable pocket whose nearest cell is (6, 8).
+  const int rows = 15, cols = 15;
+  std::vector<float> cost(rows * cols, 0.2f);
+  for (int r = 4; r <= 10; ++r)
+    for (int c = 4; c <= 10; ++c)
+      cost[r * cols + c] = kNaN;
+  cost[6 * cols + 8] = 0.2f;  // (6, 8): dr = -1, dc = 1 from (7, 7) -> distance sqrt(2)
+  cost[7 * cols + 9] = 0.2f;  // (7, 9): distance 2
+  cost[5 * cols + 8] = 0.2f;  // a corridor from (6, 8) out of the block
+  cost[4 * cols + 8] = 0.2f;
+  AStarParams p;
+  p.snap_to_traversable = true;
+  p.snap_radius_cells = 5;
+  AStar astar(p);
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 7, 7 }, Cell{ 0, 0 });
+  EXPECT_EQ(r.start, (Cell{ 6, 8 }));
+  ASSERT_TRUE(r.found);
+  EXPECT_EQ(r.path.front(), (Cell{ 6, 8 }));
+  EXPECT_EQ(r.goal, (Cell{ 0, 0 }));
+
+  // The snapped cell agrees with a brute-force nearest search.
+  const auto snapped = nearestTraversable(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 5 }, 10);
+  ASSERT_TRUE(snapped.has_value());
+  double best = kInf;
+  for (int rr = 0; rr < rows; ++rr)
+    for (int cc = 0; cc < cols; ++cc)
+      if (std::isfinite(cost[rr * cols + cc]))
+        best = std::min(best, std::hypot(rr - 5.0, cc - 5.0));
+  EXPECT_DOUBLE_EQ(std::hypot(snapped->row - 5.0, snapped->col - 5.0), best);
+
+  // Nothing within the radius: a clear error.
+  p.snap_radius_cells = 0;
+  astar.setParams(p);
+  try
+  {
+    astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 7, 7 }, Cell{ 0, 0 });
+    FAIL() << "expected std::invalid_argument";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("snap_radius_cells = 0"), std::string::npos) << e.what();
+  }
+}
+
+TEST(AStar, ReusedAcrossGridsOfDifferentSizes)
+{
+  std::mt19937 rng(99);
+  AStar astar(AStarParams{ 1.0, 2.0, false, 0 });
+  const int sizes[][2] = { { 30, 50 }, { 120, 90 }, { 5, 5 }, { 64, 200 }, { 30, 50 } };
+  for (int repeat = 0; repeat < 3; ++repeat)
+    for (const auto& sz : sizes)
+    {
+      const int rows = sz[0], cols = sz[1];
+      const std::vector<float> cost = randomGrid(rng, rows, cols, 0.1, 1.0f);
+      const Cell s = randomTraversable(rng, cost, rows, cols), t = randomTraversable(rng, cost, rows, cols);
+      const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+      const double expected = dijkstra(cost, rows, cols, s, t, 1.0, 2.0);
+      if (std::isinf(expected))
+      {
+        EXPECT_FALSE(r.found);
+        continue;
+      }
+      EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+      expectValidPath(r, cost, rows, cols, 1.0, 2.0);
+    }
+}
+
+TEST(AStar, RejectsNegativeCostsAndBadParameters)
+{
+  std::vector<float> cost(16, 0.1f);
+  cost[9] = -0.5f;
+  AStar astar;
+  try
+  {
+    astar.plan(CostGrid{ cost.data(), 4, 4 }, Cell{ 0, 0 }, Cell{ 3, 3 });
+    FAIL() << "expected std::invalid_argument";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("negative cost -0.5 at (row 2, col 1)"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(AStar(AStarParams{ 0.0, 1.0, false, 0 }), std::invalid_argument);
+  EXPECT_THROW(AStar(AStarParams{ 1.0, -1.0, false, 0 }), std::invalid_argument);
+  EXPECT_THROW(AStar(AStarParams{ 1.0, 1.0, true, -3 }), std::invalid_argument);
+  EXPECT_THROW(astar.plan(CostGrid{ nullptr, 0, 0 }, Cell{ 0, 0 }, Cell{ 0, 0 }), std::invalid_argument);
+}
+
+TEST(AStar, InfiniteCellsAreImpassable)
+{
+  const float inf = std::numeric_limits<float>::infinity();
+  // A 3-row corridor whose middle row is blocked by +inf and -inf: the path must use the outer rows.
+  const int rows = 3, cols = 6;
+  std::vector<float> cost(rows * cols, 0.0f);
+  cost[1 * cols + 2] = inf;
+  cost[1 * cols + 3] = -inf;
+  AStar astar;
+  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 1, 0 }, Cell{ 1, 5 });
+  ASSERT_TRUE(r.found);
+  for (const Cell& c : r.path)
+    EXPECT_TRUE(std::isfinite(cost[c.row * cols + c.col]));
+  EXPECT_NEAR(r.total_cost, dijkstra(cost, rows, cols, Cell{ 1, 0 }, Cell{ 1, 5 }, 1.0, 1.0), 1e-12);
+}
+
+TEST(AStar, LargeGridsMatchDijkstra)
+{
+  // Big enough that the open list spreads over many queue slices, with cheap and very expensive cells.
+  std::mt19937 rng(2024);
+  const struct
+  {
+    int rows, cols;
+    double res, k;
+    float scale;
+    double blocked;
+  } cases[] = { { 250, 300, 1.0, 1.0, 1.0f, 0.0 }, { 300, 180, 0.25, 20.0, 1.0f, 0.1 }, { 200, 200, 5.0, 0.5, 200.0f, 0.3 } };
+  AStar astar;
+  for (const auto& c : cases)
+  {
+    const std::vector<float> cost = randomGrid(rng, c.rows, c.cols, c.blocked, c.scale);
+    const Cell s = randomTraversable(rng, cost, c.rows, c.cols), t = randomTraversable(rng, cost, c.rows, c.cols);
+    astar.setParams(AStarParams{ c.res, c.k, false, 0 });
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), c.rows, c.cols }, s, t);
+    const double expected = dijkstra(cost, c.rows, c.cols, s, t, c.res, c.k);
+    if (std::isinf(expected))
+    {
+      EXPECT_FALSE(r.found);
+      continue;
+    }
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+    expectValidPath(r, cost, c.rows, c.cols, c.res, c.k);
+  }
+}
+
+TEST(AStar, ExactWhenOneHugeCostWidensTheQueueWindow)
+{
+  // One cell of cost 1e6 makes the queue's key window (and so its slices) very wide: almost every open
+  // cell then shares one slice and the exact order comes from the slice's heap alone.
+  std::mt19937 rng(5);
+  const int rows = 120, cols = 140;
+  std::vector<float> cost = randomGrid(rng, rows, cols, 0.05, 1.0f);
+  cost[60 * cols + 70] = 1e6f;
+  AStar astar(AStarParams{ 1.0, 1.0, false, 0 });
+  for (int trial = 0; trial < 5; ++trial)
+  {
+    const Cell s = randomTraversable(rng, cost, rows, cols), t = randomTraversable(rng, cost, rows, cols);
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+    const double expected = dijkstra(cost, rows, cols, s, t, 1.0, 1.0);
+    if (std::isinf(expected))
+      continue;
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+    expectValidPath(r, cost, rows, cols, 1.0, 1.0);
+  }
+}
