@@ -6,4 +6,20 @@
   <maintainer email="dev@example.org">UGV navigation team</maintainer>
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-rasterio</exec_depend>
+  <!-- pybullet 3.2.6 comes from the workspace .venv (scripts/setup), put on PYTHONPATH by the env hook. -->
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
 </package>

@@ -1,0 +1,62 @@
+<launch>
+  <!-- The same stack on a real robot: the simulator is replaced by the robot's drivers.
+         roslaunch nanuk_sim robot_stack.launch points:=/velodyne_points odom:=/odometry/filtered cmd_vel:=/cmd_vel
+       Remaps (the stack's relative names on the left, the robot's topics as arguments):
+         points  <- $(arg points)    sensor_msgs/PointCloud2 from the LiDAR driver (any frame with a TF to base_link)
+         odom    <- $(arg odom)      nav_msgs/Odometry, odom -> base_link (wheel odometry or an EKF)
+         cmd_vel -> $(arg cmd_vel)   geometry_msgs/Twist to the base controller
+       TF comes from the robot: base_link -> lidar (robot_state_publisher or a static transform), odom ->
+       base_link (the odometry source), map -> odom (localisation; a static identity is fine for a
+       short run started at the map origin: static_map_odom:=true).
+       The global path: a straight line start -> goal in map metres (planner:=straight), or the DEM
+       global planner on a cost-map bundle (planner:=dem bundle:=DIR). Real time: use_sim_time false. -->
+  <arg name="points" default="/velodyne_points"/>
+  <arg name="odom" default="/odom"/>
+  <arg name="cmd_vel" default="/cmd_vel"/>
+  <arg name="method" default="paper"/>            <!-- paper (corrector + adjuster) | baseline (adjuster only) -->
+  <arg name="planner" default="straight"/>        <!-- straight | dem -->
+  <arg name="bundle" default=""/>                 <!-- cost-map bundle folder for planner:=dem -->
+  <arg name="start_x" default="0.0"/>             <!-- straight path start in map (m) -->
+  <arg name="start_y" default="0.0"/>
+  <arg name="goal_x" default="40.0"/>             <!-- straight path goal in map (m) -->
+  <arg name="goal_y" default="0.0"/>
+  <arg name="linear_speed" default="0.5"/>        <!-- cruise speed (m/s); start slow on a real vehicle -->
+  <arg name="static_map_odom" default="false"/>   <!-- publish an identity map -> odom (no localisation) -->
+  <arg name="rviz" default="false"/>
+  <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
+  <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
+  <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
+
+  <param name="use_sim_time" value="false"/>
+
+  <group>
+    <remap from="points" to="$(arg points)"/>
+    <remap from="odom" to="$(arg odom)"/>
+    <remap from="cmd_vel" to="$(arg cmd_vel)"/>
+
+    <node if="$(arg static_map_odom)" pkg="tf2_ros" type="static_transform_publisher" name="map_odom_identity"
+          args="0 0 0 0 0 0 map odom"/>
+
+    <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
+      <arg name="start_x" value="$(arg start_x)"/>
+      <arg name="start_y" value="$(arg start_y)"/>
+      <arg name="goal_x" value="$(arg goal_x)"/>
+      <arg name="goal_y" value="$(arg goal_y)"/>
+    </include>
+    <include if="$(eval arg('planner') == 'dem')" file="$(find dem_global_planner)/launch/global_planner.launch">
+      <arg name="bundle" value="$(arg bundle)"/>
+    </include>
+
+    <include if="$(arg use_corrector)" file="$(find lidar_local_corrector)/launch/corrector.launch">
+      <arg name="mode" value="$(arg segmentation_mode)"/>
+    </include>
+
+    <include file="$(find path_adjuster)/launch/path_adjuster.launch">
+      <arg name="use_corrector" value="$(arg use_corrector)"/>
+      <arg name="config" value="$(arg adjuster_config)"/>
+      <arg name="linear_speed" value="$(arg linear_speed)"/>
+    </include>
+  </group>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find nanuk_sim)/rviz/stack.rviz"/>
+</launch>

@@ -1,0 +1,63 @@
+<launch>
+  <!-- The full stack in simulation:
+         roslaunch nanuk_sim sim_stack.launch terrain:=pits seed:=3 method:=paper|baseline gui:=false rviz:=false
+       simulator (nanuk_sim sim.launch) + global path + corrector nodelets (method paper only) + path adjuster.
+       The global path is a straight line from sim/start to sim/goal (what the paper measured against,
+       y = 0), or the DEM global planner when terrain is bundle:DIR (planner:=dem|straight overrides).
+       Everything runs on sim time (/clock from the simulator). -->
+  <arg name="terrain" default="flat"/>            <!-- flat|pits|slopes|rugged|mixed|file:PATH|bundle:DIR -->
+  <arg name="seed" default="0"/>                  <!-- terrain and sensor noise seed (integer) -->
+  <arg name="method" default="paper"/>            <!-- paper (corrector + adjuster) | baseline (adjuster only) -->
+  <arg name="course_length_m" default="40.0"/>    <!-- distance from the start to the goal (m) -->
+  <arg name="real_time_factor" default="1.0"/>    <!-- sim speed over wall clock; 0 = as fast as possible -->
+  <arg name="gui" default="false"/>               <!-- accepted for the usual command line; the simulator is headless (pybullet DIRECT) -->
+  <arg name="rviz" default="false"/>              <!-- RViz with rviz/stack.rviz -->
+  <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
+  <arg name="planner" default="$(eval 'dem' if arg('terrain').startswith('bundle:') else 'straight')"/>
+  <arg name="bundle" default="$(eval arg('terrain')[7:] if arg('terrain').startswith('bundle:') else '')"/>
+  <arg name="start_x" default=""/>                <!-- vehicle start in map (m, m, rad); empty: the terrain's own -->
+  <arg name="start_y" default=""/>
+  <arg name="start_yaw" default=""/>
+  <arg name="goal_x" default=""/>                 <!-- goal in map (m); empty: the terrain's own -->
+  <arg name="goal_y" default=""/>
+  <arg name="path_from_origin" default="false"/>  <!-- straight path from (0, 0) instead of sim/start (starts off the path) -->
+  <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
+  <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
+  <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
+
+  <param name="use_sim_time" value="true"/>
+
+  <include file="$(find nanuk_sim)/launch/sim.launch">
+    <arg name="terrain" value="$(arg terrain)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="course_length_m" value="$(arg course_length_m)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+  </include>
+
+  <!-- the simulator node is /sim (sim.launch): its private start / goal parameters (scripts/evaluate sets them) -->
+  <param if="$(eval arg('start_x') != '')" name="sim/start_x" value="$(arg start_x)"/>
+  <param if="$(eval arg('start_y') != '')" name="sim/start_y" value="$(arg start_y)"/>
+  <param if="$(eval arg('start_yaw') != '')" name="sim/start_yaw" value="$(arg start_yaw)"/>
+  <param if="$(eval arg('goal_x') != '')" name="sim/goal_x" value="$(arg goal_x)"/>
+  <param if="$(eval arg('goal_y') != '')" name="sim/goal_y" value="$(arg goal_y)"/>
+
+  <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
+    <arg if="$(arg path_from_origin)" name="start_x" value="0.0"/>
+    <arg if="$(arg path_from_origin)" name="start_y" value="0.0"/>
+  </include>
+  <include if="$(eval arg('planner') == 'dem')" file="$(find dem_global_planner)/launch/global_planner.launch">
+    <arg name="bundle" value="$(arg bundle)"/>
+  </include>
+
+  <include if="$(arg use_corrector)" file="$(find lidar_local_corrector)/launch/corrector.launch">
+    <arg name="mode" value="$(arg segmentation_mode)"/>
+  </include>
+
+  <include file="$(find path_adjuster)/launch/path_adjuster.launch">
+    <arg name="use_corrector" value="$(arg use_corrector)"/>
+    <arg name="config" value="$(arg adjuster_config)"/>
+    <arg name="linear_speed" value="$(arg linear_speed)"/>
+  </include>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find nanuk_sim)/rviz/stack.rviz"/>
+</launch>

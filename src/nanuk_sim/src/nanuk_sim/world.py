@@ -1,0 +1,260 @@
+"""The headless Bullet world: terrain, vehicle, LiDAR, events (ROS-free; the node wraps it).
+
+Two pybullet DIRECT clients: the physics world (terrain as a GEOM_HEIGHTFIELD + the vehicle) and a
+ray world holding the same terrain as a BVH triangle mesh (cell centres as vertices, the heightfield's
+own sample points). Bullet's heightfield ray test walks every triangle under the ray's bounding box
+and was 3-4x slower here than the BVH mesh; the mesh world also cannot see the vehicle, so the LiDAR
+never returns points on its own body. Deterministic: fixed time step, one seeded RNG for the noise.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .lidar import Lidar, LidarParams
+from .terrain import Terrain
+from .vehicle import BulletVehicle, CommandLimiter, VehicleParams, quat_to_matrix, tilt_of, wheel_rates, yaw_of
+
+LOG = logging.getLogger(__name__)
+
+HAZARD_ENTERED, HAZARD_EXITED = "HAZARD_ENTERED", "HAZARD_EXITED"
+TIPPED_OVER, STUCK, GOAL_REACHED, RESET = "TIPPED_OVER", "STUCK", "GOAL_REACHED", "RESET"
+
+
+@dataclass
+class SimParams:
+    """Physics, command handling and event detection."""
+
+    physics_rate_hz: float = 100.0     # fixed physics time step = 1 / physics_rate_hz, Hz
+    solver_iterations: int = 20        # Bullet constraint solver iterations per step
+    gravity_mps2: float = 9.81         # gravity, m/s^2
+    cmd_timeout_s: float = 0.5         # the last cmd_vel is held this long (sim s), then zero
+    goal_tolerance_m: float = 1.0      # GOAL_REACHED when base_link is this close (m, horizontal) to the goal
+    tip_over_deg: float = 60.0         # TIPPED_OVER when body z is this far (deg) from vertical
+    stuck_time_s: float = 5.0          # STUCK after this long (sim s) commanded to move without progress
+    stuck_distance_m: float = 0.2      # progress = moving more than this (m) ...
+    stuck_yaw_rad: float = 0.35        # ... or turning more than this (rad) since the last progress
+    moving_cmd_mps: float = 0.05       # a command counts as "move" above this speed (m/s) or yaw rate (rad/s)
+    event_rate_hz: float = 20.0        # hazard / stuck / goal checks per sim second, Hz
+    footprint_length_m: float = 1.0    # vehicle footprint checked against the hazard mask, metres
+    footprint_width_m: float = 0.67
+    seed: int = 0                      # seed of the LiDAR noise
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+    lidar: LidarParams = field(default_factory=LidarParams)
+
+
+@dataclass
+class Event:
+    """Something that happened in the simulation (sim time in seconds, map position)."""
+
+    stamp: float
+    type: str
+    detail: str
+    position: tuple[float, float, float]
+
+
+class Simulation:
+    """A terrain, a vehicle on it and its LiDAR; step() advances one fixed physics step."""
+
+    def __init__(self, params: SimParams, pb=None) -> None:
+        if pb is None:
+            import pybullet as pb  # the workspace venv (env hook of nanuk_sim) provides it
+        self.pb = pb
+        self.p = params
+        self.phys = pb.connect(pb.DIRECT)
+        self.rays = pb.connect(pb.DIRECT)
+        self.time = 0.0
+        self.steps = 0
+        self.terrain: Terrain | None = None
+        self.vehicle: BulletVehicle | None = None
+        self.lidar: Lidar | None = None
+        self.limiter = CommandLimiter(params.vehicle)
+        self.events: list[Event] = []
+
+    # ---- set-up -------------------------------------------------------------------------------
+    def load(self, terrain: Terrain, start: tuple[float, float, float], goal: tuple[float, float],
+             seed: int | None = None) -> None:
+        """(Re)build both worlds on `terrain`, put the vehicle at `start` (x, y m, yaw rad) at rest."""
+        pb, p = self.pb, self.p
+        for xy, what in ((start[:2], "start"), (goal, "goal")):
+            if not (terrain.x_west <= xy[0] <= terrain.x_east and terrain.y_south <= xy[1] <= terrain.y_north):
+                raise ValueError(f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) m is outside the terrain "
+                                 f"x [{terrain.x_west:.1f}, {terrain.x_east:.1f}] y [{terrain.y_south:.1f}, {terrain.y_north:.1f}]")
+        if seed is not None:
+            p.seed = int(seed)
+        self.terrain, self.start, self.goal = terrain, tuple(start), tuple(goal)
+        self.labels, _ = terrain.hazard_labels()
+        pb.resetSimulation(physicsClientId=self.phys)
+        pb.resetSimulation(physicsClientId=self.rays)
+        pb.setGravity(0, 0, -p.gravity_mps2, physicsClientId=self.phys)
+        pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / p.physics_rate_hz, numSolverIterations=p.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=self.phys)
+        self._add_heightfield(terrain)
+        self._add_ray_mesh(terrain)
+        self.vehicle = BulletVehicle(pb, self.phys, p.vehicle)
+        self.lidar = Lidar(pb, self.rays, p.lidar, np.random.default_rng(p.seed))
+        self.lidar.set_bounds([terrain.x_west, terrain.y_south, float(terrain.height.min()) - 0.05],
+                              [terrain.x_east, terrain.y_north, float(terrain.height.max()) + 0.05])
+        self.reset_vehicle(start)
+        self.events.append(Event(self.time, RESET, f"terrain {terrain.source} seed {p.seed}", self.position()))
+
+    def _add_heightfield(self, t: Terrain) -> None:
+        pb = self.pb
+        data, n_x, n_y, centre = t.bullet_heightfield()
+        shape = pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[t.resolution, t.resolution, 1.0],
+                                        heightfieldData=data, numHeightfieldRows=n_x, numHeightfieldColumns=n_y,
+                                        physicsClientId=self.phys)
+        self.ground = pb.createMultiBody(0, shape, basePosition=centre, physicsClientId=self.phys)
+        pb.changeDynamics(self.ground, -1, lateralFriction=self.p.vehicle.ground_friction, physicsClientId=self.phys)
+
+    def _add_ray_mesh(self, t: Terrain) -> None:
+        verts, tris = t.mesh()
+        fd, path = tempfile.mkstemp(suffix=".obj", prefix="nanuk_terrain_")
+        try:
+            with os.fdopen(fd, "w") as f:
+                np.savetxt(f, verts, fmt="v %.5f %.5f %.5f")
+                np.savetxt(f, tris + 1, fmt="f %d %d %d")
+            shape = self.pb.createCollisionShape(self.pb.GEOM_MESH, fileName=path,
+                                                 flags=self.pb.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self.rays)
+        finally:
+            os.unlink(path)
+        self.ray_ground = self.pb.createMultiBody(0, shape, physicsClientId=self.rays)
+
+    def reset_vehicle(self, start: tuple[float, float, float]) -> None:
+        """Vehicle at rest at start, wheels just above the highest ground under its footprint."""
+        x, y, yaw = start
+        fx, fy = self._footprint_xy(np.array([x, y]), yaw)
+        ground = float(self.terrain.height_at(fx, fy).max())
+        self.vehicle.place(x, y, yaw, ground)
+        self.limiter.reset()
+        self.cmd = (0.0, 0.0)
+        self.cmd_time = -math.inf
+        self.applied = (0.0, 0.0)
+        self.rates = (0.0, 0.0)
+        self.vehicle.drive(0.0, 0.0)
+        self.inside: set[int] = set()
+        self.tipped = self.goal_reached = self.stuck = False
+        self.anchor = (self.time, x, y, yaw)
+        self.next_scan = self.time
+        self.next_event = self.time
+
+    # ---- running ------------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.p.physics_rate_hz
+
+    def set_command(self, v: float, omega: float) -> None:
+        """A cmd_vel (m/s, rad/s; positive omega = left) received now (held cmd_timeout_s)."""
+        self.cmd = (float(v) if math.isfinite(v) else 0.0, float(omega) if math.isfinite(omega) else 0.0)
+        self.cmd_time = self.time
+
+    def step(self) -> None:
+        """One physics step: command limits -> wheel motors -> Bullet step -> events."""
+        fresh = self.time - self.cmd_time <= self.p.cmd_timeout_s
+        v_cmd, w_cmd = self.cmd if fresh else (0.0, 0.0)
+        self.applied = self.limiter.step(v_cmd, w_cmd, self.dt)
+        rates = wheel_rates(*self.applied, self.p.vehicle)
+        if rates != self.rates:
+            self.vehicle.drive(*rates)
+            self.rates = rates
+        self.vehicle.assist_yaw(self.applied[1], self.dt)
+        self.pb.stepSimulation(physicsClientId=self.phys)
+        self.steps += 1
+        self.time = self.steps * self.dt   # never reset: /clock stays monotonic across resets
+        if self.time + 1e-9 >= self.next_event:
+            self.next_event += 1.0 / self.p.event_rate_hz
+            self._check_events(v_cmd, w_cmd)
+
+    def scan_due(self) -> bool:
+        """True when the LiDAR should fire (rate_hz of sim time); advances the schedule."""
+        if self.time + 1e-9 >= self.next_scan:
+            self.next_scan += 1.0 / self.p.lidar.rate_hz
+            return True
+        return False
+
+    def scan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points [n, 3] in the lidar frame, intensity [n], ring [n]."""
+        pos, quat, _, _ = self.vehicle.state()
+        return self.lidar.scan(pos, quat_to_matrix(quat))
+
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """base_link position (m) and quaternion (x, y, z, w) in map."""
+        pos, quat, _, _ = self.vehicle.state()
+        return pos, quat
+
+    def twist_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """Linear (m/s) and angular (rad/s) velocity of base_link in base_link axes."""
+        _, quat, lin, ang = self.vehicle.state()
+        R = quat_to_matrix(quat)
+        return R.T @ lin, R.T @ ang
+
+    def position(self) -> tuple[float, float, float]:
+        if self.vehicle is None:
+            return (0.0, 0.0, 0.0)
+        return tuple(float(v) for v in self.vehicle.state()[0])
+
+    def take_events(self) -> list[Event]:
+        out, self.events = self.events, []
+        return out
+
+    # ---- events -------------------------------------------------------------------------------
+    def _footprint_xy(self, xy: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        res = self.terrain.resolution
+        L, W = self.p.footprint_length_m, self.p.footprint_width_m
+        u = np.linspace(-L / 2, L / 2, max(2, int(math.ceil(L / res)) + 1))
+        v = np.linspace(-W / 2, W / 2, max(2, int(math.ceil(W / res)) + 1))
+        U, V = np.meshgrid(u, v)
+        c, s = math.cos(yaw), math.sin(yaw)
+        return xy[0] + c * U.ravel() - s * V.ravel(), xy[1] + s * U.ravel() + c * V.ravel()
+
+    def hazards_under(self) -> set[int]:
+        """Labels of the hazard regions the vehicle footprint overlaps now."""
+        pos, quat, _, _ = self.vehicle.state()
+        fx, fy = self._footprint_xy(pos[:2], yaw_of(quat))
+        r, c, inside = self.terrain.to_cell(fx, fy)
+        ids = self.labels[r[inside], c[inside]]
+        return set(int(i) for i in np.unique(ids[ids > 0]))
+
+    def _check_events(self, v_cmd: float, w_cmd: float) -> None:
+        pos, quat, _, _ = self.vehicle.state()
+        here = tuple(float(v) for v in pos)
+        now = self.hazards_under()
+        for i in sorted(now - self.inside):
+            self.events.append(Event(self.time, HAZARD_ENTERED, f"hazard {i}", here))
+        for i in sorted(self.inside - now):
+            self.events.append(Event(self.time, HAZARD_EXITED, f"hazard {i}", here))
+        self.inside = now
+        tilt = math.degrees(tilt_of(quat))
+        if not self.tipped and tilt > self.p.tip_over_deg:
+            self.tipped = True
+            self.events.append(Event(self.time, TIPPED_OVER, f"tilt {tilt:.0f} deg", here))
+        d_goal = math.hypot(pos[0] - self.goal[0], pos[1] - self.goal[1])
+        if not self.goal_reached and d_goal <= self.p.goal_tolerance_m:
+            self.goal_reached = True
+            self.events.append(Event(self.time, GOAL_REACHED, f"{d_goal:.2f} m from the goal", here))
+        self._check_stuck(pos, yaw_of(quat), v_cmd, w_cmd, here)
+
+    def _check_stuck(self, pos: np.ndarray, yaw: float, v_cmd: float, w_cmd: float, here) -> None:
+        p = self.p
+        t0, x0, y0, yaw0 = self.anchor
+        moving_cmd = abs(v_cmd) > p.moving_cmd_mps or abs(w_cmd) > p.moving_cmd_mps
+        dyaw = abs(math.atan2(math.sin(yaw - yaw0), math.cos(yaw - yaw0)))
+        progressed = math.hypot(pos[0] - x0, pos[1] - y0) > p.stuck_distance_m or dyaw > p.stuck_yaw_rad
+        if progressed or not moving_cmd:
+            self.anchor = (self.time, float(pos[0]), float(pos[1]), yaw)
+            self.stuck = False
+        elif not self.stuck and self.time - t0 >= p.stuck_time_s:
+            self.stuck = True
+            self.events.append(Event(self.time, STUCK, f"no progress for {self.time - t0:.1f} s", here))
+
+    def close(self) -> None:
+        for c in (self.phys, self.rays):
+            try:
+                self.pb.disconnect(physicsClientId=c)
+            except Exception:  # already gone  # noqa: BLE001
+                pass
