@@ -24,6 +24,7 @@
   <arg name="static_map_odom" default="false"/>   <!-- publish an identity map -> odom (no localisation) -->
   <arg name="rviz" default="false"/>
   <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
+  <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
   <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
 
@@ -49,6 +50,7 @@
 
     <include if="$(arg use_corrector)" file="$(find lidar_local_corrector)/launch/corrector.launch">
       <arg name="mode" value="$(arg segmentation_mode)"/>
+      <arg name="corrector_config" value="$(arg corrector_config)"/>
     </include>
 
     <include file="$(find path_adjuster)/launch/path_adjuster.launch">

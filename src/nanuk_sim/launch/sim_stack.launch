@@ -22,6 +22,7 @@
   <arg name="goal_y" default=""/>
   <arg name="path_from_origin" default="false"/>  <!-- straight path from (0, 0) instead of sim/start (starts off the path) -->
   <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
+  <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
   <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
 
@@ -45,12 +46,18 @@
     <arg if="$(arg path_from_origin)" name="start_x" value="0.0"/>
     <arg if="$(arg path_from_origin)" name="start_y" value="0.0"/>
   </include>
-  <include if="$(eval arg('planner') == 'dem')" file="$(find dem_global_planner)/launch/global_planner.launch">
-    <arg name="bundle" value="$(arg bundle)"/>
-  </include>
+  <!-- planner dem: A* on the bundle from the vehicle's TF pose to the simulator's goal (latched sim/goal
+       relayed, latched, to the planner's move_base_simple/goal) -->
+  <group if="$(eval arg('planner') == 'dem')">
+    <include file="$(find dem_global_planner)/launch/global_planner.launch">
+      <arg name="bundle" value="$(arg bundle)"/>
+    </include>
+    <node pkg="topic_tools" type="relay" name="goal_relay" args="sim/goal move_base_simple/goal"/>
+  </group>
 
   <include if="$(arg use_corrector)" file="$(find lidar_local_corrector)/launch/corrector.launch">
     <arg name="mode" value="$(arg segmentation_mode)"/>
+    <arg name="corrector_config" value="$(arg corrector_config)"/>
   </include>
 
   <include file="$(find path_adjuster)/launch/path_adjuster.launch">
