@@ -19,6 +19,12 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
+  <!-- the full-stack launch files (sim_stack.launch, robot_stack.launch) start these -->
+  <exec_depend>path_adjuster</exec_depend>
+  <exec_depend>lidar_local_corrector</exec_depend>
+  <exec_depend>dem_global_planner</exec_depend>
+  <exec_depend>topic_tools</exec_depend>
+  <exec_depend>rviz</exec_depend>   <!-- only for rviz:=true; scripts/setup installs it with SETUP_RVIZ=1 -->
   <!-- pybullet 3.2.6 comes from the workspace .venv (scripts/setup), put on PYTHONPATH by the env hook. -->
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -1,0 +1,47 @@
+# Private parameters of the GroundSegmentation nodelet / node (GroundSegmenterParams + wrapper).
+# The reconfigurable ones (cfg/GroundSegmentation.cfg) can be changed at run time with
+# `rosrun rqt_reconfigure rqt_reconfigure` or `rosrun dynamic_reconfigure dynparam set`.
+
+# --- Wrapper (start-up only) ---
+target_frame: base_link      # frame the cloud is transformed into and the outputs are in (frame id, REP-105)
+tf_timeout_s: 0.05           # longest wait for the sensor -> target_frame transform per cloud (s)
+warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
+queue_size: 1                # input queue (clouds); 1 keeps only the newest cloud (count)
+
+# --- Mode ---
+mode: robust                 # paper (the paper's GPF + RANSAC, one plane) | robust (for real sensors) (enum)
+
+# --- The paper's GPF + RANSAC (section III.B.1; robust applies them per region) ---
+num_lpr: 250                 # N_LPR: lowest points averaged into the low point reference (count)
+seed_threshold: 0.8          # tau_seed: seeds lie at most this above the LPR (m)
+distance_threshold: 0.1      # tau_dist: ground lies within this of the plane n.x + d = 0, eq. 3 (m)
+num_iterations: 3            # plane refinement iterations (count)
+ransac_max_iterations: 100   # RANSAC hypotheses per plane fit (count)
+ransac_threshold: 0.1        # RANSAC inlier distance on the seeds (m)
+min_points: 250              # fewer finite points than this: no segmentation, the corrector is BLIND (count)
+
+# --- Robust mode: outlier rejection (heights in target_frame) ---
+ground_z_nominal: 0.0        # expected ground height at the sensor's foot in base_link (m)
+auto_ground_z: true          # estimate the ground height near the sensor from the z histogram (bool)
+auto_ground_min_fraction: 0.05  # a 0.1 m layer is ground-dense with this share of the near points (fraction)
+below_ground_margin: 1.0     # points lower than the ground height - this are never seeds (m)
+min_range: 1.0               # points nearer than this to the sensor (horizontal) are the robot itself (m)
+                             # (the UGV body is about 1 m long; KITTI's car needs 2.7)
+max_range: 80.0              # points beyond this (horizontal) are left non-ground (m)
+max_point_height: 4.0        # points higher than the ground height + this are never ground (m)
+
+# --- Robust mode: concentric zone model (start-up only; radii in m from the sensor) ---
+zone_edges: [1.0, 12.0, 24.0, 44.0, 80.0]  # zone boundaries, first = min_range (m)
+zone_rings: [3, 4, 4, 4]                   # radial subdivisions per zone (count)
+zone_sectors: [16, 32, 54, 32]             # angular subdivisions per zone (count)
+region_num_lpr: 20                 # lowest points of a region averaged into its LPR (count)
+region_seed_threshold: 0.5         # region seeds lie at most this above the region LPR (m)
+region_distance_threshold: 0.125   # ground lies at most this above the region plane (m)
+region_below_threshold: 0.3        # ground lies at most this below the region plane (m)
+region_min_points: 10              # regions with fewer points use their reference plane (count)
+max_region_tilt: 0.6               # region planes tilted more than this from vertical z are not ground (rad)
+max_height_jump: 0.35              # region plane more than this above its inner neighbour: rejected (m)
+max_height_drop: 0.3               # region plane more than this below its inner neighbour: rejected (m)
+max_grade_change: 0.05             # both limits grow by this per metre of distance between regions (m/m)
+max_normal_change: 0.35            # region normal differing from its reference by more: rejected (rad)
+local_plane_radius: 12.0           # the published ground_plane is fitted within this horizontal range (m)

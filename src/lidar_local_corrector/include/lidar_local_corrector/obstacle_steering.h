@@ -1,0 +1,91 @@
+// Obstacle avoidance and adaptive steering (paper section III.B.3): pits and bumps in the corridor ahead
+// are described by their width W, distance D and the skewness S of their heights; the side and the turn
+// rate follow the paper's rules; escape below D_escape; emergency manoeuvre on a CRITICAL slope. ROS-free.
+#pragma once
+
+#include "lidar_local_corrector/slope_monitor.h"
+
+#include <string>
+#include <vector>
+
+namespace lidar_local_corrector {
+
+// A non-ground point in base_link (x forward, y left) with its height above the ground plane.
+struct ObstaclePoint {
+  float x = 0.0f;  // forward [m]
+  float y = 0.0f;  // left [m]
+  float h = 0.0f;  // signed height above the ground plane [m] (positive bump, negative pit)
+};
+
+struct ObstacleSteeringParams {
+  double lookahead_distance = 4.0;   // corridor ahead: 0 <= x <= this [m] (the paper's "ahead" is vague)
+  double corridor_half_width = 0.75; // corridor: |y| <= this [m] (half the vehicle width plus margin)
+  double min_obstacle_height = 0.15; // |h| below this is not an obstacle [m] (a traversable bump)
+  int min_obstacle_points = 5;       // fewer obstacle points in the corridor: no obstacle
+  double tau_skew = 0.2;             // tau: |S| >= tau is a skewed distribution (eq. 9)
+  double omega_base = 0.5;           // omega_base: nominal turn rate [rad/s] per rad of theta_turn (eq. 11)
+  double omega_max = 1.0;            // omega_max: turn-rate limit of the avoidance turn [rad/s] (eq. 11)
+  double v_nominal = 0.5;            // forward speed when nothing is ahead [m/s]
+  double v_avoid = 0.3;              // forward speed while avoiding [m/s]
+  double v_max = 1.0;                // escape speed (eq. 12) [m/s]
+  double escape_distance = 0.5;      // D_escape: D below this triggers the escape (eq. 12) [m]
+  double escape_omega_gain = 5.0;    // escape turn rate = this * omega_base (eq. 12) [-]
+  int tie_side = 1;                  // side when |S| < tau and h_left == h_right: +1 left, -1 right
+  bool avoid_only_on_warn = false;   // true: avoid only when the slope state is WARN (Algorithm 1
+                                     // literally); false: avoid whenever an obstacle is in the corridor
+  // Emergency on a CRITICAL slope: halt, then back up, then hand back to the normal rules.
+  double halt_duration = 1.0;        // seconds of standstill [s]
+  double backup_duration = 2.0;      // seconds of reversing after the halt [s]
+  double backup_speed = 0.3;         // reversing speed (v = -this) [m/s]
+};
+
+struct SteeringDecision {
+  enum Action { NONE = 0, AVOID = 1, ESCAPE = 2, EMERGENCY_HALT = 3, EMERGENCY_BACKUP = 4 };
+  bool obstacle = false;  // enough obstacle points in the corridor
+  int num_points = 0;     // obstacle points in the corridor
+  double W = 0.0;         // y_max - y_min of the obstacle points [m] (eq. 7)
+  double D = 0.0;         // min x of the obstacle points [m] (eq. 8)
+  double mean_h = 0.0;    // mean height [m]
+  double median_h = 0.0;  // median height [m]
+  double std_h = 0.0;     // population standard deviation of the heights [m]
+  double S = 0.0;         // Pearson skewness 3(mean - median)/std (eq. 9); 0 when std == 0
+  double h_left = 0.0;    // median height of the points with y >= 0 [m] (0 when none)
+  double h_right = 0.0;   // median height of the points with y < 0 [m] (0 when none)
+  bool skewed = false;    // |S| >= tau_skew
+  int side = 0;           // +1 left, -1 right, 0 none
+  double theta_turn = 0.0;// atan(W / D) (eq. 10) [rad]
+  double v = 0.0;         // commanded forward speed [m/s]
+  double omega = 0.0;     // commanded yaw rate [rad/s], positive = left (REP-103)
+  Action action = NONE;
+  std::string reason;     // one line explaining the decision
+};
+std::string toString(SteeringDecision::Action action);
+
+class ObstacleSteering {
+ public:
+  explicit ObstacleSteering(const ObstacleSteeringParams& params = ObstacleSteeringParams());
+  void setParams(const ObstacleSteeringParams& params);  // throws std::invalid_argument (names the field)
+  const ObstacleSteeringParams& params() const { return params_; }
+
+  // points: non-ground points in base_link with heights above the ground plane (any extent; the
+  // corridor is selected here). now: a monotonic time [s] driving the emergency halt / back-up timers.
+  // Never returns NaN: degenerate inputs (no points, std = 0, D <= 0, NaN points) give defined values.
+  SteeringDecision decide(const std::vector<ObstaclePoint>& points, const SlopeReading& slope, double now);
+  void reset();  // leaves any emergency sequence
+
+ private:
+  void describe(const std::vector<ObstaclePoint>& points, SteeringDecision& d);
+  void chooseSide(SteeringDecision& d) const;
+  bool emergency(const SlopeReading& slope, double now, SteeringDecision& d);
+
+  ObstacleSteeringParams params_;
+  std::vector<float> heights_;       // reused buffers
+  std::vector<float> side_heights_;
+  std::vector<ObstaclePoint> corridor_;
+  bool in_emergency_ = false;
+  double emergency_start_ = 0.0;
+};
+
+std::string validate(const ObstacleSteeringParams& params);
+
+}  // namespace lidar_local_corrector

@@ -1,0 +1,53 @@
+// Conversion between sensor_msgs/PointCloud2 of any layout and the core's xyz point cloud.
+// Any layout: x/y/z of any numeric type at any offset, extra fields (ring, time, intensity, ...)
+// ignored, organised or not, either byte order; non-finite points are dropped.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace lidar_local_corrector {
+namespace ros_wrap {
+
+// Where x, y and z sit in a PointCloud2 point, and how to read them.
+struct XyzLayout {
+  bool valid = false;          // all three fields found with a readable numeric type
+  std::string error;           // why the layout is unusable, in words, with the fix
+  uint32_t offset[3] = {0, 0, 0};  // byte offsets of x, y, z inside a point
+  uint8_t datatype[3] = {0, 0, 0};  // sensor_msgs::PointField datatype of x, y, z
+};
+
+// Finds x, y, z in msg.fields and checks that every point fits inside the data buffer.
+XyzLayout findXyzLayout(const sensor_msgs::PointCloud2& msg);
+
+// Counts of one conversion.
+struct ConversionStats {
+  size_t total = 0;      // points in the message (width * height)
+  size_t finite = 0;     // points kept (all of x, y, z finite after the transform)
+  size_t non_finite = 0; // points dropped for NaN/inf coordinates
+};
+
+// Reads every point of msg, applies transform (sensor frame -> target frame) and writes the finite
+// ones into out. out is resized, never shrunk in capacity, so a reused cloud allocates only when a
+// larger cloud than any before arrives (no allocation in the per-point loop).
+// layout must be the valid result of findXyzLayout(msg).
+ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
+                           const Eigen::Affine3f& transform, pcl::PointCloud<pcl::PointXYZ>& out);
+
+// Builds a PointCloud2 (fields x, y, z float32, unorganised, dense) of the points of cloud
+// selected by indices, stamped with header.
+void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
+                    const std_msgs::Header& header, sensor_msgs::PointCloud2& msg);
+
+// Same, for every point of cloud.
+void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std_msgs::Header& header,
+                    sensor_msgs::PointCloud2& msg);
+
+}  // namespace ros_wrap
+}  // namespace lidar_local_corrector

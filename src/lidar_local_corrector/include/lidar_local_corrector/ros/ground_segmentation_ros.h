@@ -1,0 +1,61 @@
+// ROS wrapper of GroundSegmenter: PointCloud2 in any frame and layout -> ground / obstacle clouds and
+// the ground plane, all in target_frame (base_link). Used by the nodelet and the standalone node.
+#pragma once
+
+#include "lidar_local_corrector/GroundSegmentationConfig.h"
+#include "lidar_local_corrector/ground_segmenter.h"
+#include "lidar_local_corrector/ros/cloud_conversion.h"
+
+#include <dynamic_reconfigure/server.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+namespace lidar_local_corrector {
+
+// Start-up parameters of the wrapper (private namespace; not reconfigurable).
+struct GroundSegmentationRosParams {
+  std::string target_frame = "base_link";  // frame of the outputs; the cloud is transformed into it
+  double tf_timeout_s = 0.05;              // longest wait for the sensor -> target transform (s)
+  double warn_period_s = 5.0;              // throttle period of the bad-input warnings (s)
+  int queue_size = 1;                      // input queue (clouds); 1 = always the newest cloud
+};
+
+class GroundSegmentationRos {
+ public:
+  // nh: topics (points, ground_points, obstacle_points, ground_plane); pnh: parameters.
+  GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh);
+
+ private:
+  using Config = lidar_local_corrector::GroundSegmentationConfig;
+
+  void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg);
+  void onReconfigure(Config& config, uint32_t level);
+  bool lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform);
+  void updateSensorOrigin(const Eigen::Affine3f& transform);
+  void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
+                      size_t finite_points);
+  void publish(const std_msgs::Header& header, const Segmentation& seg, double received);
+
+  ros::NodeHandle nh_, pnh_;
+  GroundSegmentationRosParams ros_params_;
+  GroundSegmenterParams params_;
+  std::unique_ptr<GroundSegmenter> segmenter_;  // null until a valid configuration arrives
+  std::mutex mutex_;  // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
+  pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer, in target_frame
+
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  ros::Subscriber sub_;
+  ros::Publisher ground_pub_, obstacle_pub_, plane_pub_;
+  Config config_;  // last accepted configuration (a rejected one is reverted to it)
+  std::string config_error_;  // why no configuration was accepted yet ("" once one was)
+  dynamic_reconfigure::Server<Config> reconfigure_;
+};
+
+}  // namespace lidar_local_corrector

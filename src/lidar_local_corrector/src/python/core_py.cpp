@@ -1,0 +1,235 @@
+// pybind11 module lidar_local_corrector.core: the C++ core (ground segmentation, slope monitor, obstacle
+// steering) for offline tools, benchmarks and tests. Parameters are keyword arguments named as the
+// fields of the C++ params structs; an unknown name raises TypeError listing the accepted ones.
+#include "lidar_local_corrector/ground_segmenter.h"
+#include "lidar_local_corrector/obstacle_steering.h"
+#include "lidar_local_corrector/slope_monitor.h"
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <functional>
+#include <map>
+#include <string>
+
+namespace py = pybind11;
+using namespace lidar_local_corrector;
+
+namespace {
+
+template <typename Params>
+using FieldTable = std::map<std::string, std::function<void(Params&, py::handle)>>;
+
+#define FIELD(name) {#name, [](auto& p, py::handle v) { p.name = v.cast<decltype(p.name)>(); }}
+
+const FieldTable<GroundSegmenterParams>& segmenterFields() {
+  static const FieldTable<GroundSegmenterParams> table = {
+      FIELD(num_lpr), FIELD(seed_threshold), FIELD(distance_threshold), FIELD(num_iterations),
+      FIELD(ransac_max_iterations), FIELD(ransac_threshold), FIELD(min_points), FIELD(ground_z_nominal),
+      FIELD(auto_ground_z), FIELD(auto_ground_min_fraction), FIELD(below_ground_margin), FIELD(min_range),
+      FIELD(max_range), FIELD(max_point_height), FIELD(auto_origin), FIELD(auto_origin_min_fraction),
+      FIELD(origin_x), FIELD(origin_y), FIELD(zone_edges), FIELD(zone_rings), FIELD(zone_sectors),
+      FIELD(region_num_lpr), FIELD(region_seed_threshold), FIELD(region_distance_threshold),
+      FIELD(region_below_threshold), FIELD(region_num_iterations), FIELD(region_min_points), FIELD(max_region_tilt), FIELD(max_height_jump), FIELD(max_height_drop), FIELD(max_grade_change),
+      FIELD(max_normal_change), FIELD(local_plane_radius)};
+  return table;
+}
+
+const FieldTable<SlopeMonitorParams>& slopeFields() {
+  static const FieldTable<SlopeMonitorParams> table = {FIELD(window_size), FIELD(k_warn), FIELD(k_crit),
+      FIELD(min_warn_margin), FIELD(min_crit_margin), FIELD(min_samples), FIELD(max_slope)};
+  return table;
+}
+
+const FieldTable<ObstacleSteeringParams>& steeringFields() {
+  static const FieldTable<ObstacleSteeringParams> table = {FIELD(lookahead_distance),
+      FIELD(corridor_half_width), FIELD(min_obstacle_height), FIELD(min_obstacle_points), FIELD(tau_skew),
+      FIELD(omega_base), FIELD(omega_max), FIELD(v_nominal), FIELD(v_avoid), FIELD(v_max),
+      FIELD(escape_distance), FIELD(escape_omega_gain), FIELD(tie_side), FIELD(avoid_only_on_warn),
+      FIELD(halt_duration), FIELD(backup_duration), FIELD(backup_speed)};
+  return table;
+}
+#undef FIELD
+
+template <typename Params>
+Params fromKwargs(Params p, const FieldTable<Params>& table, const py::kwargs& kwargs, const char* what) {
+  for (const auto& item : kwargs) {
+    const std::string key = item.first.cast<std::string>();
+    auto it = table.find(key);
+    if (it == table.end()) {
+      std::string names;
+      for (const auto& f : table) names += (names.empty() ? "" : ", ") + f.first;
+      throw py::type_error(std::string(what) + ": unknown parameter '" + key + "'; accepted: " + names);
+    }
+    try {
+      it->second(p, item.second);
+    } catch (const py::cast_error&) {
+      throw py::type_error(std::string(what) + ": parameter '" + key + "' has the wrong type");
+    }
+  }
+  return p;
+}
+
+GroundSegmenterParams segmenterParams(const std::string& mode, const py::kwargs& kwargs) {
+  GroundSegmenterParams p;
+  try {
+    p.mode = parseSegmentationMode(mode);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+  return fromKwargs(p, segmenterFields(), kwargs, "segment");
+}
+
+// Float32 [n, k >= 3] array (first three columns x, y, z); other dtypes / layouts are converted.
+py::array_t<float, py::array::c_style | py::array::forcecast> asPoints(const py::array& points) {
+  if (points.ndim() != 2 || points.shape(1) < 3)
+    throw py::value_error("points must be a 2-D array [n, k >= 3] with x, y, z in the first three columns "
+                          "(got ndim=" + std::to_string(points.ndim()) + ")");
+  return py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(points);
+}
+
+py::dict planeDict(const Segmentation& s) {
+  py::dict d;
+  d["normal"] = py::make_tuple(s.plane.normal.x(), s.plane.normal.y(), s.plane.normal.z());
+  d["offset"] = s.plane.offset;
+  d["inliers"] = s.plane.inliers;
+  d["valid"] = s.plane.valid;
+  d["ok"] = s.ok;
+  d["reason"] = s.reason;
+  d["regions_total"] = s.regions_total;
+  d["regions_rejected"] = s.regions_rejected;
+  d["origin"] = py::make_tuple(s.origin_x, s.origin_y);
+  d["num_ground"] = s.ground.size();
+  d["num_invalid"] = s.invalid.size();
+  return d;
+}
+
+py::tuple runSegment(GroundSegmenter& seg, const py::array& points) {
+  auto pts = asPoints(points);
+  const std::size_t n = static_cast<std::size_t>(pts.shape(0));
+  const std::size_t k = static_cast<std::size_t>(pts.shape(1));
+  const Segmentation* s = nullptr;
+  {
+    py::gil_scoped_release release;
+    s = &seg.segment(CloudView::fromXyzArray(pts.data(), n, k));
+  }
+  py::array_t<bool> mask(static_cast<py::ssize_t>(n));
+  auto m = mask.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < n; ++i) m(static_cast<py::ssize_t>(i)) = false;
+  for (int i : s->ground) m(i) = true;
+  return py::make_tuple(mask, planeDict(*s));
+}
+
+std::vector<ObstaclePoint> asObstaclePoints(const py::array& points) {
+  auto pts = asPoints(points);
+  auto a = pts.unchecked<2>();
+  std::vector<ObstaclePoint> out(static_cast<std::size_t>(a.shape(0)));
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) out[static_cast<std::size_t>(i)] = {a(i, 0), a(i, 1), a(i, 2)};
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(core, m) {
+  m.doc() = "LiDAR local corrector core: ground segmentation, slope monitor, obstacle steering (C++)";
+
+  py::class_<GroundSegmenter>(m, "GroundSegmenter",
+                              "Reusable segmenter (keeps its buffers between calls); mode 'paper' or 'robust'.")
+      .def(py::init([](const std::string& mode, const py::kwargs& kw) {
+             try {
+               return std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+           }),
+           py::arg("mode") = "paper")
+      .def("segment", &runSegment, py::arg("points"),
+           "points [n, k>=3] (x, y, z first) -> (ground_mask bool [n], plane dict)");
+
+  m.def("segment",
+        [](const py::array& points, const std::string& mode, const py::kwargs& kw) {
+          std::unique_ptr<GroundSegmenter> seg;
+          try {
+            seg = std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
+          } catch (const std::invalid_argument& e) {
+            throw py::value_error(e.what());
+          }
+          return runSegment(*seg, points);
+        },
+        py::arg("points"), py::arg("mode") = "paper",
+        "Segment points [n, k>=3] (float32/float64, x, y, z first); returns (ground_mask bool [n], plane dict "
+        "with normal, offset, inliers, valid, ok, reason, regions_total, regions_rejected, origin).");
+
+  py::enum_<SlopeState>(m, "SlopeState")
+      .value("NOMINAL", SlopeState::NOMINAL)
+      .value("WARN", SlopeState::WARN)
+      .value("CRITICAL", SlopeState::CRITICAL);
+
+  py::class_<SlopeReading>(m, "SlopeReading", "Slope, window statistics and state (radians)")
+      .def(py::init<>())
+      .def_readwrite("theta", &SlopeReading::theta)
+      .def_readwrite("mean", &SlopeReading::mean)
+      .def_readwrite("std", &SlopeReading::std)
+      .def_readwrite("tau_warn", &SlopeReading::tau_warn)
+      .def_readwrite("tau_crit", &SlopeReading::tau_crit)
+      .def_readwrite("state", &SlopeReading::state)
+      .def_readwrite("window_size", &SlopeReading::window_size)
+      .def_readwrite("valid", &SlopeReading::valid);
+
+  py::class_<SlopeMonitor>(m, "SlopeMonitor", "Sliding-window slope monitor; keyword args = SlopeMonitorParams")
+      .def(py::init([](const py::kwargs& kw) {
+        try {
+          return std::make_unique<SlopeMonitor>(fromKwargs(SlopeMonitorParams(), slopeFields(), kw, "SlopeMonitor"));
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      }))
+      .def("update", [](SlopeMonitor& s, const Eigen::Vector3f& n) { return s.update(n); }, py::arg("normal"))
+      .def("reset", &SlopeMonitor::reset)
+      .def_static("slope_of", &SlopeMonitor::slopeOf, py::arg("normal"), "arccos(n.z/|n|) [rad] (eq. 4)");
+
+  py::enum_<SteeringDecision::Action>(m, "Action")
+      .value("NONE", SteeringDecision::NONE)
+      .value("AVOID", SteeringDecision::AVOID)
+      .value("ESCAPE", SteeringDecision::ESCAPE)
+      .value("EMERGENCY_HALT", SteeringDecision::EMERGENCY_HALT)
+      .value("EMERGENCY_BACKUP", SteeringDecision::EMERGENCY_BACKUP);
+
+  py::class_<SteeringDecision>(m, "SteeringDecision", "The steering decision and every number behind it")
+      .def_readonly("obstacle", &SteeringDecision::obstacle)
+      .def_readonly("num_points", &SteeringDecision::num_points)
+      .def_readonly("W", &SteeringDecision::W)
+      .def_readonly("D", &SteeringDecision::D)
+      .def_readonly("mean_h", &SteeringDecision::mean_h)
+      .def_readonly("median_h", &SteeringDecision::median_h)
+      .def_readonly("std_h", &SteeringDecision::std_h)
+      .def_readonly("S", &SteeringDecision::S)
+      .def_readonly("h_left", &SteeringDecision::h_left)
+      .def_readonly("h_right", &SteeringDecision::h_right)
+      .def_readonly("skewed", &SteeringDecision::skewed)
+      .def_readonly("side", &SteeringDecision::side)
+      .def_readonly("theta_turn", &SteeringDecision::theta_turn)
+      .def_readonly("v", &SteeringDecision::v)
+      .def_readonly("omega", &SteeringDecision::omega)
+      .def_readonly("action", &SteeringDecision::action)
+      .def_readonly("reason", &SteeringDecision::reason);
+
+  py::class_<ObstacleSteering>(m, "ObstacleSteering", "Pit/bump steering; keyword args = ObstacleSteeringParams")
+      .def(py::init([](const py::kwargs& kw) {
+        try {
+          return std::make_unique<ObstacleSteering>(
+              fromKwargs(ObstacleSteeringParams(), steeringFields(), kw, "ObstacleSteering"));
+        } catch (const std::invalid_argument& e) {
+          throw py::value_error(e.what());
+        }
+      }))
+      .def("decide",
+           [](ObstacleSteering& s, const py::array& points, const SlopeReading& slope, double now) {
+             return s.decide(asObstaclePoints(points), slope, now);
+           },
+           py::arg("points"), py::arg("slope") = SlopeReading(), py::arg("now") = 0.0,
+           "points [n, 3] of (x forward, y left, h above ground) in base_link [m]")
+      .def("reset", &ObstacleSteering::reset);
+}

@@ -1,0 +1,212 @@
+#include "lidar_local_corrector/ros/cloud_conversion.h"
+
+#include <sensor_msgs/PointField.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace lidar_local_corrector {
+namespace ros_wrap {
+namespace {
+
+using sensor_msgs::PointField;
+
+size_t datatypeSize(uint8_t datatype) {
+  switch (datatype) {
+    case PointField::INT8:
+    case PointField::UINT8:
+      return 1;
+    case PointField::INT16:
+    case PointField::UINT16:
+      return 2;
+    case PointField::INT32:
+    case PointField::UINT32:
+    case PointField::FLOAT32:
+      return 4;
+    case PointField::FLOAT64:
+      return 8;
+    default:
+      return 0;
+  }
+}
+
+// Copies n (<= 8) bytes from src into dst[8], reversing them when the message byte order differs.
+void loadBytes(const uint8_t* src, size_t n, bool swap, uint8_t* dst) {
+  n = std::min<size_t>(n, 8);
+  if (!swap) {
+    std::memcpy(dst, src, n);
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) dst[i] = src[n - 1 - i];
+}
+
+// Reads one scalar of any PointField datatype as a double.
+double readScalar(const uint8_t* p, uint8_t datatype, bool swap) {
+  uint8_t raw[8];
+  loadBytes(p, datatypeSize(datatype), swap, raw);
+  switch (datatype) {
+    case PointField::INT8: { int8_t v; std::memcpy(&v, raw, 1); return v; }
+    case PointField::UINT8: { uint8_t v; std::memcpy(&v, raw, 1); return v; }
+    case PointField::INT16: { int16_t v; std::memcpy(&v, raw, 2); return v; }
+    case PointField::UINT16: { uint16_t v; std::memcpy(&v, raw, 2); return v; }
+    case PointField::INT32: { int32_t v; std::memcpy(&v, raw, 4); return v; }
+    case PointField::UINT32: { uint32_t v; std::memcpy(&v, raw, 4); return v; }
+    case PointField::FLOAT32: { float v; std::memcpy(&v, raw, 4); return v; }
+    case PointField::FLOAT64: { double v; std::memcpy(&v, raw, 8); return v; }
+    default: return std::nan("");
+  }
+}
+
+bool hostIsBigEndian() {
+  const uint16_t probe = 1;
+  uint8_t first;
+  std::memcpy(&first, &probe, 1);
+  return first == 0;
+}
+
+}  // namespace
+
+XyzLayout findXyzLayout(const sensor_msgs::PointCloud2& msg) {
+  XyzLayout layout;
+  const char* names[3] = {"x", "y", "z"};
+  for (int axis = 0; axis < 3; ++axis) {
+    const PointField* found = nullptr;
+    for (const auto& field : msg.fields) {
+      if (field.name == names[axis]) found = &field;
+    }
+    if (found == nullptr) {
+      layout.error = std::string("the cloud has no '") + names[axis] +
+                     "' field; publish a cloud with x, y and z fields (sensor_msgs/PointCloud2)";
+      return layout;
+    }
+    const size_t size = datatypeSize(found->datatype);
+    if (size == 0 || found->count < 1 || found->offset + size > msg.point_step) {
+      layout.error = std::string("field '") + names[axis] + "' has an unknown datatype " +
+                     std::to_string(found->datatype) + " or lies outside point_step " +
+                     std::to_string(msg.point_step) + "; fix the driver's PointField description";
+      return layout;
+    }
+    layout.offset[axis] = found->offset;
+    layout.datatype[axis] = found->datatype;
+  }
+  const uint64_t rows = msg.height, cols = msg.width;
+  if (rows * cols > 0 && (msg.row_step < cols * msg.point_step ||
+                          msg.data.size() < rows * static_cast<uint64_t>(msg.row_step))) {
+    layout.error = "data holds " + std::to_string(msg.data.size()) + " bytes, less than height " +
+                   std::to_string(rows) + " x row_step " + std::to_string(msg.row_step) +
+                   " (width " + std::to_string(cols) + " x point_step " +
+                   std::to_string(msg.point_step) + "); the message is truncated or mis-described";
+    return layout;
+  }
+  layout.valid = true;
+  return layout;
+}
+
+namespace {
+
+// Point reader: float32 in host byte order (the common case) is read directly, anything else through
+// readScalar.
+struct XyzReader {
+  const XyzLayout& layout;
+  bool swap;
+  bool fast;
+  XyzReader(const XyzLayout& l, bool s)
+      : layout(l), swap(s),
+        fast(!s && l.datatype[0] == PointField::FLOAT32 && l.datatype[1] == PointField::FLOAT32 &&
+             l.datatype[2] == PointField::FLOAT32) {}
+  Eigen::Vector3f operator()(const uint8_t* p) const {
+    Eigen::Vector3f v;
+    if (fast) {
+      std::memcpy(&v.x(), p + layout.offset[0], 4);
+      std::memcpy(&v.y(), p + layout.offset[1], 4);
+      std::memcpy(&v.z(), p + layout.offset[2], 4);
+      return v;
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      v[axis] = static_cast<float>(readScalar(p + layout.offset[axis], layout.datatype[axis], swap));
+    }
+    return v;
+  }
+};
+
+}  // namespace
+
+ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
+                           const Eigen::Affine3f& transform, pcl::PointCloud<pcl::PointXYZ>& out) {
+  ConversionStats stats;
+  stats.total = static_cast<size_t>(msg.width) * msg.height;
+  out.resize(stats.total);  // keeps the capacity of earlier, larger clouds
+  const XyzReader read(layout, static_cast<bool>(msg.is_bigendian) != hostIsBigEndian());
+  const Eigen::Matrix3f rotation = transform.linear();
+  const Eigen::Vector3f translation = transform.translation();
+  size_t kept = 0;
+  for (uint32_t row = 0; row < msg.height; ++row) {
+    const uint8_t* row_ptr = msg.data.data() + static_cast<size_t>(row) * msg.row_step;
+    for (uint32_t col = 0; col < msg.width; ++col) {
+      const uint8_t* point = row_ptr + static_cast<size_t>(col) * msg.point_step;
+      const Eigen::Vector3f target = rotation * read(point) + translation;
+      if (!target.allFinite()) continue;
+      out.points[kept].getVector3fMap() = target;
+      ++kept;
+    }
+  }
+  stats.finite = kept;
+  stats.non_finite = stats.total - kept;
+  out.resize(kept);
+  out.width = static_cast<uint32_t>(kept);
+  out.height = 1;
+  out.is_dense = true;
+  return stats;
+}
+
+namespace {
+
+void prepareXyzMessage(size_t n, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
+  msg.header = header;
+  msg.height = 1;
+  msg.width = static_cast<uint32_t>(n);
+  msg.fields.resize(3);
+  const char* names[3] = {"x", "y", "z"};
+  for (int axis = 0; axis < 3; ++axis) {
+    msg.fields[axis].name = names[axis];
+    msg.fields[axis].offset = 4 * axis;
+    msg.fields[axis].datatype = PointField::FLOAT32;
+    msg.fields[axis].count = 1;
+  }
+  msg.is_bigendian = hostIsBigEndian();
+  msg.point_step = 12;
+  msg.row_step = msg.point_step * msg.width;
+  msg.is_dense = true;
+  msg.data.resize(static_cast<size_t>(msg.row_step));
+}
+
+void writePoint(const pcl::PointXYZ& point, uint8_t* dst) {
+  const float xyz[3] = {point.x, point.y, point.z};
+  std::memcpy(dst, xyz, sizeof(xyz));
+}
+
+}  // namespace
+
+void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
+                    const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
+  prepareXyzMessage(indices.size(), header, msg);
+  uint8_t* dst = msg.data.data();
+  for (const int index : indices) {
+    writePoint(cloud.points[static_cast<size_t>(index)], dst);
+    dst += msg.point_step;
+  }
+}
+
+void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std_msgs::Header& header,
+                    sensor_msgs::PointCloud2& msg) {
+  prepareXyzMessage(cloud.size(), header, msg);
+  uint8_t* dst = msg.data.data();
+  for (const auto& point : cloud.points) {
+    writePoint(point, dst);
+    dst += msg.point_step;
+  }
+}
+
+}  // namespace ros_wrap
+}  // namespace lidar_local_corrector

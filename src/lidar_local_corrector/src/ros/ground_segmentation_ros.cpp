@@ -1,0 +1,246 @@
+#include "lidar_local_corrector/ros/ground_segmentation_ros.h"
+
+#include "lidar_local_corrector/GroundPlaneStamped.h"
+
+#include <boost/make_shared.hpp>
+#include <tf2_eigen/tf2_eigen.h>
+
+#include <stdexcept>
+
+namespace lidar_local_corrector {
+namespace {
+
+template <typename T>
+std::vector<T> vectorParam(const ros::NodeHandle& pnh, const std::string& name,
+                           const std::vector<T>& fallback) {
+  std::vector<double> raw;
+  if (!pnh.getParam(name, raw)) return fallback;
+  return std::vector<T>(raw.begin(), raw.end());
+}
+
+std::vector<int> intVectorParam(const ros::NodeHandle& pnh, const std::string& name,
+                                const std::vector<int>& fallback) {
+  std::vector<int> raw;
+  return pnh.getParam(name, raw) ? raw : fallback;
+}
+
+// Copies the reconfigurable fields of config into params (everything else is kept).
+void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p) {
+  p.mode = parseSegmentationMode(c.mode);
+  p.num_lpr = c.num_lpr;
+  p.seed_threshold = static_cast<float>(c.seed_threshold);
+  p.distance_threshold = static_cast<float>(c.distance_threshold);
+  p.num_iterations = c.num_iterations;
+  p.ransac_max_iterations = c.ransac_max_iterations;
+  p.ransac_threshold = static_cast<float>(c.ransac_threshold);
+  p.min_points = c.min_points;
+  p.ground_z_nominal = static_cast<float>(c.ground_z_nominal);
+  p.auto_ground_z = c.auto_ground_z;
+  p.below_ground_margin = static_cast<float>(c.below_ground_margin);
+  p.min_range = static_cast<float>(c.min_range);
+  p.max_range = static_cast<float>(c.max_range);
+  p.max_point_height = static_cast<float>(c.max_point_height);
+  p.region_num_lpr = c.region_num_lpr;
+  p.region_seed_threshold = static_cast<float>(c.region_seed_threshold);
+  p.region_distance_threshold = static_cast<float>(c.region_distance_threshold);
+  p.region_below_threshold = static_cast<float>(c.region_below_threshold);
+  p.region_min_points = c.region_min_points;
+  p.max_region_tilt = static_cast<float>(c.max_region_tilt);
+  p.max_height_jump = static_cast<float>(c.max_height_jump);
+  p.max_height_drop = static_cast<float>(c.max_height_drop);
+  p.max_grade_change = static_cast<float>(c.max_grade_change);
+  p.max_normal_change = static_cast<float>(c.max_normal_change);
+  p.local_plane_radius = static_cast<float>(c.local_plane_radius);
+}
+
+}  // namespace
+
+GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_, nh), reconfigure_(pnh) {
+  pnh_.param("target_frame", ros_params_.target_frame, ros_params_.target_frame);
+  pnh_.param("tf_timeout_s", ros_params_.tf_timeout_s, ros_params_.tf_timeout_s);
+  pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
+  pnh_.param("queue_size", ros_params_.queue_size, ros_params_.queue_size);
+  params_.zone_edges = vectorParam<float>(pnh_, "zone_edges", params_.zone_edges);
+  params_.zone_rings = intVectorParam(pnh_, "zone_rings", params_.zone_rings);
+  params_.zone_sectors = intVectorParam(pnh_, "zone_sectors", params_.zone_sectors);
+  double fraction = params_.auto_ground_min_fraction;
+  pnh_.param("auto_ground_min_fraction", fraction, fraction);
+  params_.auto_ground_min_fraction = static_cast<float>(fraction);
+  // The cloud is in target_frame after the transform: the sensor origin comes from TF, not density.
+  params_.auto_origin = false;
+
+  ground_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("ground_points", 1);
+  obstacle_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("obstacle_points", 1);
+  plane_pub_ = nh_.advertise<lidar_local_corrector::GroundPlaneStamped>("ground_plane", 1);
+  // Loads the YAML values from the parameter server and calls onReconfigure once.
+  reconfigure_.setCallback([this](Config& config, uint32_t level) { onReconfigure(config, level); });
+  sub_ = nh_.subscribe("points", static_cast<uint32_t>(std::max(1, ros_params_.queue_size)),
+                       &GroundSegmentationRos::onCloud, this, ros::TransportHints().tcpNoDelay());
+  ROS_INFO("GroundSegmentation: mode %s, clouds on %s -> %s, %s, %s in frame %s",
+           toString(params_.mode).c_str(), sub_.getTopic().c_str(), ground_pub_.getTopic().c_str(),
+           obstacle_pub_.getTopic().c_str(), plane_pub_.getTopic().c_str(), ros_params_.target_frame.c_str());
+}
+
+void GroundSegmentationRos::onReconfigure(Config& config, uint32_t /*level*/) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  GroundSegmenterParams candidate = params_;
+  std::string error;
+  try {
+    applyConfig(config, candidate);
+    error = validate(candidate);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  if (!error.empty()) {
+    if (!segmenter_) {  // no valid parameters yet: every cloud gets an invalid plane (the corrector stops)
+      while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
+      config_error_ = "invalid parameters (" + error + "); fix the YAML config (private parameters of " +
+                      pnh_.getNamespace() + ") or reconfigure";
+      ROS_ERROR("GroundSegmentation: %s", config_error_.c_str());
+      return;
+    }
+    ROS_ERROR("GroundSegmentation: rejected reconfiguration (%s); keeping the previous parameters",
+              error.c_str());
+    config = config_;  // the server publishes the parameters in force
+    return;
+  }
+  params_ = candidate;
+  config_ = config;
+  config_error_.clear();
+  if (!segmenter_) {
+    segmenter_ = std::make_unique<GroundSegmenter>(params_);
+  } else {
+    segmenter_->setParams(params_);
+  }
+}
+
+bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform) {
+  if (header.frame_id.empty()) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s,
+                      "GroundSegmentation: cloud without header.frame_id: skipped; "
+                      "set the driver's frame_id");
+    return false;
+  }
+  if (header.frame_id == ros_params_.target_frame) {
+    transform.setIdentity();
+    return true;
+  }
+  try {
+    const auto stamped = tf_buffer_.lookupTransform(ros_params_.target_frame, header.frame_id, header.stamp,
+                                                    ros::Duration(ros_params_.tf_timeout_s));
+    transform = tf2::transformToEigen(stamped).cast<float>();
+    return true;
+  } catch (const tf2::TransformException& e) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s,
+                      "GroundSegmentation: no transform %s -> %s (%s): cloud skipped; publish the TF "
+                      "(e.g. a static_transform_publisher for the sensor mount)",
+                      header.frame_id.c_str(), ros_params_.target_frame.c_str(), e.what());
+    return false;
+  }
+}
+
+// ROBUST mode measures ranges from the sensor: its position in target_frame is the transform's origin.
+void GroundSegmentationRos::updateSensorOrigin(const Eigen::Affine3f& transform) {
+  const Eigen::Vector3f origin = transform.translation();
+  const float moved =
+      std::max(std::abs(origin.x() - params_.origin_x), std::abs(origin.y() - params_.origin_y));
+  if (moved < 0.01f) return;  // m
+  params_.origin_x = origin.x();
+  params_.origin_y = origin.y();
+  segmenter_->setParams(params_);
+}
+
+void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
+  const double received = ros::WallTime::now().toSec();
+  std_msgs::Header header = msg->header;
+  header.frame_id = ros_params_.target_frame;
+  const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(*msg);
+  if (!layout.valid) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: unusable cloud on %s: %s",
+                      sub_.getTopic().c_str(), layout.error.c_str());
+    publishInvalid(header, layout.error, received, 0);
+    return;
+  }
+  Eigen::Affine3f transform;
+  if (!lookupTransform(msg->header, transform)) return;
+
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!segmenter_) {
+    ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %s", config_error_.c_str());
+    publishInvalid(header, config_error_, received, 0);
+    return;
+  }
+  const ros_wrap::ConversionStats stats = ros_wrap::toXyzCloud(*msg, layout, transform, cloud_);
+  if (stats.non_finite > 0) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %zu of %zu points are NaN/inf: ignored",
+                      stats.non_finite, stats.total);
+  }
+  const double converted = ros::WallTime::now().toSec();
+  const Segmentation* result = nullptr;
+  try {
+    updateSensorOrigin(transform);
+    result = &segmenter_->segment(cloud_);
+  } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
+    ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: segmenter failed: %s", e.what());
+    publishInvalid(header, std::string("segmenter failed: ") + e.what(), received, stats.finite);
+    return;
+  }
+  const Segmentation& seg = *result;
+  ROS_DEBUG_NAMED("timing", "GroundSegmentation: %zu points, convert %.2f ms, segment %.2f ms", stats.total,
+                  1e3 * (converted - received), 1e3 * (ros::WallTime::now().toSec() - converted));
+  if (!seg.ok) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: cloud not segmented: %s",
+                      seg.reason.c_str());
+    publishInvalid(header, seg.reason, received, stats.finite);
+    return;
+  }
+  publish(header, seg, received);
+}
+
+void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const std::string& reason,
+                                           double received, size_t finite_points) {
+  auto empty = boost::make_shared<sensor_msgs::PointCloud2>();
+  ros_wrap::fillXyzMessage(pcl::PointCloud<pcl::PointXYZ>(), header, *empty);
+  auto plane = boost::make_shared<lidar_local_corrector::GroundPlaneStamped>();
+  plane->header = header;
+  plane->normal.z = 1.0;
+  plane->valid = false;
+  plane->reason = reason;
+  plane->input_points = static_cast<uint32_t>(finite_points);
+  plane->obstacle_points = 0;
+  plane->received_wall_time = received;
+  plane->processing_time = ros::WallTime::now().toSec() - received;
+  ground_pub_.publish(empty);
+  obstacle_pub_.publish(empty);
+  plane_pub_.publish(plane);
+}
+
+void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmentation& seg,
+                                    double received) {
+  auto plane = boost::make_shared<lidar_local_corrector::GroundPlaneStamped>();
+  plane->header = header;
+  plane->normal.x = seg.plane.normal.x();
+  plane->normal.y = seg.plane.normal.y();
+  plane->normal.z = seg.plane.normal.z();
+  plane->offset = seg.plane.offset;
+  plane->inliers = static_cast<uint32_t>(std::max(0, seg.plane.inliers));
+  plane->input_points = static_cast<uint32_t>(cloud_.size());
+  plane->ground_points = static_cast<uint32_t>(seg.ground.size());
+  plane->obstacle_points = static_cast<uint32_t>(seg.nonground.size());
+  plane->valid = seg.plane.valid;
+  plane->reason = seg.plane.valid ? "" : "no ground plane could be fitted";
+  plane->received_wall_time = received;
+  if (ground_pub_.getNumSubscribers() > 0) {
+    auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
+    ros_wrap::fillXyzMessage(cloud_, seg.ground, header, *ground);
+    ground_pub_.publish(ground);
+  }
+  auto obstacles = boost::make_shared<sensor_msgs::PointCloud2>();
+  ros_wrap::fillXyzMessage(cloud_, seg.nonground, header, *obstacles);
+  obstacle_pub_.publish(obstacles);  // shared_ptr: no copy to subscribers in the same manager
+  plane->processing_time = ros::WallTime::now().toSec() - received;
+  plane_pub_.publish(plane);
+}
+
+}  // namespace lidar_local_corrector

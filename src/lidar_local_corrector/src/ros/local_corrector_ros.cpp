@@ -1,0 +1,357 @@
+#include "lidar_local_corrector/ros/local_corrector_ros.h"
+
+#include "lidar_local_corrector/ros/corrector_markers.h"
+
+#include <boost/bind/bind.hpp>
+#include <boost/make_shared.hpp>
+#include <geometry_msgs/Twist.h>
+#include <std_msgs/Bool.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace lidar_local_corrector {
+namespace {
+
+void applyConfig(const LocalCorrectorConfig& c, SlopeMonitorParams& s, ObstacleSteeringParams& o,
+                 LocalCorrectorRosParams& r) {
+  s.window_size = c.window_size;
+  s.k_warn = c.k_warn;
+  s.k_crit = c.k_crit;
+  s.min_warn_margin = c.min_warn_margin;
+  s.min_crit_margin = c.min_crit_margin;
+  s.min_samples = c.min_samples;
+  s.max_slope = c.max_slope;
+  o.lookahead_distance = c.lookahead_distance;
+  o.corridor_half_width = c.corridor_half_width;
+  o.min_obstacle_height = c.min_obstacle_height;
+  o.min_obstacle_points = c.min_obstacle_points;
+  o.tau_skew = c.tau_skew;
+  o.omega_base = c.omega_base;
+  o.omega_max = c.omega_max;
+  o.v_nominal = c.v_nominal;
+  o.v_avoid = c.v_avoid;
+  o.v_max = c.v_max;
+  o.escape_distance = c.escape_distance;
+  o.escape_omega_gain = c.escape_omega_gain;
+  o.tie_side = c.tie_side;
+  o.avoid_only_on_warn = c.avoid_only_on_warn;
+  o.halt_duration = c.halt_duration;
+  o.backup_duration = c.backup_duration;
+  o.backup_speed = c.backup_speed;
+  r.stale_timeout_s = c.stale_timeout_s;
+  r.stop_when_blind = c.stop_when_blind;
+}
+
+uint8_t toStateAction(SteeringDecision::Action action) {
+  switch (action) {
+    case SteeringDecision::AVOID: return CorrectorState::AVOID;
+    case SteeringDecision::ESCAPE: return CorrectorState::ESCAPE;
+    case SteeringDecision::EMERGENCY_HALT: return CorrectorState::EMERGENCY_HALT;
+    case SteeringDecision::EMERGENCY_BACKUP: return CorrectorState::EMERGENCY_BACKUP;
+    case SteeringDecision::NONE:
+    default: return CorrectorState::NONE;
+  }
+}
+
+const char* actionName(uint8_t action) {
+  switch (action) {
+    case CorrectorState::NONE: return "NONE";
+    case CorrectorState::AVOID: return "AVOID";
+    case CorrectorState::ESCAPE: return "ESCAPE";
+    case CorrectorState::EMERGENCY_HALT: return "EMERGENCY_HALT";
+    case CorrectorState::EMERGENCY_BACKUP: return "EMERGENCY_BACKUP";
+    case CorrectorState::BLIND: return "BLIND";
+    default: return "UNKNOWN";
+  }
+}
+
+}  // namespace
+
+LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), diagnostics_(nh, pnh, pnh.getNamespace()),
+      reconfigure_(pnh) {
+  pnh_.param("frame_id", ros_params_.frame_id, ros_params_.frame_id);
+  pnh_.param("sync_queue_size", ros_params_.sync_queue_size, ros_params_.sync_queue_size);
+  pnh_.param("check_rate_hz", ros_params_.check_rate_hz, ros_params_.check_rate_hz);
+  pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
+  if (!(ros_params_.check_rate_hz > 0.0)) {
+    throw std::invalid_argument("LocalCorrector: check_rate_hz must be > 0 (Hz), got " +
+                                std::to_string(ros_params_.check_rate_hz));
+  }
+  cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("corrector/cmd_vel", 1);
+  override_pub_ = nh_.advertise<std_msgs::Bool>("corrector/override", 1);
+  state_pub_ = nh_.advertise<StateMsg>("corrector/state", 1);
+  marker_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("corrector/markers", 1);
+  reconfigure_.setCallback([this](Config& config, uint32_t level) { onReconfigure(config, level); });
+
+  diagnostics_.setHardwareID("lidar_local_corrector");
+  diagnostics_.add("local corrector", this, &LocalCorrectorRos::diagnose);
+  last_input_ = ros::Time::now();
+  const uint32_t queue = static_cast<uint32_t>(std::max(1, ros_params_.sync_queue_size));
+  cloud_sub_.subscribe(nh_, "obstacle_points", queue, ros::TransportHints().tcpNoDelay());
+  plane_sub_.subscribe(nh_, "ground_plane", queue, ros::TransportHints().tcpNoDelay());
+  sync_ = std::make_unique<message_filters::TimeSynchronizer<sensor_msgs::PointCloud2, GroundPlaneStamped>>(
+      cloud_sub_, plane_sub_, queue);
+  sync_->registerCallback(
+      boost::bind(&LocalCorrectorRos::onInput, this, boost::placeholders::_1, boost::placeholders::_2));
+  check_timer_ =
+      nh_.createTimer(ros::Duration(1.0 / ros_params_.check_rate_hz), &LocalCorrectorRos::onCheck, this);
+  ROS_INFO("LocalCorrector: %s + %s -> %s, %s, %s; BLIND after %.2f s without input",
+           cloud_sub_.getTopic().c_str(), plane_sub_.getTopic().c_str(), cmd_pub_.getTopic().c_str(),
+           override_pub_.getTopic().c_str(), state_pub_.getTopic().c_str(), ros_params_.stale_timeout_s);
+}
+
+void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  SlopeMonitorParams slope = slope_params_;
+  ObstacleSteeringParams steering = steering_params_;
+  LocalCorrectorRosParams ros_params = ros_params_;
+  applyConfig(config, slope, steering, ros_params);
+  std::string error = validate(slope);
+  if (error.empty()) error = validate(steering);
+  if (!error.empty()) {
+    if (!slope_) {  // no valid parameters yet: BLIND until a valid reconfiguration
+      while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
+      config_error_ = "invalid parameters (" + error + "); fix the YAML config (private parameters of " +
+                      pnh_.getNamespace() + ") or reconfigure";
+      ROS_ERROR("LocalCorrector: %s", config_error_.c_str());
+      return;
+    }
+    ROS_ERROR("LocalCorrector: rejected reconfiguration (%s); keeping the previous parameters",
+              error.c_str());
+    config = config_;  // the server publishes the parameters in force
+    return;
+  }
+  slope_params_ = slope;
+  steering_params_ = steering;
+  ros_params_ = ros_params;
+  config_ = config;
+  config_error_.clear();
+  if (!slope_) {
+    slope_ = std::make_unique<SlopeMonitor>(slope_params_);
+    steering_ = std::make_unique<ObstacleSteering>(steering_params_);
+  } else {
+    slope_->setParams(slope_params_);
+    steering_->setParams(steering_params_);
+  }
+}
+
+void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
+                                const GroundPlaneStampedConstPtr& plane) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  last_input_ = ros::Time::now();
+  ++inputs_;
+  std_msgs::Header header = plane->header;
+  if (!slope_) {
+    publishBlind(header, config_error_);
+    return;
+  }
+  if (!plane->valid) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: no ground plane in the cloud: %s",
+                      plane->reason.c_str());
+    publishBlind(header, "no ground plane: " + plane->reason);
+    return;
+  }
+  if (cloud->header.frame_id != ros_params_.frame_id) {
+    const std::string reason = "obstacle cloud in frame '" + cloud->header.frame_id + "', expected '" +
+                               ros_params_.frame_id + "'; set GroundSegmentation's target_frame and "
+                               "LocalCorrector's frame_id to the same frame";
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", reason.c_str());
+    publishBlind(header, reason);
+    return;
+  }
+  if (!toObstaclePoints(*cloud, *plane)) {
+    publishBlind(header, "unusable obstacle cloud (no x/y/z fields)");
+    return;
+  }
+  try {
+    decide(header, *plane, plane->received_wall_time);
+  } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
+    ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: decision failed: %s", e.what());
+    publishBlind(header, std::string("decision failed: ") + e.what());
+  }
+}
+
+// Non-ground points with their signed height above the plane (dropping non-finite ones).
+bool LocalCorrectorRos::toObstaclePoints(const sensor_msgs::PointCloud2& cloud,
+                                         const GroundPlaneStamped& plane) {
+  points_.clear();
+  if (static_cast<size_t>(cloud.width) * cloud.height == 0) return true;
+  const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(cloud);
+  if (!layout.valid) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", layout.error.c_str());
+    return false;
+  }
+  ros_wrap::toXyzCloud(cloud, layout, Eigen::Affine3f::Identity(), cloud_);
+  const Eigen::Vector3f normal(plane.normal.x, plane.normal.y, plane.normal.z);
+  const float norm = normal.norm();
+  if (!(norm > 0.0f) || !std::isfinite(norm)) return false;
+  const Eigen::Vector3f unit = normal / norm;
+  const float offset = static_cast<float>(plane.offset) / norm;
+  points_.reserve(cloud_.size());
+  for (const auto& p : cloud_.points) {
+    ObstaclePoint o;
+    o.x = p.x;
+    o.y = p.y;
+    o.h = unit.dot(p.getVector3fMap()) + offset;  // signed height above n.x + d = 0 (eq. 3)
+    if (std::isfinite(o.h)) points_.push_back(o);
+  }
+  return true;
+}
+
+void LocalCorrectorRos::decide(const std_msgs::Header& header, const GroundPlaneStamped& plane,
+                               double received) {
+  const SlopeReading slope = slope_->update(Eigen::Vector3f(plane.normal.x, plane.normal.y, plane.normal.z));
+  if (!slope.valid) {
+    publishBlind(header, "ground plane normal is zero or not finite");
+    return;
+  }
+  const SteeringDecision decision = steering_->decide(points_, slope, ros::Time::now().toSec());
+  if (!std::isfinite(decision.v) || !std::isfinite(decision.omega)) {
+    ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: the core returned a non-finite command "
+                       "(v %f, omega %f): this is a bug in ObstacleSteering; stopping",
+                       decision.v, decision.omega);
+    publishBlind(header, "non-finite command from ObstacleSteering");
+    return;
+  }
+  auto state = boost::make_shared<StateMsg>();
+  state->header = header;
+  fillState(slope, decision, *state);
+  state->ground_points = plane.ground_points;
+  state->obstacle_points = plane.obstacle_points;
+  state->segmentation_time = plane.processing_time;
+  state->latency = received > 0.0 ? ros::WallTime::now().toSec() - received : 0.0;
+  publish(state);
+}
+
+void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecision& d, StateMsg& s) const {
+  s.slope = slope.theta;
+  s.slope_mean = slope.mean;
+  s.slope_std = slope.std;
+  s.tau_warn = slope.tau_warn;
+  s.tau_crit = slope.tau_crit;
+  s.window_fill = static_cast<uint32_t>(std::max(0, slope.window_size));
+  s.slope_state = static_cast<uint8_t>(slope.state);
+  s.obstacle = d.obstacle;
+  s.corridor_points = static_cast<uint32_t>(std::max(0, d.num_points));
+  s.width = d.W;
+  s.distance = d.D;
+  s.height_mean = d.mean_h;
+  s.height_median = d.median_h;
+  s.height_std = d.std_h;
+  s.skewness = d.S;
+  s.height_left = d.h_left;
+  s.height_right = d.h_right;
+  s.side = static_cast<int8_t>(d.side);
+  s.turn_angle = d.theta_turn;
+  s.action = toStateAction(d.action);
+  s.override = d.action != SteeringDecision::NONE;
+  s.linear_velocity = d.v;
+  s.angular_velocity = d.omega;
+  s.reason = d.reason;
+}
+
+void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::string& reason) {
+  auto state = boost::make_shared<StateMsg>();
+  state->header = header;
+  state->header.frame_id = ros_params_.frame_id;
+  const SlopeReading slope = slope_ ? slope_->last() : SlopeReading();
+  state->slope = slope.theta;
+  state->slope_mean = slope.mean;
+  state->slope_std = slope.std;
+  state->tau_warn = slope.tau_warn;
+  state->tau_crit = slope.tau_crit;
+  state->window_fill = static_cast<uint32_t>(std::max(0, slope.window_size));
+  state->slope_state = static_cast<uint8_t>(slope.state);
+  state->action = StateMsg::BLIND;
+  state->override = ros_params_.stop_when_blind;
+  state->linear_velocity = 0.0;
+  state->angular_velocity = 0.0;
+  const char* prefix = ros_params_.stop_when_blind ? "stop, cannot see: " : "cannot see (no correction): ";
+  state->reason = prefix + reason;
+  publish(state);
+}
+
+void LocalCorrectorRos::publish(const boost::shared_ptr<StateMsg>& state) {
+  auto cmd = boost::make_shared<geometry_msgs::Twist>();
+  cmd->linear.x = state->linear_velocity;
+  cmd->angular.z = state->angular_velocity;
+  auto override_flag = boost::make_shared<std_msgs::Bool>();
+  override_flag->data = state->override;
+  cmd_pub_.publish(cmd);
+  override_pub_.publish(override_flag);
+  state_pub_.publish(state);
+  if (marker_pub_.getNumSubscribers() > 0) publishMarkers(*state);
+  last_state_ = state;
+}
+
+void LocalCorrectorRos::publishMarkers(const StateMsg& state) {
+  auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
+  CorridorGeometry corridor;
+  corridor.lookahead = steering_params_.lookahead_distance;
+  corridor.half_width = steering_params_.corridor_half_width;
+  corridor.min_height = steering_params_.min_obstacle_height;
+  fillCorrectorMarkers(state, corridor, points_, *markers);
+  marker_pub_.publish(markers);
+}
+
+void LocalCorrectorRos::onCheck(const ros::TimerEvent& /*event*/) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const ros::Time now = ros::Time::now();
+    if (now < last_input_) last_input_ = now;  // time went backwards (bag loop, simulator reset)
+    const double age = (now - last_input_).toSec();
+    if (age > ros_params_.stale_timeout_s) {
+      ROS_WARN_THROTTLE(ros_params_.warn_period_s,
+                        "LocalCorrector: no obstacle_points/ground_plane pair for %.2f s "
+                        "(stale_timeout_s %.2f): "
+                        "BLIND; check that GroundSegmentation runs, gets clouds and has its TF",
+                        age, ros_params_.stale_timeout_s);
+      std_msgs::Header header;
+      header.stamp = now;
+      char reason[128];
+      std::snprintf(reason, sizeof(reason), "no input for %.2f s (stale_timeout_s %.2f)", age,
+                    ros_params_.stale_timeout_s);
+      publishBlind(header, config_error_.empty() ? std::string(reason) : config_error_ + "; " + reason);
+    }
+  }
+  diagnostics_.update();
+}
+
+void LocalCorrectorRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!last_state_) {
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no decision yet");
+    return;
+  }
+  const StateMsg& s = *last_state_;
+  using diagnostic_msgs::DiagnosticStatus;
+  uint8_t level = DiagnosticStatus::OK;
+  if (s.action == StateMsg::BLIND) {
+    level = DiagnosticStatus::ERROR;
+  } else if (s.action != StateMsg::NONE && s.action != StateMsg::AVOID) {
+    level = DiagnosticStatus::WARN;
+  } else if (s.slope_state != StateMsg::NOMINAL) {
+    level = DiagnosticStatus::WARN;
+  }
+  status.summaryf(level, "%s: %s", actionName(s.action), s.reason.c_str());
+  status.add("inputs received", inputs_);
+  status.add("input age (s)", (ros::Time::now() - last_input_).toSec());
+  status.add("slope (rad)", s.slope);
+  status.add("tau_warn (rad)", s.tau_warn);
+  status.add("tau_crit (rad)", s.tau_crit);
+  status.add("slope state", static_cast<int>(s.slope_state));
+  status.add("obstacle", static_cast<bool>(s.obstacle));
+  status.add("W (m)", s.width);
+  status.add("D (m)", s.distance);
+  status.add("skewness S", s.skewness);
+  status.add("side", static_cast<int>(s.side));
+  status.add("v (m/s)", s.linear_velocity);
+  status.add("omega (rad/s)", s.angular_velocity);
+  status.add("override", static_cast<bool>(s.override));
+  status.add("latency (s)", s.latency);
+}
+
+}  // namespace lidar_local_corrector
