@@ -117,7 +117,7 @@ def test_late_arrival_is_not_a_success():
 
 def test_tipped_from_tilt():
     traj = straight(0, 40, 0.0)
-    traj.tilt = np.where(traj.x > 20, math.radians(60), 0.0)
+    traj.tilt = np.where(traj.x > 20, math.radians(70), 0.0)
     m = evaluate_trial(flat_terrain(), traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
     assert m.tipped and not m.success
 
@@ -125,3 +125,15 @@ def test_tipped_from_tilt():
 def test_rejects_bad_trajectory():
     with pytest.raises(ValueError):
         Trajectory(t=[0.0, 1.0], x=[0.0, float("nan")], y=[0.0, 0.0], yaw=[0.0, 0.0])
+
+
+def test_hazards_beyond_where_the_trial_ended_are_not_counted_as_avoided():
+    t = flat_terrain()
+    for cx in (10.0, 20.0, 30.0):
+        add_square_hazard(t, cx, 0.0, 0.5)
+    # Drives into the first pit and stays there (the baseline getting stuck).
+    x = np.concatenate([np.linspace(0, 10, 101), np.full(200, 10.0)])
+    traj = Trajectory(t=np.arange(len(x)) * 0.1, x=x, y=np.zeros(len(x)), yaw=np.zeros(len(x)))
+    m = evaluate_trial(t, traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert (m.hazards_on_route, m.hazards_beyond_reach, m.hazards_on_route_entered) == (1, 2, 1)
+    assert m.avoidance_rate == 0.0

@@ -25,7 +25,7 @@ class MetricParams:
     sample_step_m: float = 0.25       # trajectory resampling step for slope and deviation (m of travel)
     stuck_window_s: float = 10.0      # stuck: the best distance to goal improves by less than ...
     stuck_progress_m: float = 0.5     # ... this much (m) over any window of stuck_window_s
-    tip_angle_deg: float = 45.0       # body tilt (deg) counted as tipped over
+    tip_angle_deg: float = 60.0       # body tilt (deg) counted as tipped over (the simulator's tip_over_deg)
     goal_tolerance_m: float = 1.0     # arrived: centre within this distance of the goal (m)
 
 
@@ -60,7 +60,8 @@ class TrialMetrics:
     success: bool
     stuck: bool
     tipped: bool
-    hazards_on_route: int
+    hazards_on_route: int            # hazards in the route's corridor that the vehicle got as far as
+    hazards_beyond_reach: int        # hazards in the corridor beyond where the trial ended (not counted)
     hazards_entered: int
     hazards_on_route_entered: int
     avoidance_rate: float | None
@@ -85,20 +86,32 @@ def polyline_length(path: np.ndarray) -> float:
     return float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
 
 
-def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Euclidean distance of each [k, 2] point to the nearest segment of an [n, 2] polyline (m)."""
+def project_onto_polyline(points: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of each [k, 2] point to the nearest segment of an [n, 2] polyline (m), and the arc
+    length along the polyline of that nearest point (m from the first vertex)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
     if len(p) == 1:
-        return np.hypot(*(pts - p[0]).T)
+        return np.hypot(*(pts - p[0]).T), np.zeros(len(pts))
     a, b = p[:-1], p[1:]
     ab = b - a
-    len2 = np.maximum(np.sum(ab * ab, axis=1), 1e-18)
+    seg_len = np.hypot(*ab.T)
+    seg_start = np.concatenate([[0.0], np.cumsum(seg_len)[:-1]])
+    len2 = np.maximum(seg_len ** 2, 1e-18)
     best = np.full(len(pts), np.inf)
+    arc = np.zeros(len(pts))
     for i in range(len(a)):   # loop over segments (few), vectorised over points (many)
         u = np.clip(((pts - a[i]) @ ab[i]) / len2[i], 0.0, 1.0)
-        best = np.minimum(best, np.hypot(*(pts - (a[i] + u[:, None] * ab[i])).T))
-    return best
+        d = np.hypot(*(pts - (a[i] + u[:, None] * ab[i])).T)
+        closer = d < best
+        best = np.where(closer, d, best)
+        arc = np.where(closer, seg_start[i] + u * seg_len[i], arc)
+    return best, arc
+
+
+def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Euclidean distance of each [k, 2] point to the nearest segment of an [n, 2] polyline (m)."""
+    return project_onto_polyline(points, path)[0]
 
 
 def resample_by_distance(traj: Trajectory, step_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -126,16 +139,21 @@ def footprint_points(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, p: MetricPar
     return np.stack([wx, wy], axis=2)
 
 
-def hazards_near_path(terrain: Terrain, labels: np.ndarray, path: np.ndarray, half_width_m: float) -> set[int]:
-    """Labels of the hazard regions with a cell within half_width_m of the path (the route's corridor)."""
+def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: np.ndarray, half_width_m: float
+                     ) -> dict[int, float]:
+    """Hazard regions with a cell within half_width_m of the path (the route's corridor), each with the
+    arc length (m along the path) where the corridor first meets it."""
     r, c = np.nonzero(labels)
     if len(r) == 0:
-        return set()
+        return {}
     xs, ys = terrain.cell_centres()
     # A cell counts when any part of it is in the corridor: allow half a cell diagonal.
-    d = distance_to_polyline(np.stack([xs[c], ys[r]], axis=1), path)
+    d, arc = project_onto_polyline(np.stack([xs[c], ys[r]], axis=1), path)
     near = d <= half_width_m + terrain.resolution * math.sqrt(0.5)
-    return set(np.unique(labels[r[near], c[near]]).tolist())
+    first: dict[int, float] = {}
+    for lab, s in zip(labels[r[near], c[near]].tolist(), arc[near].tolist()):
+        first[lab] = min(s, first.get(lab, math.inf))
+    return first
 
 
 def hazards_entered(terrain: Terrain, labels: np.ndarray, fp: np.ndarray) -> set[int]:
@@ -200,7 +218,11 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, go
     p = p or MetricParams()
     reference = np.asarray(reference, dtype=np.float64).reshape(-1, 2)
     labels, _ = terrain.hazard_labels()
-    on_route = hazards_near_path(terrain, labels, reference, p.vehicle_width_m / 2)
+    route = hazards_on_route(terrain, labels, reference, p.vehicle_width_m / 2)
+    # A hazard on the route counts once the vehicle's front got that far along the route: hazards beyond
+    # the point where a trial ended (stuck, tipped, time out) were never met, so they were not avoided.
+    progress = project_onto_polyline(np.stack([traj.x, traj.y], axis=1), reference)[1].max()
+    on_route = {lab for lab, s in route.items() if progress + p.vehicle_length_m / 2 >= s}
 
     fp_all = footprint_points(traj.x, traj.y, traj.yaw, p)
     entered = hazards_entered(terrain, labels, fp_all)
@@ -224,6 +246,7 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, go
         stuck=stuck,
         tipped=tipped,
         hazards_on_route=len(on_route),
+        hazards_beyond_reach=len(route) - len(on_route),
         hazards_entered=len(entered),
         hazards_on_route_entered=on_route_entered,
         avoidance_rate=(1.0 - on_route_entered / len(on_route)) if on_route else None,

@@ -161,7 +161,7 @@ def per_terrain_markdown(agg: dict) -> str:
 
 
 CSV_FIELDS = ["key", "terrain", "seed", "method", "status", "end_reason", "reached_goal", "success", "stuck", "tipped",
-              "time_to_goal_s", "hazards_on_route", "hazards_on_route_entered", "hazards_entered", "avoidance_rate",
+              "time_to_goal_s", "hazards_on_route", "hazards_beyond_reach", "hazards_on_route_entered", "hazards_entered", "avoidance_rate",
               "average_slope_deg", "max_slope_deg", "deviation_mean_m", "deviation_max_m", "path_length_m",
               "reference_length_m", "min_clearance_m", "override_share", "wall_time_s", "error"]
 

@@ -95,7 +95,8 @@ def plot_slope_profile(rows: list[dict], trial_dirs: dict[str, Path], out: Path,
         ax.set_title(f"Terrain slope under the vehicle along its route: {terrain}, seed {seed}")
     ax.set_xlabel("distance travelled (m)")
     ax.set_ylabel("slope (°)")
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "slope_profile.png", dpi=110)
     plt.close(fig)
