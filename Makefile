@@ -18,7 +18,7 @@ setup:
 build: setup
 
 demo: setup
-	@scripts/demo $(if $(DEM),--dem $(DEM)) $(if $(QUICK),--quick)
+	@scripts/demo $(if $(DEM),--dem $(DEM)) $(if $(filter-out 0,$(QUICK)),--quick)
 
 test: setup
 	@scripts/run_tests

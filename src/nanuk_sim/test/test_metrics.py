@@ -137,3 +137,16 @@ def test_hazards_beyond_where_the_trial_ended_are_not_counted_as_avoided():
     m = evaluate_trial(t, traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
     assert (m.hazards_on_route, m.hazards_beyond_reach, m.hazards_on_route_entered) == (1, 2, 1)
     assert m.avoidance_rate == 0.0
+
+
+def test_simulator_events_count_besides_the_trajectory():
+    traj = straight(0, 38.999, 0.0)          # last sample just outside the 1 m tolerance
+    base = evaluate_trial(flat_terrain(), traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0)
+    assert not base.reached_goal
+    m = evaluate_trial(flat_terrain(), traj, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0,
+                       events=[{"t": 39.0, "type": "RESET"}, {"t": 39.0, "type": "GOAL_REACHED"}])
+    assert m.reached_goal and m.success and m.time_to_goal_s == pytest.approx(39.0)
+    short = straight(0, 10, 0.0)
+    m = evaluate_trial(flat_terrain(), short, REFERENCE, goal=(40.0, 0.0), time_limit_s=100.0,
+                       events=[{"t": 10.0, "type": "STUCK"}, {"t": 10.0, "type": "TIPPED_OVER"}])
+    assert m.stuck and m.tipped and not m.success

@@ -32,7 +32,8 @@ LOG = logging.getLogger(__name__)
 class TrialSpec:
     """One trial: a procedural kind or a terrain file, a seed, a method."""
 
-    terrain: str                       # a procedural kind (flat, pits, ...) or file:/path/terrain.tif
+    terrain: str                       # a procedural kind (flat, pits, ...), file:/path/terrain.tif or
+                                       # bundle:/path/costmap_dir (a DEM bundle cropped along its path)
     seed: int
     method: str                        # baseline | paper | any method sim_stack.launch knows
     start: tuple[float, float] | None = None   # terrain files only: start x, y (m, the file's metres)
@@ -40,8 +41,16 @@ class TrialSpec:
 
     @property
     def key(self) -> str:
-        name = Path(self.terrain[5:]).stem if self.terrain.startswith("file:") else self.terrain
-        return f"{name}__s{self.seed}__{self.method}"
+        return f"{terrain_label(self.terrain)}__s{self.seed}__{self.method}"
+
+
+def terrain_label(terrain: str) -> str:
+    """Short name of a terrain source: the kind, the file's stem, or bundle-<folder>."""
+    if terrain.startswith("file:"):
+        return Path(terrain[5:]).stem
+    if terrain.startswith("bundle:"):
+        return "bundle-" + Path(terrain[7:]).name
+    return terrain
 
 
 @dataclass
@@ -74,8 +83,8 @@ def trial_terrain(spec: TrialSpec, course: CourseParams):
             t.goal = spec.goal
             t.start = (t.start[0], t.start[1], float(np.arctan2(spec.goal[1] - t.start[1], spec.goal[0] - t.start[0])))
         return t
-    if spec.terrain not in KINDS:
-        raise ValueError(f"unknown terrain {spec.terrain!r}: a kind ({', '.join(KINDS)}) or file:PATH.tif")
+    if spec.terrain not in KINDS and not spec.terrain.startswith("bundle:"):
+        raise ValueError(f"unknown terrain {spec.terrain!r}: a kind ({', '.join(KINDS)}), file:PATH.tif or bundle:DIR")
     return make_terrain(spec.terrain, spec.seed, course)
 
 
@@ -109,6 +118,8 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
                   f"real_time_factor:={rp.real_time_factor}", f"linear_speed:={rp.linear_speed}",
                   f"start_x:={sx}", f"start_y:={sy}", f"start_yaw:={syaw}",
                   f"goal_x:={terrain.goal[0]}", f"goal_y:={terrain.goal[1]}", "gui:=false", "rviz:=false"]
+    if spec.terrain.startswith("bundle:"):   # the global path comes from the DEM planner on that bundle
+        launch_cmd += ["planner:=dem", f"bundle:={spec.terrain[7:]}"]
     rec_file = trial_dir / "recording.npz"
     rec_cmd = ["rosrun", "nanuk_sim", "trial_recorder", "--out", str(rec_file),
                "--time-limit", str(rp.time_limit_s), "--wall-timeout", str(rp.wall_timeout_s)]
@@ -140,8 +151,8 @@ def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:
         return {"status": "error", "error": "no ground-truth poses were recorded"}
     traj = Trajectory(t=poses[:, 0], x=poses[:, 1], y=poses[:, 2], yaw=poses[:, 3], tilt=poses[:, 4])
     reference = rec["path"] if len(rec["path"]) >= 2 else np.array([terrain.start[:2], terrain.goal])
-    m = evaluate_trial(terrain, traj, reference, terrain.goal, rp.time_limit_s, rp.metrics)
     events = json.loads(str(rec["events"]))
+    m = evaluate_trial(terrain, traj, reference, terrain.goal, rp.time_limit_s, rp.metrics, events)
     states = rec["states"]
     override_share = float(np.mean(states[:, 1] > 0)) if len(states) else 0.0
     return {"status": "ok", "end_reason": str(rec["end_reason"]), **m.as_dict(),

@@ -213,8 +213,11 @@ def is_stuck(traj: Trajectory, goal: tuple[float, float], p: MetricParams) -> bo
 
 
 def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, goal: tuple[float, float],
-                   time_limit_s: float, p: MetricParams | None = None) -> TrialMetrics:
-    """All metrics of one trial (DESIGN.md section 7)."""
+                   time_limit_s: float, p: MetricParams | None = None,
+                   events: list[dict] | None = None) -> TrialMetrics:
+    """All metrics of one trial (DESIGN.md section 7). `events` are the simulator's own ground-truth
+    events ({"t": s, "type": GOAL_REACHED|STUCK|TIPPED_OVER|...}); each counts besides what the
+    trajectory shows (the simulator checks the goal at its own rate, between trajectory samples)."""
     p = p or MetricParams()
     reference = np.asarray(reference, dtype=np.float64).reshape(-1, 2)
     labels, _ = terrain.hazard_labels()
@@ -227,17 +230,24 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, go
     fp_all = footprint_points(traj.x, traj.y, traj.yaw, p)
     entered = hazards_entered(terrain, labels, fp_all)
 
+    first_event = {}
+    for e in events or []:
+        first_event.setdefault(e["type"], float(e["t"]))
     dist_goal = np.hypot(traj.x - goal[0], traj.y - goal[1])
     arrived_idx = np.flatnonzero(dist_goal <= p.goal_tolerance_m)
-    reached = arrived_idx.size > 0 and traj.t[arrived_idx[0]] - traj.t[0] <= time_limit_s
-    ttg = float(traj.t[arrived_idx[0]] - traj.t[0]) if reached else None
+    arrivals = [traj.t[arrived_idx[0]]] if arrived_idx.size else []
+    arrivals += [first_event["GOAL_REACHED"]] if "GOAL_REACHED" in first_event else []
+    t_arrival = min(arrivals) - traj.t[0] if arrivals else None
+    reached = t_arrival is not None and t_arrival <= time_limit_s
+    ttg = float(t_arrival) if reached else None
 
     sx, sy, syaw, s = resample_by_distance(traj, p.sample_step_m)
     slopes = footprint_slope_deg(terrain, footprint_points(sx, sy, syaw, p))
     dev = distance_to_polyline(np.stack([sx, sy], axis=1), reference)
 
-    tipped = traj.tilt is not None and bool(np.any(np.degrees(traj.tilt) > p.tip_angle_deg))
-    stuck = is_stuck(traj, goal, p)
+    tipped = "TIPPED_OVER" in first_event or (
+        traj.tilt is not None and bool(np.any(np.degrees(traj.tilt) > p.tip_angle_deg)))
+    stuck = not reached and ("STUCK" in first_event or is_stuck(traj, goal, p))
     on_route_entered = len(on_route & entered)
     return TrialMetrics(
         reached_goal=bool(reached),

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from nanuk_sim.evaluation import terrain_label
+
 # The paper's Table II (Singh et al.), for the side-by-side printout. None = not applicable / stuck.
 PAPER_TABLE = {
     ("paper", "non_rough"): {"avoidance_rate": None, "average_slope_deg": 0.7, "time_to_goal_s": 43, "deviation_max_m": 0.0},
@@ -68,8 +70,7 @@ def terrain_group(row: dict) -> str:
 
 
 def terrain_name(row: dict) -> str:
-    t = row["terrain"]
-    return Path(t[5:]).stem if t.startswith("file:") else t
+    return terrain_label(row["terrain"])
 
 
 def aggregate(rows: list[dict]) -> dict:

@@ -9,8 +9,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
 import numpy as np  # noqa: E402
 
+from nanuk_sim.evaluation import terrain_label  # noqa: E402
 from nanuk_sim.geotiff import read_terrain_tif  # noqa: E402
 from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial  # noqa: E402
 from nanuk_sim.report import Figure, METHOD_TITLES  # noqa: E402
@@ -41,7 +43,7 @@ def plot_trajectories(rows: list[dict], trial_dirs: dict[str, Path], out: Path) 
     picks = _showcase(rows)
     if not picks:
         return
-    fig, axes = plt.subplots(len(picks), 1, figsize=(10, 3.2 * len(picks)), squeeze=False)
+    fig, axes = plt.subplots(len(picks), 1, figsize=(9, 4.0 * len(picks)), squeeze=False, layout="constrained")
     for ax, (terrain, seed) in zip(axes[:, 0], picks):
         drawn = False
         for r in rows:
@@ -51,24 +53,27 @@ def plot_trajectories(rows: list[dict], trial_dirs: dict[str, Path], out: Path) 
             if not drawn:
                 t = read_terrain_tif(d / "terrain.tif")
                 ext = (t.x_west, t.x_east, t.y_south, t.y_north)
-                ax.imshow(t.height, extent=ext, cmap="gray", origin="upper")
-                haz = np.ma.masked_where(~t.hazard, t.hazard.astype(float))
-                ax.imshow(haz, extent=ext, cmap="autumn", alpha=0.7, origin="upper", vmin=0, vmax=1)
+                lo, hi = float(t.height.min()), float(t.height.max())
+                if hi - lo < 0.5:   # flat: keep the grey scale from exaggerating millimetres
+                    lo, hi = (lo + hi) / 2 - 0.5, (lo + hi) / 2 + 0.5
+                im = ax.imshow(t.height, extent=ext, cmap="terrain", origin="upper", vmin=lo, vmax=hi)
+                fig.colorbar(im, ax=ax, fraction=0.025, label="height (m)")
+                haz = np.ma.masked_where(~t.hazard, np.ones(t.hazard.shape))
+                ax.imshow(haz, extent=ext, cmap=ListedColormap(["red"]), alpha=0.75, origin="upper")
                 drawn = True
             rec = _recording(d)
             if rec is None:
                 continue
             if len(rec["path"]) >= 2 and r["method"] == "paper":
-                ax.plot(rec["path"][:, 0], rec["path"][:, 1], "w--", lw=1, label="global path")
+                ax.plot(rec["path"][:, 0], rec["path"][:, 1], "k--", lw=1, label="global path")
             p = rec["poses"]
             ax.plot(p[:, 1], p[:, 2], color=COLOURS.get(r["method"], "k"), lw=1.6,
                     label=f"{METHOD_TITLES.get(r['method'], r['method'])} ({'goal' if r['reached_goal'] else r['end_reason']})")
-        ax.set_title(f"{Path(terrain).stem if terrain.startswith('file:') else terrain}, seed {seed} (hazards in red)")
+        ax.set_title(f"{terrain_label(terrain)}, seed {seed} (hazards in red)")
         ax.set_xlabel("x (m, east)")
         ax.set_ylabel("y (m, north)")
         ax.set_aspect("equal")
         ax.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
     fig.savefig(out / "trajectories.png", dpi=110)
     plt.close(fig)
 
