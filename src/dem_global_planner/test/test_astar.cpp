@@ -423,3 +423,47 @@ TEST(AStar, ExactWhenOneHugeCostWidensTheQueueWindow)
     expectValidPath(r, cost, rows, cols, 1.0, 1.0);
   }
 }
+
+TEST(AStar, PathAlongTheGridBorderMatchesDijkstra)
+{
+  // Only the outermost ring of cells is traversable: the path runs next to the search's padding on
+  // every step, in both directions around the ring.
+  const int rows = 17, cols = 29;
+  std::mt19937 rng(31);
+  std::vector<float> cost = randomGrid(rng, rows, cols, 0.0, 3.0f);
+  for (int r = 1; r < rows - 1; ++r)
+    for (int c = 1; c < cols - 1; ++c)
+      cost[r * cols + c] = kNaN;
+  AStar astar(AStarParams{ 1.0, 2.0, false, 0 });
+  const Cell ends[][2] = { { { 0, 0 }, { rows - 1, cols - 1 } }, { { rows - 1, 3 }, { 0, cols - 2 } },
+                           { { 5, cols - 1 }, { 9, 0 } } };
+  for (const auto& e : ends)
+  {
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, e[0], e[1]);
+    const double expected = dijkstra(cost, rows, cols, e[0], e[1], 1.0, 2.0);
+    ASSERT_FALSE(std::isinf(expected));
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+    expectValidPath(r, cost, rows, cols, 1.0, 2.0);
+    for (const Cell& c : r.path)
+      EXPECT_TRUE(c.row == 0 || c.row == rows - 1 || c.col == 0 || c.col == cols - 1);
+  }
+}
+
+TEST(AStar, ReuseForgetsTheWallsOfThePreviousGrid)
+{
+  // The search state is rebuilt from each call's grid: a wall that made one call fail must not leak
+  // into the next call on an open grid of the same or another shape.
+  const int rows = 12, cols = 15;
+  std::vector<float> walled(rows * cols, 0.5f), open(rows * cols, 0.5f);
+  for (int r = 0; r < rows; ++r)
+    walled[r * cols + 7] = kNaN;
+  AStar astar;
+  EXPECT_FALSE(astar.plan(CostGrid{ walled.data(), rows, cols }, Cell{ 0, 0 }, Cell{ rows - 1, cols - 1 }).found);
+  const AStarResult r = astar.plan(CostGrid{ open.data(), rows, cols }, Cell{ 0, 0 }, Cell{ rows - 1, cols - 1 });
+  EXPECT_NEAR(r.total_cost, dijkstra(open, rows, cols, Cell{ 0, 0 }, Cell{ rows - 1, cols - 1 }, 1.0, 1.0), 1e-9);
+  expectValidPath(r, open, rows, cols, 1.0, 1.0);
+  // The same cells read as a grid of another width: the old padding column must not block it either.
+  const AStarResult t = astar.plan(CostGrid{ open.data(), cols, rows }, Cell{ 0, 0 }, Cell{ cols - 1, rows - 1 });
+  EXPECT_NEAR(t.total_cost, dijkstra(open, cols, rows, Cell{ 0, 0 }, Cell{ cols - 1, rows - 1 }, 1.0, 1.0), 1e-9);
+  expectValidPath(t, open, cols, rows, 1.0, 1.0);
+}

@@ -77,13 +77,15 @@ private:
   // pushes keys of at most f_min + window, window = sqrt(2) * resolution * (2 + k * max cost); so all
   // queued keys lie in [f_min, f_min + window]. The window is cut into kBuckets - 4 slices held in a
   // ring of buckets; the slice being popped is kept as a binary min-heap on the exact key, so the pop
-  // order is exact, each entry is moved once (bucket -> heap) and no per-node allocation happens once
-  // the vectors have grown. A bitmap of non-empty buckets skips empty slices.
+  // order is exact and each entry is moved at most once (bucket -> heap). A ring bucket is a singly
+  // linked list through one shared pool of entries (recycled through a free list), so the ring itself
+  // is only kBuckets 32-bit heads (256 KiB, stays in L2; 64-byte buckets made it 4 MiB) and the pool holds
+  // only the live entries.
+  // A bitmap of non-empty buckets skips empty slices. No allocation once the vectors have grown.
   struct QueueEntry
   {
     double f;             // g + h, metres
-    std::int32_t index;   // flat cell index
-    std::int32_t row;     // row of the cell (saves a division per expansion)
+    std::int32_t index;   // node index (padded grid)
   };
   class BucketQueue
   {
@@ -91,21 +93,33 @@ private:
     // Empties the queue; window_m > 0 bounds the spread of queued keys, first_f is the first key pushed.
     void reset(double window_m, double first_f);
     bool empty() const { return size_ == 0; }
-    void push(double f, std::int32_t index, std::int32_t row);
+    void push(double f, std::int32_t index);
     QueueEntry pop();  // an entry with the smallest f; requires !empty()
 
   private:
-    static constexpr std::int64_t kBuckets = 1 << 14;  // ring size (power of two)
+    static constexpr std::int64_t kBuckets = 1 << 16;  // ring size (power of two; fewest instructions
+                                                       // + L1 misses of 2^12..2^17 on smooth grids)
     static constexpr std::int64_t kWords = kBuckets / 64;
-    std::int64_t nextUsedSlice() const;  // absolute slice of the next non-empty ring bucket
-    struct alignas(64) Bucket  // one cache line; most buckets hold at most kInline entries
+    static constexpr std::int32_t kNil = -1;           // end of a list
+    struct Link                                        // an entry of a ring bucket's list
     {
-      static constexpr std::uint32_t kInline = 2;
-      std::uint32_t size = 0;
-      QueueEntry first[kInline];
-      std::vector<QueueEntry> more;  // entries beyond the first kInline
+      double f;
+      std::int32_t index;
+      std::int32_t next;  // next pool slot of the same bucket (or of the free list), kNil at the end
     };
-    std::vector<Bucket> ring_ = std::vector<Bucket>(kBuckets);
+    std::int64_t nextUsedSlice() const;  // absolute slice of the next non-empty ring bucket
+    void loadSlice(std::int32_t head);   // moves a bucket's list into current_ and frees its slots
+    QueueEntry popSlice(std::int32_t head);  // smallest entry of a just-taken bucket, the rest to current_
+    void release(std::int32_t slot)          // puts a pool slot on the free list
+    {
+      pool_[slot].next = free_;
+      free_ = slot;
+    }
+    static bool later(const QueueEntry& a, const QueueEntry& b) { return a.f > b.f; }  // min-heap order
+
+    std::vector<std::int32_t> head_ = std::vector<std::int32_t>(kBuckets, kNil);  // list head per bucket
+    std::vector<Link> pool_;           // storage of all ring entries
+    std::int32_t free_ = kNil;         // first free pool slot
     std::uint64_t used_[kWords] = {};  // bit set = ring bucket non-empty
     std::vector<QueueEntry> current_;  // min-heap of the slice being popped
     std::int64_t current_slice_ = 0;   // absolute slice number floor(f / slice width) of current_
@@ -115,19 +129,25 @@ private:
   };
 
   Cell resolveEndpoint(const CostGrid& grid, Cell c, const char* name) const;
-  void prepareBuffers(std::size_t cells);  // grows and invalidates the search state
-  std::vector<Cell> tracePath(std::int32_t goal_index, int cols) const;
+  float loadGrid(const CostGrid& grid);  // validates the grid and copies it into nodes_; returns max cost
+  std::vector<Cell> tracePath(std::int32_t goal_node, int width) const;
 
   AStarParams params_;
-  // Search state of one cell; the fields a neighbour test reads share one cache line.
+  // Search state of one cell, laid out on the grid padded by one impassable cell on every side (width
+  // cols + 2), so neighbour indices never leave the array and no bound check is needed. The cell's cost
+  // is copied in at plan start, so a neighbour test reads one 16-byte record (a quarter cache line).
+  // g doubles as the state: +inf = not reached yet, -inf = closed, impassable or padding. Then a single
+  // comparison `new_g < g` rejects closed, impassable and not-improved neighbours alike.
   struct Node
   {
-    double g;             // best known cost from the start, metres (valid when stamp >= seen)
-    std::uint32_t stamp;  // 2*generation: seen in this call, 2*generation+1: closed
+    double g;             // best known cost from the start, metres (+inf unseen, -inf closed/impassable)
+    float cost;           // C of the cell (0 for impassable and padding cells: their g = -inf rejects them)
     std::uint8_t parent;  // neighbour direction 0..7 the cell was reached by (255 = start)
   };
   std::vector<Node> nodes_;
-  std::uint32_t generation_ = 0;
+  struct SearchTerms;  // step-cost terms, heuristic and padded geometry of one plan() call
+  // Relaxes the 8 neighbours of the just-closed node `index` (in nodes) whose cost from the start is g_here.
+  void expand(Node* nodes, std::int32_t index, double g_here, const SearchTerms& terms);
   BucketQueue open_;
 };
 

@@ -39,31 +39,6 @@ bool traversable(float c) { return std::isfinite(c); }
     << "; costs must be >= 0 (non-finite = impassable) for the octile heuristic to stay admissible";
   throw std::invalid_argument(s.str());
 }
-// Checks the grid and returns its largest finite cost (0 when no cell is finite).
-float validateGrid(const CostGrid& grid)
-{
-  if (grid.data == nullptr || grid.rows <= 0 || grid.cols <= 0)
-    throw std::invalid_argument("cost grid is empty (" + describeGrid(grid) + "); give a rows x cols float32 grid");
-  if (static_cast<long long>(grid.rows) * grid.cols >= std::numeric_limits<std::int32_t>::max())
-    throw std::invalid_argument("cost grid of " + describeGrid(grid) + " is too large (at most 2^31-1 cells)");
-  const std::size_t n = static_cast<std::size_t>(grid.rows) * grid.cols;
-  float max_cost = 0.0f, min_cost = 0.0f;
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    const float c = grid.data[i];
-    const bool finite = std::isfinite(c);
-    max_cost = finite && c > max_cost ? c : max_cost;
-    min_cost = finite && c < min_cost ? c : min_cost;
-  }
-  if (min_cost < 0.0f)
-  {
-    std::size_t i = 0;
-    while (!(grid.data[i] < 0.0f && std::isfinite(grid.data[i])))
-      ++i;
-    throwNegativeCost(Cell{ static_cast<int>(i / grid.cols), static_cast<int>(i % grid.cols) }, grid.data[i]);
-  }
-  return max_cost;
-}
 }  // namespace
 
 std::optional<Cell> nearestTraversable(const CostGrid& grid, Cell from, int radius_cells)
@@ -167,23 +142,54 @@ constexpr int kDc[8] = { 0, 0, -1, 1, -1, 1, -1, 1 };
 constexpr std::uint8_t kNoParent = 255;
 }  // namespace
 
-void AStar::prepareBuffers(std::size_t cells)
+float AStar::loadGrid(const CostGrid& grid)
 {
+  if (grid.data == nullptr || grid.rows <= 0 || grid.cols <= 0)
+    throw std::invalid_argument("cost grid is empty (" + describeGrid(grid) + "); give a rows x cols float32 grid");
+  const long long width = grid.cols + 2LL, padded = (grid.rows + 2LL) * width;
+  if (padded >= std::numeric_limits<std::int32_t>::max())
+    throw std::invalid_argument("cost grid of " + describeGrid(grid) +
+                                " is too large (at most (rows + 2) x (cols + 2) < 2^31 cells)");
+  const auto cells = static_cast<std::size_t>(padded);
   if (nodes_.size() < cells)
   {
     nodes_ = std::vector<Node>();
     nodes_.reserve(cells);  // untouched pages: advise before the first write
     adviseHugePages(nodes_.data(), cells * sizeof(Node));
-    nodes_.resize(cells, Node{ 0.0, 0, kNoParent });  // stamp 0 is never live (generation >= 1)
+    nodes_.resize(cells);
   }
-  // Stamps 2*generation and 2*generation+1 must not collide with stamps left by older calls.
-  if (generation_ >= std::numeric_limits<std::uint32_t>::max() / 2 - 1)
+  // One pass over the grid: copy the costs in, mark impassable cells and the padding closed (g = -inf),
+  // every other cell unseen (g = +inf), and find the cost range.
+  const Node wall{ -kInf, 0.0f, kNoParent };
+  Node* nodes = nodes_.data();
+  std::fill(nodes, nodes + width, wall);
+  std::fill(nodes + (grid.rows + 1) * width, nodes + cells, wall);
+  float max_cost = 0.0f, min_cost = 0.0f;
+  for (int r = 0; r < grid.rows; ++r)
   {
-    for (Node& n : nodes_)
-      n.stamp = 0;
-    generation_ = 0;
+    const float* src = grid.data + static_cast<std::size_t>(r) * grid.cols;
+    Node* dst = nodes + (r + 1) * width;
+    dst[0] = wall;
+    dst[grid.cols + 1] = wall;
+    for (int c = 0; c < grid.cols; ++c)
+    {
+      const float v = src[c];
+      const bool finite = std::abs(v) <= std::numeric_limits<float>::max();  // false for NaN and +-inf
+      max_cost = finite ? std::max(max_cost, v) : max_cost;
+      min_cost = finite ? std::min(min_cost, v) : min_cost;
+      dst[c + 1].g = finite ? kInf : -kInf;
+      dst[c + 1].cost = finite ? v : 0.0f;
+      dst[c + 1].parent = kNoParent;
+    }
   }
-  ++generation_;
+  if (min_cost < 0.0f)
+  {
+    std::size_t i = 0;
+    while (!(grid.data[i] < 0.0f && std::isfinite(grid.data[i])))
+      ++i;
+    throwNegativeCost(Cell{ static_cast<int>(i / grid.cols), static_cast<int>(i % grid.cols) }, grid.data[i]);
+  }
+  return max_cost;
 }
 
 void AStar::BucketQueue::reset(double window_m, double first_f)
@@ -191,13 +197,11 @@ void AStar::BucketQueue::reset(double window_m, double first_f)
   for (std::int64_t w = 0; w < kWords; ++w)
   {
     for (std::uint64_t bits = used_[w]; bits != 0; bits &= bits - 1)
-    {
-      Bucket& b = ring_[w * 64 + __builtin_ctzll(bits)];
-      b.size = 0;
-      b.more.clear();  // keeps capacity: no allocation next call
-    }
+      head_[w * 64 + __builtin_ctzll(bits)] = kNil;
     used_[w] = 0;
   }
+  pool_.clear();  // keeps capacity: no allocation next call
+  free_ = kNil;
   current_.clear();
   inv_width_ = static_cast<double>(kBuckets - 4) / window_m;
   current_slice_ = static_cast<std::int64_t>(first_f * inv_width_);
@@ -205,29 +209,32 @@ void AStar::BucketQueue::reset(double window_m, double first_f)
   size_ = 0;
 }
 
-[[gnu::always_inline]] inline void AStar::BucketQueue::push(double f, std::int32_t index, std::int32_t row)
+[[gnu::always_inline]] inline void AStar::BucketQueue::push(double f, std::int32_t index)
 {
   // Rounding can put f one ulp below the last popped key although the heuristic is consistent.
   f = std::max(f, last_);
   const auto slice = static_cast<std::int64_t>(f * inv_width_);
-  const QueueEntry e{ f, index, row };
+  ++size_;
   if (slice <= current_slice_)
   {
-    current_.push_back(e);
-    std::push_heap(current_.begin(), current_.end(), [](const QueueEntry& a, const QueueEntry& b) { return a.f > b.f; });
+    current_.push_back(QueueEntry{ f, index });
+    std::push_heap(current_.begin(), current_.end(), later);
+    return;
+  }
+  const std::int64_t b = slice & (kBuckets - 1);
+  std::int32_t slot = free_;
+  if (slot != kNil)
+  {
+    free_ = pool_[slot].next;
+    pool_[slot] = Link{ f, index, head_[b] };
   }
   else
   {
-    const std::int64_t b = slice & (kBuckets - 1);
-    Bucket& bucket = ring_[b];
-    if (bucket.size < Bucket::kInline)
-      bucket.first[bucket.size] = e;
-    else
-      bucket.more.push_back(e);
-    ++bucket.size;
-    used_[b / 64] |= std::uint64_t(1) << (b % 64);
+    slot = static_cast<std::int32_t>(pool_.size());
+    pool_.push_back(Link{ f, index, head_[b] });
   }
-  ++size_;
+  head_[b] = slot;
+  used_[b / 64] |= std::uint64_t(1) << (b % 64);
 }
 
 std::int64_t AStar::BucketQueue::nextUsedSlice() const
@@ -249,148 +256,173 @@ std::int64_t AStar::BucketQueue::nextUsedSlice() const
   return current_slice_ + 1;  // unreachable while the queue is not empty
 }
 
+void AStar::BucketQueue::loadSlice(std::int32_t head)
+{
+  for (std::int32_t slot = head; slot != kNil;)
+  {
+    const Link& link = pool_[slot];
+    current_.push_back(QueueEntry{ link.f, link.index });
+    const std::int32_t next = link.next;
+    release(slot);
+    slot = next;
+  }
+  std::make_heap(current_.begin(), current_.end(), later);
+}
+
 [[gnu::always_inline]] inline AStar::QueueEntry AStar::BucketQueue::pop()
 {
-  const auto later = [](const QueueEntry& a, const QueueEntry& b) { return a.f > b.f; };
   QueueEntry top;
-  if (current_.empty())
-  {
-    current_slice_ = nextUsedSlice();
-    const std::int64_t b = current_slice_ & (kBuckets - 1);
-    Bucket& src = ring_[b];
-    used_[b / 64] &= ~(std::uint64_t(1) << (b % 64));
-    if (src.size == 1)  // the common case on fine slices: no heap needed
-    {
-      top = src.first[0];
-    }
-    else
-    {
-      current_.assign(src.first, src.first + std::min(src.size, Bucket::kInline));
-      current_.insert(current_.end(), src.more.begin(), src.more.end());  // copies: capacities stay
-      std::make_heap(current_.begin(), current_.end(), later);
-      std::pop_heap(current_.begin(), current_.end(), later);
-      top = current_.back();
-      current_.pop_back();
-    }
-    src.size = 0;
-    src.more.clear();
-  }
-  else
+  if (!current_.empty())
   {
     std::pop_heap(current_.begin(), current_.end(), later);
     top = current_.back();
     current_.pop_back();
+  }
+  else
+  {
+    current_slice_ = nextUsedSlice();
+    const std::int64_t b = current_slice_ & (kBuckets - 1);
+    used_[b / 64] &= ~(std::uint64_t(1) << (b % 64));
+    const std::int32_t head = head_[b];
+    head_[b] = kNil;
+    top = popSlice(head);
   }
   last_ = top.f;
   --size_;
   return top;
 }
 
-std::vector<Cell> AStar::tracePath(std::int32_t goal_index, int cols) const
+[[gnu::always_inline]] inline AStar::QueueEntry AStar::BucketQueue::popSlice(std::int32_t head)
+{
+  // Fine slices mostly hold one or two entries: those need no heap.
+  const Link first = pool_[head];
+  release(head);
+  if (first.next == kNil)
+    return QueueEntry{ first.f, first.index };
+  const Link second = pool_[first.next];
+  if (second.next == kNil)
+  {
+    release(first.next);
+    const bool first_smaller = first.f <= second.f;
+    current_.push_back(first_smaller ? QueueEntry{ second.f, second.index } : QueueEntry{ first.f, first.index });
+    return first_smaller ? QueueEntry{ first.f, first.index } : QueueEntry{ second.f, second.index };
+  }
+  current_.push_back(QueueEntry{ first.f, first.index });
+  loadSlice(first.next);
+  std::pop_heap(current_.begin(), current_.end(), later);
+  const QueueEntry top = current_.back();
+  current_.pop_back();
+  return top;
+}
+
+std::vector<Cell> AStar::tracePath(std::int32_t goal_node, int width) const
 {
   std::vector<Cell> path;
-  Cell c{ goal_index / cols, goal_index % cols };
-  for (;;)
+  for (std::int32_t i = goal_node;;)
   {
-    path.push_back(c);
-    const std::uint8_t dir = nodes_[static_cast<std::size_t>(c.row) * cols + c.col].parent;
+    path.push_back(Cell{ i / width - 1, i % width - 1 });  // padded index -> grid cell
+    const std::uint8_t dir = nodes_[i].parent;
     if (dir == kNoParent)
       break;
-    c = Cell{ c.row - kDr[dir], c.col - kDc[dir] };
+    i -= kDr[dir] * width + kDc[dir];
   }
   std::reverse(path.begin(), path.end());
   return path;
 }
 
+// Constant terms of one search. Rows and columns are those of the padded grid (grid cell (r, c) is
+// padded (r + 1, c + 1)).
+struct AStar::SearchTerms
+{
+  int width;             // padded row length, cells
+  double inv_width;      // 1 / width
+  double res;            // straight step length, metres
+  double diag;           // diagonal step length, metres
+  double half_k;         // k / 2 of the step cost
+  int goal_row, goal_col;
+  double diag_minus_res = diag - res;
+  double slope_straight = half_k * res, slope_diag = half_k * diag;  // d(step cost) / d(C_b), metres
+
+  double heuristic(int r, int c) const  // octile distance to the goal, metres
+  {
+    const int dr = std::abs(r - goal_row), dc = std::abs(c - goal_col);
+    return res * std::max(dr, dc) + diag_minus_res * std::min(dr, dc);
+  }
+  // Row of a padded index without a division: (index + 0.5) / width is at least 0.5 / width away from
+  // an integer, far more than the rounding error of the product for any grid below 2^31 cells.
+  int rowOf(std::int32_t index) const { return static_cast<int>((index + 0.5) * inv_width); }
+};
+
 AStarResult AStar::plan(const CostGrid& grid, Cell start, Cell goal)
 {
-  const float max_cost = validateGrid(grid);
+  const float max_cost = loadGrid(grid);
   AStarResult result;
   result.start = resolveEndpoint(grid, start, "start");
   result.goal = resolveEndpoint(grid, goal, "goal");
   result.total_cost = kInf;
 
-  const int rows = grid.rows, cols = grid.cols;
-  const float* cost = grid.data;
-  prepareBuffers(static_cast<std::size_t>(rows) * cols);
-  const std::uint32_t seen = 2 * generation_, closed = seen + 1;
-  Node* nodes = nodes_.data();
-
+  const int width = grid.cols + 2;
   const double res = params_.resolution_m;
-  const double diag = res * kSqrt2;
-  const double diag_minus_res = diag - res;
-  const double half_k = 0.5 * params_.cost_weight;
-  const int gr = result.goal.row, gc = result.goal.col;
-  const std::int32_t goal_index = gr * cols + gc;
-  auto heuristic = [&](int r, int c) {  // octile distance to the goal, metres
-    const int dr = std::abs(r - gr), dc = std::abs(c - gc);
-    return res * std::max(dr, dc) + diag_minus_res * std::min(dr, dc);
-  };
-  const double step_length[8] = { res, res, res, res, diag, diag, diag, diag };
-  const std::int32_t offset[8] = { -cols, cols, -1, 1, -cols - 1, -cols + 1, cols - 1, cols + 1 };
-
-  const std::int32_t start_index = result.start.row * cols + result.start.col;
-  nodes[start_index] = Node{ 0.0, seen, kNoParent };
-  const double h0 = heuristic(result.start.row, result.start.col);
-  open_.reset(diag * (2.0 + params_.cost_weight * max_cost), h0);  // key window, see BucketQueue
-  open_.push(h0, start_index, result.start.row);
+  const SearchTerms terms{ width, 1.0 / width, res, res * kSqrt2, 0.5 * params_.cost_weight,
+                           result.goal.row + 1, result.goal.col + 1 };
+  const std::int32_t goal_node = terms.goal_row * width + terms.goal_col;
+  const std::int32_t start_node = (result.start.row + 1) * width + result.start.col + 1;
+  Node* const nodes = nodes_.data();
+  nodes[start_node].g = 0.0;
+  const double h0 = terms.heuristic(result.start.row + 1, result.start.col + 1);
+  open_.reset(terms.diag * (2.0 + params_.cost_weight * max_cost), h0);  // key window, see BucketQueue
+  open_.push(h0, start_node);
 
   while (!open_.empty())
   {
-    const QueueEntry top = open_.pop();
-    const std::int32_t index = top.index;
+    const std::int32_t index = open_.pop().index;
     Node& here = nodes[index];
-    if (here.stamp == closed)
-      continue;  // stale entry (lazy deletion)
-    here.stamp = closed;
-    if (index == goal_index)
+    const double g_here = here.g;
+    if (g_here == -kInf)
+      continue;  // stale entry: an earlier, better entry closed the cell (lazy deletion)
+    here.g = -kInf;  // closed; its g is never needed again except at the goal (g_here below)
+    if (index == goal_node)
     {
       result.found = true;
-      result.total_cost = here.g;
-      result.path = tracePath(goal_index, cols);
+      result.total_cost = g_here;
+      result.path = tracePath(goal_node, width);
       return result;
     }
     ++result.expansions;
-    const int r = top.row, c = index - top.row * cols;
-    const double g_here = here.g;
-    const double ca = cost[index];
-    auto relax = [&](int k) {
-      const std::int32_t ni = index + offset[k];
-      Node& next = nodes[ni];
-      const std::uint32_t s = next.stamp;
-      if (s == closed)
-        return;
-      const float cb = cost[ni];
-      if (!std::isfinite(cb))
-        return;  // impassable
-      const double ng = g_here + step_length[k] * (1.0 + half_k * (ca + cb));  // DESIGN.md sec. 6 step cost
-      if (s == seen && ng >= next.g)
-        return;
-      next = Node{ ng, seen, static_cast<std::uint8_t>(k) };
-      const int nr = r + kDr[k];
-      open_.push(ng + heuristic(nr, c + kDc[k]), ni, nr);
-    };
-    if (r > 0 && r < rows - 1 && c > 0 && c < cols - 1)
-    {
-#pragma GCC unroll 8
-      for (int k = 0; k < 8; ++k)
-        relax(k);
-    }
-    else
-    {
-      for (int k = 0; k < 8; ++k)
-      {
-        const int nr = r + kDr[k], nc = c + kDc[k];
-        if (nr >= 0 && nr < rows && nc >= 0 && nc < cols)
-          relax(k);
-      }
-    }
+    expand(nodes, index, g_here, terms);
   }
   std::ostringstream s;
   s << "goal " << describeCell(result.goal) << " is unreachable from start " << describeCell(result.start)
     << ": the search exhausted all " << result.expansions << " traversable cells connected to the start";
   result.reason = s.str();
   return result;
+}
+
+[[gnu::always_inline]] inline void AStar::expand(Node* nodes, std::int32_t index, double g_here,
+                                                const SearchTerms& t)
+{
+  Node& here = nodes[index];
+  const int r = t.rowOf(index), c = index - r * t.width;
+  // Step cost (DESIGN.md sec. 6) length * (1 + k * (C_a + C_b) / 2) = base + length * k/2 * C_b, where
+  // base = length * (1 + k/2 * C_a) is the same for the 4 straight and for the 4 diagonal neighbours.
+  const double base_straight = g_here + t.res * (1.0 + t.half_k * here.cost);
+  const double base_diag = g_here + t.diag * (1.0 + t.half_k * here.cost);
+  // The neighbours in kDr/kDc order, as constant displacements off three row pointers (no index
+  // arithmetic per neighbour).
+  Node* const up = &here - t.width;
+  Node* const down = &here + t.width;
+  Node* const neighbour[8] = { up, down, &here - 1, &here + 1, up - 1, up + 1, down - 1, down + 1 };
+#pragma GCC unroll 8
+  for (int k = 0; k < 8; ++k)
+  {
+    Node& next = *neighbour[k];
+    const double ng = k < 4 ? base_straight + t.slope_straight * next.cost : base_diag + t.slope_diag * next.cost;
+    if (!(ng < next.g))
+      continue;  // closed, impassable, padding (g = -inf) or no improvement
+    next.g = ng;
+    next.parent = static_cast<std::uint8_t>(k);
+    open_.push(ng + t.heuristic(r + kDr[k], c + kDc[k]), static_cast<std::int32_t>(&next - nodes));
+  }
 }
 
 }  // namespace dem_global_planner
