@@ -37,11 +37,16 @@ zone_sectors: [16, 32, 54, 32]             # angular subdivisions per zone (coun
 region_num_lpr: 20                 # lowest points of a region averaged into its LPR (count)
 region_seed_threshold: 0.5         # region seeds lie at most this above the region LPR (m)
 region_distance_threshold: 0.125   # ground lies at most this above the region plane (m)
-region_below_threshold: 0.3        # ground lies at most this below the region plane (m)
+region_below_threshold: 0.12       # ground lies at most this below the region plane (m); pit points from
+                                   # 0.12 m stay non-ground, so a pit is seen before its 0.15 m hazard contour
 region_min_points: 10              # regions with fewer points use their reference plane (count)
 max_region_tilt: 0.6               # region planes tilted more than this from vertical z are not ground (rad)
 max_height_jump: 0.35              # region plane more than this above its inner neighbour: rejected (m)
-max_height_drop: 0.3               # region plane more than this below its inner neighbour: rejected (m)
+max_height_drop: 0.15              # region plane more than this below its inner neighbour: rejected (m);
+                                   # 0.15 (a pit's hazard depth): a region plane sinking into a pit is rejected
+                                   # and the pit stays non-ground against its neighbour's plane. The struct
+                                   # default (0.3, bench_segmentation) suits a car on KITTI: 0.15 costs
+                                   # ground F1 there (0.939 -> 0.852 on scan 000700), where kerbs drop ~0.15
 max_grade_change: 0.05             # both limits grow by this per metre of distance between regions (m/m)
 max_normal_change: 0.35            # region normal differing from its reference by more: rejected (rad)
 local_plane_radius: 12.0           # the published ground_plane is fitted within this horizontal range (m)

@@ -197,3 +197,126 @@ TEST(ObstacleSteering, RejectsBadParams) {
   p.tie_side = 0;
   EXPECT_THROW(ObstacleSteering{p}, std::invalid_argument);
 }
+
+// --- Decision stability, clearance width and the obstacle memory (not in the paper) ---
+
+TEST(ObstacleSteering, KeptSideDoesNotFlipWhileTheObstaclePersists) {
+  ObstacleSteeringParams p;
+  p.side_reset_time = 2.0;
+  ObstacleSteering steering(p);
+  std::vector<float> right_skewed(40, -0.5f);  // S > 0: the paper turns left
+  for (float t : {-0.2f, 0.3f, 0.4f, 0.5f, 0.6f}) right_skewed.push_back(t);
+  std::vector<float> left_skewed(40, 0.5f);    // S < 0: the paper turns right
+  for (float t : {0.2f, -0.3f, -0.4f, -0.5f, -0.6f}) left_skewed.push_back(t);
+  SteeringDecision d = steering.decide(row(3.0f, 0.5f, right_skewed), SlopeReading(), 10.0);
+  ASSERT_EQ(d.side, 1);
+  EXPECT_FALSE(d.side_kept);
+  d = steering.decide(row(3.0f, 0.5f, left_skewed), SlopeReading(), 10.1);  // S flips sign next cloud
+  EXPECT_LT(d.S, -0.2);
+  EXPECT_EQ(d.side, 1);  // kept
+  EXPECT_TRUE(d.side_kept);
+  EXPECT_GT(d.omega, 0.0);
+  d = steering.decide({}, SlopeReading(), 11.5);  // clear for 1.4 s < 2 s: still the same obstacle
+  d = steering.decide(row(3.0f, 0.5f, left_skewed), SlopeReading(), 11.6);
+  EXPECT_EQ(d.side, 1);
+  d = steering.decide({}, SlopeReading(), 14.0);  // clear for 2.4 s > 2 s: a new obstacle next
+  d = steering.decide(row(3.0f, 0.5f, left_skewed), SlopeReading(), 14.1);
+  EXPECT_EQ(d.side, -1);
+  EXPECT_FALSE(d.side_kept);
+}
+
+TEST(ObstacleSteering, TheFlankKeepsTheOverrideWhileASideIsKept) {
+  ObstacleSteeringParams p;
+  p.side_reset_time = 2.0;
+  p.avoid_corridor_margin = 0.5;  // flank: 0.75 < |y| <= 1.25 m
+  ObstacleSteering steering(p);
+  const std::vector<ObstaclePoint> flank = {{2.0f, 1.0f, -0.5f}, {2.1f, 1.1f, -0.5f}, {2.2f, 1.0f, -0.4f},
+                                            {0.3f, 1.1f, -0.5f}, {0.2f, 1.0f, -0.6f}, {2.5f, 1.1f, -0.5f}};
+  SteeringDecision d = steering.decide(flank, SlopeReading(), 0.0);  // no side kept: the flank is ignored
+  EXPECT_FALSE(d.obstacle);
+  EXPECT_EQ(d.action, SteeringDecision::NONE);
+  d = steering.decide(row(3.0f, 0.5f, std::vector<float>(10, -0.5f)), SlopeReading(), 0.1);
+  ASSERT_EQ(d.action, SteeringDecision::AVOID);
+  ASSERT_EQ(d.side, 1);  // symmetric, equal sides: tie_side
+  d = steering.decide(flank, SlopeReading(), 0.2);  // beside the vehicle now: hold heading, keep override
+  EXPECT_FALSE(d.obstacle);
+  EXPECT_EQ(d.flank_points, 6);
+  EXPECT_NEAR(d.half_width, 1.25, 1e-9);
+  EXPECT_EQ(d.action, SteeringDecision::AVOID);  // not ESCAPE although points lie 0.2 m ahead
+  EXPECT_EQ(d.side, 1);
+  EXPECT_DOUBLE_EQ(d.omega, 0.0);
+  EXPECT_DOUBLE_EQ(d.v, p.v_avoid);
+  d = steering.decide({}, SlopeReading(), 2.1);   // clear 1.9 s: side still kept, nothing to avoid
+  EXPECT_EQ(d.action, SteeringDecision::NONE);
+  d = steering.decide(flank, SlopeReading(), 4.5);  // clear 4.3 s > 2 s: the flank no longer counts
+  EXPECT_EQ(d.action, SteeringDecision::NONE);
+}
+
+TEST(ObstacleSteering, ClearanceWidthTurnsHardForASliverDeadAhead) {
+  ObstacleSteeringParams p;
+  p.omega_base = 1.0;
+  p.omega_max = 10.0;
+  // A narrow sliver at y in [-0.05, 0.05], 2 m ahead: W = 0.1 m, the paper's turn is atan(0.1 / 2).
+  std::vector<ObstaclePoint> sliver;
+  for (int i = 0; i < 11; ++i) sliver.push_back({2.0f, -0.05f + 0.01f * i, -0.5f + 0.02f * (i % 3)});
+  ObstacleSteering paper(p);
+  SteeringDecision d = paper.decide(sliver, SlopeReading(), 0.0);
+  EXPECT_NEAR(d.theta_turn, std::atan(0.1 / 2.0), 1e-5);
+  p.clearance_width = true;
+  ObstacleSteering clear(p);
+  d = clear.decide(sliver, SlopeReading(), 0.0);
+  // Hand-computed: turning left the vehicle's right edge must pass y_max = 0.05: 0.05 + 0.75 = 0.8 m;
+  // turning right its left edge must pass y_min = -0.05: 0.75 + 0.05 = 0.8 m.
+  EXPECT_NEAR(d.W_turn, 0.8, 1e-5);
+  EXPECT_NEAR(d.theta_turn, std::atan(0.8 / 2.0), 1e-5);
+  EXPECT_NEAR(std::abs(d.omega), std::atan(0.8 / 2.0), 1e-5);
+}
+
+using lidar_local_corrector::ObstacleMemory;
+using lidar_local_corrector::ObstacleMemoryParams;
+using lidar_local_corrector::Pose2D;
+
+TEST(ObstacleMemory, RemembersAPitAfterItLeavesTheCloud) {
+  ObstacleMemoryParams mp;
+  mp.duration = 5.0;
+  mp.resolution = 0.1;
+  ObstacleMemory memory(mp);
+  std::vector<ObstaclePoint> merged;
+  // t = 0: vehicle at (0, 0) heading +x sees a pit point 3.04 m ahead, 0.26 m right (h = -0.4; its cell
+  // is [3.0, 3.1] x [-0.3, -0.2]) and a ground-level point (|h| < min_height: not remembered).
+  memory.update({{3.04f, -0.26f, -0.4f}, {2.0f, 0.0f, 0.05f}}, Pose2D{0.0, 0.0, 0.0}, 0.0, merged);
+  EXPECT_EQ(merged.size(), 2u);  // the current points only
+  // t = 1: the vehicle moved to (2, 0) and turned left by 90 degrees; the cloud is empty (blind zone).
+  memory.update({}, Pose2D{2.0, 0.0, M_PI / 2}, 1.0, merged);
+  ASSERT_EQ(merged.size(), 1u);
+  // Hand-computed: the cell centre (3.05, -0.25) in the fixed frame, relative (1.05, -0.25), rotated by
+  // -90 degrees: x = -0.25, y = -1.05 (behind-right of the turned vehicle).
+  EXPECT_NEAR(merged[0].x, -0.25, 1e-4);
+  EXPECT_NEAR(merged[0].y, -1.05, 1e-4);
+  EXPECT_NEAR(merged[0].h, -0.4, 1e-6);
+  memory.update({}, Pose2D{2.0, 0.0, M_PI / 2}, 5.5, merged);  // older than 5 s: forgotten
+  EXPECT_TRUE(merged.empty());
+}
+
+TEST(ObstacleMemory, ClearsOnBadPoseOrTimeGoingBackAndIsOffByDefault) {
+  ObstacleMemoryParams mp;
+  mp.duration = 5.0;
+  ObstacleMemory memory(mp);
+  std::vector<ObstaclePoint> merged;
+  memory.update({{3.0f, 0.0f, -0.4f}}, Pose2D{0.0, 0.0, 0.0}, 2.0, merged);
+  memory.update({}, Pose2D{0.0, 0.0, 0.0}, 1.0, merged);  // time went back (simulator reset)
+  EXPECT_TRUE(merged.empty());
+  memory.update({{3.0f, 0.0f, -0.4f}}, Pose2D{0.0, 0.0, 0.0}, 2.0, merged);
+  Pose2D bad;
+  bad.yaw = std::numeric_limits<double>::quiet_NaN();
+  memory.update({}, bad, 2.5, merged);
+  EXPECT_TRUE(merged.empty());
+  memory.update({}, Pose2D{0.0, 0.0, 0.0}, 2.6, merged);
+  EXPECT_TRUE(merged.empty());
+  ObstacleMemory off;  // duration 0: only the current points
+  off.update({{3.0f, 0.0f, -0.4f}}, Pose2D{0.0, 0.0, 0.0}, 0.0, merged);
+  off.update({}, Pose2D{0.0, 0.0, 0.0}, 0.1, merged);
+  EXPECT_TRUE(merged.empty());
+  mp.resolution = 0.0;
+  EXPECT_THROW(ObstacleMemory{mp}, std::invalid_argument);
+}

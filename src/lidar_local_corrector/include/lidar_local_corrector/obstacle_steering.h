@@ -37,6 +37,61 @@ struct ObstacleSteeringParams {
   double halt_duration = 1.0;        // seconds of standstill [s]
   double backup_duration = 2.0;      // seconds of reversing after the halt [s]
   double backup_speed = 0.3;         // reversing speed (v = -this) [m/s]
+  // Decision stability and persistence (not in the paper, whose rules are per cloud: its side can flip
+  // between clouds as S changes sign). The defaults (0) are the paper's per-cloud behaviour.
+  double side_reset_time = 0.0;      // the side chosen for an obstacle is kept until the corridor has been
+                                     // clear for this long [s]; 0 = choose afresh every cloud (the paper)
+  double avoid_corridor_margin = 0.0;// while a side is kept, obstacle points up to this beyond the corridor
+                                     // (the flank) keep the override, heading held (omega = 0), until the
+                                     // obstacle is clear of the vehicle's side; W, D, S use the corridor [m]
+  bool clearance_width = false;      // W in eq. 10 = the lateral shift that clears the obstacle on the chosen
+                                     // side (y_max + corridor_half_width turning left, corridor_half_width -
+                                     // y_min turning right) instead of y_max - y_min: a sliver of pit dead
+                                     // ahead then still gives a strong turn (false = the paper's W)
+};
+
+// Vehicle pose in a fixed frame (odom): the obstacle memory's reference.
+struct Pose2D {
+  double x = 0.0;    // [m]
+  double y = 0.0;    // [m]
+  double yaw = 0.0;  // [rad], counter-clockwise from the fixed frame's x axis
+};
+
+// Short-term memory of obstacle points (not in the paper): a LiDAR sees nothing near the vehicle (a
+// VLP-16 0.5 m up first hits flat ground about 1.9 m ahead), so a pit beside or just ahead of the vehicle
+// vanishes from the cloud while it is passed; the memory keeps it in the corridor test.
+struct ObstacleMemoryParams {
+  double duration = 0.0;     // remembered points are dropped after this long [s]; 0 disables the memory
+  double radius = 8.0;       // only points within this horizontal distance of the vehicle are kept [m]
+  double resolution = 0.1;   // the memory is a grid of cells this wide (one point per cell, the latest) [m]
+  double min_height = 0.15;  // only points with |h| >= this are kept (set to min_obstacle_height) [m]
+};
+std::string validate(const ObstacleMemoryParams& params);
+
+// A rolling (toroidal) grid around the vehicle in a fixed frame: fixed size, no allocation per cloud.
+class ObstacleMemory {
+ public:
+  explicit ObstacleMemory(const ObstacleMemoryParams& params = ObstacleMemoryParams());
+  void setParams(const ObstacleMemoryParams& params);  // throws std::invalid_argument; clears the memory
+  const ObstacleMemoryParams& params() const { return params_; }
+  // Remembers the current points (base_link, vehicle at `pose` in the fixed frame at time `now`), then
+  // merged = current points + the cells not refreshed by them, moved into the current base_link.
+  // Non-finite pose or time, or time going backwards: the memory is cleared first.
+  void update(const std::vector<ObstaclePoint>& current, const Pose2D& pose, double now,
+              std::vector<ObstaclePoint>& merged);
+  void clear();
+  std::size_t size(double now) const;  // cells holding a point younger than duration
+
+ private:
+  struct Cell {
+    int kx = 0, ky = 0;  // global cell index (detects a wrapped-around stale cell)
+    float h = 0.0f;      // height above the ground plane it was seen on [m]
+    double t = -1.0;     // time seen [s]; < 0: empty
+  };
+  ObstacleMemoryParams params_;
+  int side_ = 0;              // cells per grid side
+  std::vector<Cell> cells_;   // side_ x side_, indexed by global index modulo side_
+  double last_time_ = -1.0;
 };
 
 struct SteeringDecision {
@@ -44,7 +99,13 @@ struct SteeringDecision {
   bool obstacle = false;  // enough obstacle points in the corridor
   int num_points = 0;     // obstacle points in the corridor
   double W = 0.0;         // y_max - y_min of the obstacle points [m] (eq. 7)
+  double y_min = 0.0;     // rightmost obstacle point [m]
+  double y_max = 0.0;     // leftmost obstacle point [m]
+  double W_turn = 0.0;    // the width in eq. 10: W, or the clearance width (clearance_width) [m]
   double D = 0.0;         // min x of the obstacle points [m] (eq. 8)
+  int flank_points = 0;   // obstacle points beside the corridor, within the widened half width [count]
+  double half_width = 0.0;// half width of the flank test (widened while a side is kept) [m]
+  bool side_kept = false; // the side is the one kept from an earlier cloud (side_reset_time)
   double mean_h = 0.0;    // mean height [m]
   double median_h = 0.0;  // median height [m]
   double std_h = 0.0;     // population standard deviation of the heights [m]
@@ -71,10 +132,11 @@ class ObstacleSteering {
   // corridor is selected here). now: a monotonic time [s] driving the emergency halt / back-up timers.
   // Never returns NaN: degenerate inputs (no points, std = 0, D <= 0, NaN points) give defined values.
   SteeringDecision decide(const std::vector<ObstaclePoint>& points, const SlopeReading& slope, double now);
-  void reset();  // leaves any emergency sequence
+  void reset();  // leaves any emergency sequence and forgets the kept side
 
  private:
-  void describe(const std::vector<ObstaclePoint>& points, SteeringDecision& d);
+  void describe(const std::vector<ObstaclePoint>& points, double half_width, SteeringDecision& d);
+  void keepSide(double now, SteeringDecision& d);
   void chooseSide(SteeringDecision& d) const;
   bool emergency(const SlopeReading& slope, double now, SteeringDecision& d);
 
@@ -82,6 +144,8 @@ class ObstacleSteering {
   std::vector<float> heights_;       // reused buffers
   std::vector<float> side_heights_;
   std::vector<ObstaclePoint> corridor_;
+  int kept_side_ = 0;                // side kept for the current obstacle (0: none)
+  double last_obstacle_time_ = 0.0;  // when the corridor last held an obstacle [s]
   bool in_emergency_ = false;
   double emergency_start_ = 0.0;
 };

@@ -65,6 +65,8 @@ std::string validate(const ObstacleSteeringParams& p) {
   nonneg("halt_duration", p.halt_duration);
   nonneg("backup_duration", p.backup_duration);
   nonneg("backup_speed", p.backup_speed);
+  nonneg("side_reset_time", p.side_reset_time);
+  nonneg("avoid_corridor_margin", p.avoid_corridor_margin);
   return err.str();
 }
 
@@ -76,17 +78,28 @@ void ObstacleSteering::setParams(const ObstacleSteeringParams& params) {
   params_ = params;
 }
 
-void ObstacleSteering::reset() { in_emergency_ = false; }
+void ObstacleSteering::reset() {
+  in_emergency_ = false;
+  kept_side_ = 0;
+}
 
-// Fills W, D and the height statistics from the corridor points (eq. 7, 8, 9).
-void ObstacleSteering::describe(const std::vector<ObstaclePoint>& points, SteeringDecision& d) {
+// Fills W, D and the height statistics from the corridor points (eq. 7, 8, 9); counts the points in
+// the flank (corridor_half_width < |y| <= flank_half_width) apart.
+void ObstacleSteering::describe(const std::vector<ObstaclePoint>& points, double flank_half_width,
+                                SteeringDecision& d) {
   corridor_.clear();
+  d.half_width = flank_half_width;
+  d.flank_points = 0;
   for (const ObstaclePoint& p : points) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.h)) continue;
     if (p.x < 0.0f || p.x > params_.lookahead_distance) continue;
-    if (std::abs(p.y) > params_.corridor_half_width) continue;
     if (std::abs(p.h) < params_.min_obstacle_height) continue;
-    corridor_.push_back(p);
+    const float ay = std::abs(p.y);
+    if (ay <= params_.corridor_half_width) {
+      corridor_.push_back(p);
+    } else if (ay <= flank_half_width) {
+      ++d.flank_points;
+    }
   }
   d.num_points = static_cast<int>(corridor_.size());
   d.obstacle = d.num_points >= params_.min_obstacle_points;
@@ -102,6 +115,8 @@ void ObstacleSteering::describe(const std::vector<ObstaclePoint>& points, Steeri
     heights_.push_back(p.h);
   }
   d.W = static_cast<double>(y_max) - y_min;  // W = y_max - y_min (eq. 7)
+  d.y_min = y_min;
+  d.y_max = y_max;
   d.D = x_min;                                // D = min x (eq. 8)
   d.mean_h = sum / static_cast<double>(corridor_.size());
   double var = 0.0;
@@ -162,12 +177,45 @@ bool ObstacleSteering::emergency(const SlopeReading& slope, double now, Steering
   return false;
 }
 
+// Side memory: while the same obstacle persists (the corridor not clear for side_reset_time) the side
+// chosen when it appeared is kept, so the paper's per-cloud rule cannot flip the turn between clouds.
+void ObstacleSteering::keepSide(double now, SteeringDecision& d) {
+  if (params_.side_reset_time <= 0.0) return;
+  if (kept_side_ != 0) {
+    d.side = kept_side_;
+    d.side_kept = true;
+    d.reason += std::string("; side kept: ") + (kept_side_ > 0 ? "left" : "right") +
+                fmt(" (until the corridor is clear for ", params_.side_reset_time) + " s)";
+  } else {
+    kept_side_ = d.side;
+  }
+  last_obstacle_time_ = now;
+}
+
 SteeringDecision ObstacleSteering::decide(const std::vector<ObstaclePoint>& points,
                                           const SlopeReading& slope, double now) {
   SteeringDecision d;
-  describe(points, d);
+  if (kept_side_ != 0 && (!std::isfinite(now) || now < last_obstacle_time_ ||
+                          now - last_obstacle_time_ > params_.side_reset_time)) {
+    kept_side_ = 0;  // clear long enough (or time jumped back): the next obstacle is a new one
+  }
+  describe(points, params_.corridor_half_width + (kept_side_ != 0 ? params_.avoid_corridor_margin : 0.0), d);
   if (emergency(slope, now, d)) return d;
   d.v = params_.v_nominal;
+  if (!d.obstacle && kept_side_ != 0 && d.flank_points >= params_.min_obstacle_points &&
+      !(params_.avoid_only_on_warn && slope.state != SlopeState::WARN)) {
+    // The obstacle avoided is now beside the vehicle (widened corridor only): keep the override and the
+    // heading, so the path follower cannot steer back into it, until the flank is clear.
+    d.action = SteeringDecision::AVOID;
+    d.side = kept_side_;
+    d.side_kept = true;
+    d.v = params_.v_avoid;
+    d.omega = 0.0;
+    d.reason = "obstacle beside the vehicle (" + std::to_string(d.flank_points) + fmt(" points within |y| <= ", d.half_width) +
+               " m): hold heading until the flank is clear";
+    last_obstacle_time_ = now;
+    return d;
+  }
   if (!d.obstacle) {
     d.reason = "no obstacle in the corridor (" + std::to_string(d.num_points) + " points)";
     return d;
@@ -177,7 +225,11 @@ SteeringDecision ObstacleSteering::decide(const std::vector<ObstaclePoint>& poin
     return d;
   }
   chooseSide(d);
-  d.theta_turn = std::atan2(d.W, std::max(0.0, d.D));  // theta_turn = atan(W / D) (eq. 10)
+  keepSide(now, d);
+  d.W_turn = !params_.clearance_width ? d.W
+             : d.side > 0 ? std::max(0.0, d.y_max + params_.corridor_half_width)
+                          : std::max(0.0, params_.corridor_half_width - d.y_min);
+  d.theta_turn = std::atan2(d.W_turn, std::max(0.0, d.D));  // theta_turn = atan(W / D) (eq. 10)
   if (d.D < params_.escape_distance) {
     d.action = SteeringDecision::ESCAPE;
     d.v = params_.v_max;                                           // v = v_max (eq. 12)
@@ -189,6 +241,76 @@ SteeringDecision ObstacleSteering::decide(const std::vector<ObstaclePoint>& poin
   d.v = params_.v_avoid;
   d.omega = d.side * std::min(params_.omega_max, params_.omega_base * d.theta_turn);  // eq. 11
   return d;
+}
+
+std::string validate(const ObstacleMemoryParams& p) {
+  std::ostringstream err;
+  if (!(p.duration >= 0.0) || !std::isfinite(p.duration)) err << "memory duration must be >= 0 s (got " << p.duration << "); ";
+  if (!(p.radius > 0.0) || !std::isfinite(p.radius)) err << "memory radius must be > 0 m (got " << p.radius << "); ";
+  if (!(p.resolution > 0.0) || !std::isfinite(p.resolution) || p.radius / p.resolution > 2000.0)
+    err << "memory resolution must be > 0 m and at least radius / 2000 (got " << p.resolution << "); ";
+  if (!(p.min_height >= 0.0) || !std::isfinite(p.min_height)) err << "memory min_height must be >= 0 m; ";
+  return err.str();
+}
+
+ObstacleMemory::ObstacleMemory(const ObstacleMemoryParams& params) { setParams(params); }
+
+void ObstacleMemory::setParams(const ObstacleMemoryParams& params) {
+  const std::string err = validate(params);
+  if (!err.empty()) throw std::invalid_argument("ObstacleMemoryParams: " + err);
+  params_ = params;
+  side_ = params_.duration > 0.0 ? 2 * static_cast<int>(std::ceil(params_.radius / params_.resolution)) + 2 : 0;
+  cells_.assign(static_cast<std::size_t>(side_) * side_, Cell());
+  last_time_ = -1.0;
+}
+
+void ObstacleMemory::clear() {
+  for (Cell& c : cells_) c.t = -1.0;
+}
+
+std::size_t ObstacleMemory::size(double now) const {
+  std::size_t n = 0;
+  for (const Cell& c : cells_) n += c.t >= 0.0 && c.t >= now - params_.duration;
+  return n;
+}
+
+void ObstacleMemory::update(const std::vector<ObstaclePoint>& current, const Pose2D& pose, double now,
+                            std::vector<ObstaclePoint>& merged) {
+  merged.clear();
+  merged.insert(merged.end(), current.begin(), current.end());
+  if (cells_.empty()) return;
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw) || !std::isfinite(now) ||
+      now < last_time_) {
+    clear();  // no usable pose, or time went backwards (bag loop, simulator reset)
+    last_time_ = std::isfinite(now) ? now : -1.0;
+    return;
+  }
+  last_time_ = now;
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw), res = params_.resolution;
+  const double r2 = params_.radius * params_.radius;
+  auto slot = [this](int kx, int ky) -> Cell& {
+    const int ix = ((kx % side_) + side_) % side_, iy = ((ky % side_) + side_) % side_;
+    return cells_[static_cast<std::size_t>(iy) * side_ + ix];
+  };
+  for (const ObstaclePoint& p : current) {  // base_link -> fixed frame cell
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.h)) continue;
+    if (std::abs(p.h) < params_.min_height || p.x * p.x + p.y * p.y > r2) continue;
+    const int kx = static_cast<int>(std::floor((pose.x + c * p.x - s * p.y) / res));
+    const int ky = static_cast<int>(std::floor((pose.y + s * p.x + c * p.y) / res));
+    Cell& cell = slot(kx, ky);
+    cell = {kx, ky, p.h, now};
+  }
+  const int kx0 = static_cast<int>(std::floor(pose.x / res)), ky0 = static_cast<int>(std::floor(pose.y / res));
+  const int reach = static_cast<int>(std::ceil(params_.radius / res));
+  for (int ky = ky0 - reach; ky <= ky0 + reach; ++ky) {  // remembered cells -> current base_link
+    for (int kx = kx0 - reach; kx <= kx0 + reach; ++kx) {
+      const Cell& cell = slot(kx, ky);
+      if (cell.t < 0.0 || cell.t >= now || cell.t < now - params_.duration || cell.kx != kx || cell.ky != ky) continue;
+      const double dx = (kx + 0.5) * res - pose.x, dy = (ky + 0.5) * res - pose.y;
+      if (dx * dx + dy * dy > r2) continue;
+      merged.push_back({static_cast<float>(c * dx + s * dy), static_cast<float>(-s * dx + c * dy), cell.h});
+    }
+  }
 }
 
 }  // namespace lidar_local_corrector

@@ -9,13 +9,14 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace lidar_local_corrector {
 namespace {
 
 void applyConfig(const LocalCorrectorConfig& c, SlopeMonitorParams& s, ObstacleSteeringParams& o,
-                 LocalCorrectorRosParams& r) {
+                 ObstacleMemoryParams& m, LocalCorrectorRosParams& r) {
   s.window_size = c.window_size;
   s.k_warn = c.k_warn;
   s.k_crit = c.k_crit;
@@ -40,6 +41,12 @@ void applyConfig(const LocalCorrectorConfig& c, SlopeMonitorParams& s, ObstacleS
   o.halt_duration = c.halt_duration;
   o.backup_duration = c.backup_duration;
   o.backup_speed = c.backup_speed;
+  o.side_reset_time = c.side_reset_time;
+  o.avoid_corridor_margin = c.avoid_corridor_margin;
+  o.clearance_width = c.clearance_width;
+  m.duration = c.memory_duration_s;
+  m.radius = c.memory_radius_m;
+  m.min_height = c.min_obstacle_height;  // remember exactly what the corridor test counts
   r.stale_timeout_s = c.stale_timeout_s;
   r.stop_when_blind = c.stop_when_blind;
 }
@@ -76,6 +83,13 @@ LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   pnh_.param("sync_queue_size", ros_params_.sync_queue_size, ros_params_.sync_queue_size);
   pnh_.param("check_rate_hz", ros_params_.check_rate_hz, ros_params_.check_rate_hz);
   pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
+  pnh_.param("memory_frame", ros_params_.memory_frame, ros_params_.memory_frame);
+  pnh_.param("memory_tf_timeout_s", ros_params_.memory_tf_timeout_s, ros_params_.memory_tf_timeout_s);
+  pnh_.param("memory_resolution_m", memory_params_.resolution, memory_params_.resolution);
+  if (!ros_params_.memory_frame.empty()) {
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
+  }
   if (!(ros_params_.check_rate_hz > 0.0)) {
     throw std::invalid_argument("LocalCorrector: check_rate_hz must be > 0 (Hz), got " +
                                 std::to_string(ros_params_.check_rate_hz));
@@ -107,10 +121,12 @@ void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
   std::lock_guard<std::mutex> lock(mutex_);
   SlopeMonitorParams slope = slope_params_;
   ObstacleSteeringParams steering = steering_params_;
+  ObstacleMemoryParams memory = memory_params_;
   LocalCorrectorRosParams ros_params = ros_params_;
-  applyConfig(config, slope, steering, ros_params);
+  applyConfig(config, slope, steering, memory, ros_params);
   std::string error = validate(slope);
   if (error.empty()) error = validate(steering);
+  if (error.empty()) error = validate(memory);
   if (!error.empty()) {
     if (!slope_) {  // no valid parameters yet: BLIND until a valid reconfiguration
       while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
@@ -126,15 +142,18 @@ void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
   }
   slope_params_ = slope;
   steering_params_ = steering;
+  memory_params_ = memory;
   ros_params_ = ros_params;
   config_ = config;
   config_error_.clear();
   if (!slope_) {
     slope_ = std::make_unique<SlopeMonitor>(slope_params_);
     steering_ = std::make_unique<ObstacleSteering>(steering_params_);
+    memory_ = std::make_unique<ObstacleMemory>(memory_params_);
   } else {
     slope_->setParams(slope_params_);
     steering_->setParams(steering_params_);
+    memory_->setParams(memory_params_);
   }
 }
 
@@ -166,6 +185,7 @@ void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
     publishBlind(header, "unusable obstacle cloud (no x/y/z fields)");
     return;
   }
+  remember(cloud->header);
   try {
     decide(header, *plane, plane->received_wall_time);
   } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
@@ -201,6 +221,28 @@ bool LocalCorrectorRos::toObstaclePoints(const sensor_msgs::PointCloud2& cloud,
   return true;
 }
 
+// The vehicle pose in memory_frame at the cloud's stamp feeds the obstacle memory; without it (no TF,
+// memory off) only the current cloud counts.
+void LocalCorrectorRos::remember(const std_msgs::Header& header) {
+  Pose2D pose;
+  pose.x = std::numeric_limits<double>::quiet_NaN();  // no pose: the memory clears itself
+  if (tf_buffer_ && memory_params_.duration > 0.0) {
+    try {
+      const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
+          ros_params_.memory_frame, header.frame_id, header.stamp, ros::Duration(ros_params_.memory_tf_timeout_s));
+      const auto& q = t.transform.rotation;
+      pose.x = t.transform.translation.x;
+      pose.y = t.transform.translation.y;
+      pose.yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: obstacle memory off for this cloud, no "
+                        "transform %s -> %s (%s); check the odometry TF or set memory_frame to \"\"",
+                        ros_params_.memory_frame.c_str(), header.frame_id.c_str(), e.what());
+    }
+  }
+  memory_->update(points_, pose, header.stamp.toSec(), merged_);
+}
+
 void LocalCorrectorRos::decide(const std_msgs::Header& header, const GroundPlaneStamped& plane,
                                double received) {
   const SlopeReading slope = slope_->update(Eigen::Vector3f(plane.normal.x, plane.normal.y, plane.normal.z));
@@ -208,7 +250,7 @@ void LocalCorrectorRos::decide(const std_msgs::Header& header, const GroundPlane
     publishBlind(header, "ground plane normal is zero or not finite");
     return;
   }
-  const SteeringDecision decision = steering_->decide(points_, slope, ros::Time::now().toSec());
+  const SteeringDecision decision = steering_->decide(merged_, slope, ros::Time::now().toSec());
   if (!std::isfinite(decision.v) || !std::isfinite(decision.omega)) {
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: the core returned a non-finite command "
                        "(v %f, omega %f): this is a bug in ObstacleSteering; stopping",
@@ -293,7 +335,7 @@ void LocalCorrectorRos::publishMarkers(const StateMsg& state) {
   corridor.lookahead = steering_params_.lookahead_distance;
   corridor.half_width = steering_params_.corridor_half_width;
   corridor.min_height = steering_params_.min_obstacle_height;
-  fillCorrectorMarkers(state, corridor, points_, *markers);
+  fillCorrectorMarkers(state, corridor, merged_, *markers);
   marker_pub_.publish(markers);
 }
 

@@ -14,6 +14,8 @@
 #include <dynamic_reconfigure/server.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/time_synchronizer.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 
@@ -33,6 +35,9 @@ struct LocalCorrectorRosParams {
   double stale_timeout_s = 0.5;        // no input for this long: BLIND (reconfigurable) (s)
   bool stop_when_blind = true;         // BLIND: override with a zero command (true) or report only
                                        // (reconfigurable)
+  std::string memory_frame = "odom";   // fixed frame of the obstacle memory (TF memory_frame -> frame_id
+                                       // at the cloud stamp); "" disables the memory (frame id)
+  double memory_tf_timeout_s = 0.05;   // longest wait for that transform per cloud; none: memory cleared (s)
 };
 
 class LocalCorrectorRos {
@@ -50,6 +55,7 @@ class LocalCorrectorRos {
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
   bool toObstaclePoints(const sensor_msgs::PointCloud2& cloud, const GroundPlaneStamped& plane);
+  void remember(const std_msgs::Header& header);  // points_ + remembered points -> merged_
   void decide(const std_msgs::Header& header, const GroundPlaneStamped& plane, double received);
   void fillState(const SlopeReading& slope, const SteeringDecision& decision, StateMsg& state) const;
   void publishBlind(const std_msgs::Header& header, const std::string& reason);
@@ -66,6 +72,11 @@ class LocalCorrectorRos {
 
   pcl::PointCloud<pcl::PointXYZ> cloud_;     // reused conversion buffer
   std::vector<ObstaclePoint> points_;        // reused: obstacle points with heights
+  ObstacleMemoryParams memory_params_;
+  std::unique_ptr<ObstacleMemory> memory_;   // null until a valid configuration arrives
+  std::vector<ObstaclePoint> merged_;        // reused: points_ plus the remembered points
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;            // null when memory_frame is ""
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Time last_input_;                     // ROS time of the last input pair (start-up time before one)
   boost::shared_ptr<StateMsg> last_state_;   // last published state (diagnostics)
   size_t inputs_ = 0;                        // input pairs received (count)
