@@ -119,6 +119,8 @@ Cell randomTraversable(std::mt19937& rng, const std::vector<float>& cost, int ro
 
 TEST(AStar, MatchesDijkstraOnRandomGrids)
 {
+  // Every grid is planned unidirectionally (threads = 1) and by the parallel bidirectional search
+  // (threads = 2); both must give Dijkstra's optimum and a valid path, or both report no path.
   std::mt19937 rng(12345);
   const double blocked_fractions[] = { 0.0, 0.15, 0.35 };
   const double resolutions[] = { 0.5, 1.0, 30.0 };
@@ -137,28 +139,97 @@ TEST(AStar, MatchesDijkstraOnRandomGrids)
     const Cell s = randomTraversable(rng, cost, rows, cols), t = randomTraversable(rng, cost, rows, cols);
     if (s.row < 0 || t.row < 0)
       continue;
-    AStarParams p;
-    p.resolution_m = res;
-    p.cost_weight = k;
-    astar.setParams(p);
-    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
     const double expected = dijkstra(cost, rows, cols, s, t, res, k);
-    SCOPED_TRACE("trial " + std::to_string(trial) + ": " + std::to_string(rows) + "x" + std::to_string(cols));
-    if (std::isinf(expected))
+    std::isinf(expected) ? ++unreachable : ++found;
+    for (const int threads : { 1, 2 })
     {
-      ++unreachable;
-      EXPECT_FALSE(r.found);
-      EXPECT_TRUE(r.path.empty());
-      EXPECT_TRUE(std::isinf(r.total_cost));
-      EXPECT_FALSE(r.reason.empty());
-      continue;
+      AStarParams p;
+      p.resolution_m = res;
+      p.cost_weight = k;
+      p.threads = threads;
+      astar.setParams(p);
+      const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+      SCOPED_TRACE("trial " + std::to_string(trial) + ": " + std::to_string(rows) + "x" + std::to_string(cols) +
+                   ", threads " + std::to_string(threads));
+      if (std::isinf(expected))
+      {
+        EXPECT_FALSE(r.found);
+        EXPECT_TRUE(r.path.empty());
+        EXPECT_TRUE(std::isinf(r.total_cost));
+        EXPECT_FALSE(r.reason.empty());
+        continue;
+      }
+      EXPECT_NEAR(r.total_cost, expected, 1e-9 * std::max(1.0, expected));
+      expectValidPath(r, cost, rows, cols, res, k);
     }
-    ++found;
-    EXPECT_NEAR(r.total_cost, expected, 1e-9 * std::max(1.0, expected));
-    expectValidPath(r, cost, rows, cols, res, k);
   }
   EXPECT_GT(found, 200);      // the sample covers both outcomes
   EXPECT_GT(unreachable, 5);
+}
+
+TEST(AStar, BidirectionalMatchesDijkstraOnManySmallGrids)
+{
+  // Many more grids for the two-thread search alone: its stopping rule and final scan are where a
+  // concurrency or potential error would show, most often on tiny grids where the sides meet at once.
+  std::mt19937 rng(777);
+  AStarParams p;
+  p.threads = 2;
+  AStar astar(p);
+  int checked = 0;
+  for (int trial = 0; trial < 1500; ++trial)
+  {
+    std::uniform_int_distribution<int> size(1, 30);
+    const int rows = size(rng), cols = size(rng);
+    const std::vector<float> cost = randomGrid(rng, rows, cols, 0.1 * (trial % 4), trial % 2 ? 1.0f : 20.0f);
+    const Cell s = randomTraversable(rng, cost, rows, cols), t = randomTraversable(rng, cost, rows, cols);
+    if (s.row < 0 || t.row < 0)
+      continue;
+    p.cost_weight = (trial % 3) * 2.5;
+    astar.setParams(p);
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+    const double expected = dijkstra(cost, rows, cols, s, t, 1.0, p.cost_weight);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    ++checked;
+    if (std::isinf(expected))
+    {
+      EXPECT_FALSE(r.found);
+      EXPECT_FALSE(r.reason.empty());
+      continue;
+    }
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * std::max(1.0, expected));
+    expectValidPath(r, cost, rows, cols, 1.0, p.cost_weight);
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(AStar, ThreadsAutoFollowsTheGridSize)
+{
+  // threads = 0 runs one direction below bidirectional_min_cells (the expansion count of the wall case
+  // is the unidirectional one, every cell west of the wall, and the reason says so) and both at or above
+  // it (the reason names the bidirectional search; how many cells the backward side expanded before the
+  // forward side exhausted its component depends on thread timing, so only bounds are checked).
+  const int rows = 12, cols = 15;
+  std::vector<float> cost(rows * cols, 0.3f);
+  for (int r = 0; r < rows; ++r)
+    cost[r * cols + 7] = kNaN;
+  AStarParams p;
+  p.threads = 0;
+  p.bidirectional_min_cells = rows * cols + 1;
+  AStar astar(p);
+  const AStarResult one = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  EXPECT_FALSE(one.found);
+  EXPECT_EQ(one.expansions, static_cast<std::size_t>(rows * 7));
+  EXPECT_EQ(one.reason.find("bidirectional"), std::string::npos) << one.reason;
+  p.bidirectional_min_cells = rows * cols;
+  astar.setParams(p);
+  const AStarResult two = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  EXPECT_FALSE(two.found);
+  EXPECT_NE(two.reason.find("unreachable"), std::string::npos) << two.reason;
+  EXPECT_NE(two.reason.find("bidirectional"), std::string::npos) << two.reason;
+  EXPECT_GE(two.expansions, static_cast<std::size_t>(rows * 7));
+  EXPECT_LE(two.expansions, static_cast<std::size_t>(rows * 14));
+  p.threads = 3;
+  EXPECT_THROW(astar.setParams(p), std::invalid_argument);
 }
 
 TEST(AStar, LongNonSquareGridMatchesDijkstra)
@@ -170,12 +241,16 @@ TEST(AStar, LongNonSquareGridMatchesDijkstra)
   Cell t{ rows / 2, cols - 1 };
   while (!std::isfinite(cost[t.row * cols + t.col]))
     --t.col;
-  AStar astar(AStarParams{ 2.0, 3.0, false, 0 });
-  const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
   const double expected = dijkstra(cost, rows, cols, s, t, 2.0, 3.0);
   ASSERT_FALSE(std::isinf(expected));
-  EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
-  expectValidPath(r, cost, rows, cols, 2.0, 3.0);
+  for (const int threads : { 1, 2 })
+  {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    AStar astar(AStarParams{ 2.0, 3.0, false, 0, threads });
+    const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, s, t);
+    EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+    expectValidPath(r, cost, rows, cols, 2.0, 3.0);
+  }
 }
 
 TEST(AStar, ZeroCostGridGivesOctileDistance)
@@ -221,6 +296,50 @@ TEST(AStar, StartEqualsGoal)
   ASSERT_EQ(r.path.size(), 1u);
   EXPECT_EQ(r.path[0], (Cell{ 1, 2 }));
   EXPECT_EQ(r.total_cost, 0.0);
+}
+
+TEST(AStar, BidirectionalEdgeCases)
+{
+  AStarParams p;
+  p.threads = 2;
+  AStar astar(p);
+  // Start equals goal, on a one-cell grid and on a larger one.
+  const std::vector<float> one(1, 0.0f);
+  const AStarResult a = astar.plan(CostGrid{ one.data(), 1, 1 }, Cell{ 0, 0 }, Cell{ 0, 0 });
+  ASSERT_TRUE(a.found);
+  EXPECT_EQ(a.path.size(), 1u);
+  EXPECT_EQ(a.total_cost, 0.0);
+  const std::vector<float> nine(9, 0.5f);
+  const AStarResult b = astar.plan(CostGrid{ nine.data(), 3, 3 }, Cell{ 1, 2 }, Cell{ 1, 2 });
+  ASSERT_TRUE(b.found);
+  ASSERT_EQ(b.path.size(), 1u);
+  EXPECT_EQ(b.total_cost, 0.0);
+  // Neighbouring start and goal: a two-cell path.
+  const AStarResult c = astar.plan(CostGrid{ nine.data(), 3, 3 }, Cell{ 0, 0 }, Cell{ 1, 1 });
+  ASSERT_TRUE(c.found);
+  EXPECT_EQ(c.path.size(), 2u);
+  EXPECT_NEAR(c.total_cost, std::sqrt(2.0) * 1.5, 1e-12);
+  // A wall: no path, with a reason; a gap: the path goes through it.
+  const int rows = 12, cols = 15;
+  std::vector<float> cost(rows * cols, 0.3f);
+  for (int r = 0; r < rows; ++r)
+    cost[r * cols + 7] = kNaN;
+  const AStarResult walled = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  EXPECT_FALSE(walled.found);
+  EXPECT_TRUE(walled.path.empty());
+  EXPECT_TRUE(std::isinf(walled.total_cost));
+  EXPECT_NE(walled.reason.find("unreachable"), std::string::npos) << walled.reason;
+  cost[11 * cols + 7] = 0.3f;
+  const AStarResult open = astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 1 }, Cell{ 5, 13 });
+  ASSERT_TRUE(open.found);
+  EXPECT_NEAR(open.total_cost, dijkstra(cost, rows, cols, Cell{ 5, 1 }, Cell{ 5, 13 }, 1.0, 1.0), 1e-9);
+  expectValidPath(open, cost, rows, cols, 1.0, 1.0);
+  // Errors are the same as with one thread.
+  EXPECT_THROW(astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 5, 7 }, Cell{ 0, 0 }), std::invalid_argument);
+  EXPECT_THROW(astar.plan(CostGrid{ cost.data(), rows, cols }, Cell{ 0, 0 }, Cell{ rows, 0 }), std::invalid_argument);
+  std::vector<float> negative(16, 0.1f);
+  negative[9] = -0.5f;
+  EXPECT_THROW(astar.plan(CostGrid{ negative.data(), 4, 4 }, Cell{ 0, 0 }, Cell{ 3, 3 }), std::invalid_argument);
 }
 
 TEST(AStar, OneCellGrid)
@@ -390,16 +509,20 @@ TEST(AStar, LargeGridsMatchDijkstra)
   {
     const std::vector<float> cost = randomGrid(rng, c.rows, c.cols, c.blocked, c.scale);
     const Cell s = randomTraversable(rng, cost, c.rows, c.cols), t = randomTraversable(rng, cost, c.rows, c.cols);
-    astar.setParams(AStarParams{ c.res, c.k, false, 0 });
-    const AStarResult r = astar.plan(CostGrid{ cost.data(), c.rows, c.cols }, s, t);
     const double expected = dijkstra(cost, c.rows, c.cols, s, t, c.res, c.k);
-    if (std::isinf(expected))
+    for (const int threads : { 1, 2 })
     {
-      EXPECT_FALSE(r.found);
-      continue;
+      SCOPED_TRACE("threads " + std::to_string(threads));
+      astar.setParams(AStarParams{ c.res, c.k, false, 0, threads });
+      const AStarResult r = astar.plan(CostGrid{ cost.data(), c.rows, c.cols }, s, t);
+      if (std::isinf(expected))
+      {
+        EXPECT_FALSE(r.found);
+        continue;
+      }
+      EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
+      expectValidPath(r, cost, c.rows, c.cols, c.res, c.k);
     }
-    EXPECT_NEAR(r.total_cost, expected, 1e-9 * expected);
-    expectValidPath(r, cost, c.rows, c.cols, c.res, c.k);
   }
 }
 
@@ -434,11 +557,12 @@ TEST(AStar, PathAlongTheGridBorderMatchesDijkstra)
   for (int r = 1; r < rows - 1; ++r)
     for (int c = 1; c < cols - 1; ++c)
       cost[r * cols + c] = kNaN;
-  AStar astar(AStarParams{ 1.0, 2.0, false, 0 });
   const Cell ends[][2] = { { { 0, 0 }, { rows - 1, cols - 1 } }, { { rows - 1, 3 }, { 0, cols - 2 } },
                            { { 5, cols - 1 }, { 9, 0 } } };
-  for (const auto& e : ends)
+  for (int run = 0; run < 6; ++run)
   {
+    const auto& e = ends[run % 3];
+    AStar astar(AStarParams{ 1.0, 2.0, false, 0, run < 3 ? 1 : 2 });
     const AStarResult r = astar.plan(CostGrid{ cost.data(), rows, cols }, e[0], e[1]);
     const double expected = dijkstra(cost, rows, cols, e[0], e[1], 1.0, 2.0);
     ASSERT_FALSE(std::isinf(expected));

@@ -4,12 +4,21 @@
 //   step_length_m * (1 + k * (C_a + C_b) / 2),  step_length_m = resolution_m or resolution_m * sqrt(2)
 // Heuristic: octile distance in metres, admissible and consistent because every step costs at least its
 // length (k >= 0, C >= 0). Non-finite cells (NaN, +-inf) are impassable.
+//
+// Threads (AStarParams::threads): 1 = unidirectional A* on one thread; 2 = an exactly optimal parallel
+// bidirectional A* (one thread from the start, one from the goal, balanced potentials; see astar.cpp);
+// 0 (default) = 2 on grids of at least bidirectional_min_cells = 250 000 cells (500^2), else 1: below that,
+// starting the second thread, filling a second record array and the final scan cost about what the second
+// core saves (measured on bench_planner's smooth grids: 200^2 3.2 ms with 2 threads vs 2.9 ms with 1;
+// 2000^2 0.25-0.37 s vs 0.37-0.50 s wall on this shared 2-core machine; see README_node.md).
+// Both thread counts return the same optimal total cost (the path may differ among equal-cost paths).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dem_global_planner
@@ -40,6 +49,8 @@ struct AStarParams
   double cost_weight = 1.0;        ///< k in the step cost, dimensionless (>= 0); 0 = shortest path
   bool snap_to_traversable = false;  ///< move an impassable start/goal to the nearest traversable cell
   int snap_radius_cells = 50;      ///< largest snapping distance, cells (Chebyshev ring radius, >= 0)
+  int threads = 0;                 ///< 1 = unidirectional, 2 = parallel bidirectional, 0 = auto (see above)
+  long long bidirectional_min_cells = 250000;  ///< grid size (rows * cols, cells) from which auto uses 2
 };
 
 struct AStarResult
@@ -130,7 +141,12 @@ private:
 
   Cell resolveEndpoint(const CostGrid& grid, Cell c, const char* name) const;
   float loadGrid(const CostGrid& grid);  // validates the grid and copies it into nodes_; returns max cost
+  struct Node;
+  // Copies the grid into records padded by one wall cell per side (grows `nodes`); returns the cost range
+  // of the finite cells (min <= 0 <= max).
+  static std::pair<float, float> copyGrid(const CostGrid& grid, std::vector<Node>& nodes);
   std::vector<Cell> tracePath(std::int32_t goal_node, int width) const;
+  bool useBidirectional(const CostGrid& grid) const;  // threads = 2, or 0 on a grid large enough
 
   AStarParams params_;
   // Search state of one cell, laid out on the grid padded by one impassable cell on every side (width
@@ -143,12 +159,22 @@ private:
     double g;             // best known cost from the start, metres (+inf unseen, -inf closed/impassable)
     float cost;           // C of the cell (0 for impassable and padding cells: their g = -inf rejects them)
     std::uint8_t parent;  // neighbour direction 0..7 the cell was reached by (255 = start)
+    std::uint8_t closed;  // bidirectional search only: 1 = expanded (g stays exact for the other side)
   };
   std::vector<Node> nodes_;
   struct SearchTerms;  // step-cost terms, heuristic and padded geometry of one plan() call
   // Relaxes the 8 neighbours of the just-closed node `index` (in nodes) whose cost from the start is g_here.
   void expand(Node* nodes, std::int32_t index, double g_here, const SearchTerms& terms);
   BucketQueue open_;
+
+  // Parallel bidirectional search (threads = 2): a second record array and queue for the backward side,
+  // both kept between calls like nodes_ and open_.
+  struct Meeting;  // what the two sides share: mu, their last popped keys, the stop flag
+  struct Side;     // one direction: its records, queue, source, target and potential
+  void planBidirectional(const CostGrid& grid, Cell start, Cell goal, AStarResult& result);
+  static void searchSide(Side& me, Meeting& meeting);
+  std::vector<Node> nodes_back_;
+  BucketQueue open_back_;
 };
 
 }  // namespace dem_global_planner

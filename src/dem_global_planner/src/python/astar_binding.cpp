@@ -57,7 +57,7 @@ py::array_t<long long> pathArray(const AStarResult& r)
 // searching; `cost` stays referenced by the caller's frame meanwhile.
 AStarResult runPlan(const py::array& cost, const std::pair<long long, long long>& start,
                     const std::pair<long long, long long>& goal, double resolution_m, double cost_weight, bool snap,
-                    int snap_radius_cells)
+                    int snap_radius_cells, int threads)
 {
   const CostGrid grid = viewGrid(cost);
   AStarParams params;
@@ -65,6 +65,7 @@ AStarResult runPlan(const py::array& cost, const std::pair<long long, long long>
   params.cost_weight = cost_weight;
   params.snap_to_traversable = snap;
   params.snap_radius_cells = snap_radius_cells;
+  params.threads = threads;
   thread_local AStar planner;
   try
   {
@@ -113,12 +114,13 @@ PYBIND11_MODULE(astar, m)
   m.def(
       "plan",
       [](const py::array& cost, std::pair<long long, long long> start, std::pair<long long, long long> goal,
-         double resolution_m, double cost_weight, bool snap, int snap_radius_cells) {
-        const AStarResult r = runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells);
+         double resolution_m, double cost_weight, bool snap, int snap_radius_cells, int threads) {
+        const AStarResult r =
+            runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
         return py::make_tuple(pathArray(r), r.found ? r.total_cost : std::numeric_limits<double>::infinity());
       },
       py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = 1.0, py::arg("cost_weight") = 1.0,
-      py::arg("snap") = false, py::arg("snap_radius_cells") = 50,
+      py::arg("snap") = false, py::arg("snap_radius_cells") = 50, py::arg("threads") = AStarParams().threads,
       R"doc(Plan a least-cost 8-connected path on a cost grid.
 
 cost: C-contiguous float32 array [rows, cols] in raster order (row 0 = north), used without copying;
@@ -127,6 +129,8 @@ start, goal: (row, col) cells.
 resolution_m: cell side, metres (> 0).
 cost_weight: k in the step cost step_length_m * (1 + k * (C_a + C_b) / 2), dimensionless (>= 0).
 snap: move an impassable start/goal to the nearest traversable cell within snap_radius_cells (cells).
+threads: 1 = unidirectional A*, 2 = exactly optimal parallel bidirectional A* (two threads), 0 (default)
+         = 2 on grids of at least AStarParams::bidirectional_min_cells cells, else 1.
 Returns (path, total_cost): path int64 [n, 2] of (row, col) from start to goal inclusive and the total
 cost in metres-equivalent; no path gives shape (0, 2) and inf.
 Raises TypeError for a grid that is not C-contiguous float32, ValueError for start/goal out of bounds or
@@ -135,13 +139,14 @@ impassable (when snap is False), negative costs or bad parameters.)doc");
   m.def(
       "plan_detailed",
       [](const py::array& cost, std::pair<long long, long long> start, std::pair<long long, long long> goal,
-         double resolution_m, double cost_weight, bool snap, int snap_radius_cells) {
-        const AStarResult r = runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells);
+         double resolution_m, double cost_weight, bool snap, int snap_radius_cells, int threads) {
+        const AStarResult r =
+            runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
         return PlanResult{ pathArray(r), r.total_cost, r.expansions, r.found, r.reason, cellTuple(r.start),
                            cellTuple(r.goal) };
       },
       py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = 1.0, py::arg("cost_weight") = 1.0,
-      py::arg("snap") = false, py::arg("snap_radius_cells") = 50,
+      py::arg("snap") = false, py::arg("snap_radius_cells") = 50, py::arg("threads") = AStarParams().threads,
       "Same arguments as plan(); returns a PlanResult with .path .total_cost .expansions .found .reason "
       ".start .goal (start/goal after snapping, (row, col)).");
 }
