@@ -1,4 +1,5 @@
-"""scripts/demo --quick end to end (synthetic tile), in the devel space this test runs in."""
+"""scripts/demo --quick end to end (synthetic tile, then the simulated comparison), in the devel space
+this test runs in; the real-tile case runs the DEM stage only (--no-sim)."""
 import os
 import subprocess
 from pathlib import Path
@@ -26,11 +27,14 @@ def test_demo_quick_runs_the_pipeline(tmp_path):
               "path/path.geojson", "path/path.gpx", "path/path.csv", "path/path.png"):
         assert (tmp_path / "demo" / f).is_file(), f
     assert str(tmp_path / "demo") in r.stdout
+    # the simulated comparison ran and printed its Table II beside the paper's
+    assert (tmp_path / "demo" / "eval" / "report.md").is_file()
+    assert "The paper's Table II" in r.stdout and "| Avoidance rate (%) |" in r.stdout
 
 
 def test_demo_uses_the_tile_centre_when_the_paper_region_is_outside(tmp_path, real_dem_dir):
     env = dict(os.environ, DEMO_DEVEL=str(_devel_of_binding()))
-    r = subprocess.run([str(REPO / "scripts" / "demo"), "--quick", "--dem", str(real_dem_dir / "N52E021.hgt"),
+    r = subprocess.run([str(REPO / "scripts" / "demo"), "--quick", "--no-sim", "--dem", str(real_dem_dir / "N52E021.hgt"),
                         "--out", str(tmp_path / "demo")], capture_output=True, text=True, env=env, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "the centre of N52E021.hgt, because the paper's centre" in r.stdout

@@ -88,20 +88,59 @@ def trial_terrain(spec: TrialSpec, course: CourseParams):
     return make_terrain(spec.terrain, spec.seed, course)
 
 
-def _stop(proc: subprocess.Popen, grace_s: float = 10.0) -> None:
-    """SIGINT the launch's process group (roslaunch shuts its nodes down), then SIGKILL."""
-    if proc.poll() is not None:
-        return
-    for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+def _stop(proc: subprocess.Popen, env: dict, grace_s: float = 25.0) -> None:
+    """Shut a trial's launch down: ask every node to exit (rosnode kill -a), SIGINT roslaunch (it gives its
+    nodes 15 s), then SIGTERM/SIGKILL; last, kill any process still on this trial's master (roslaunch
+    starts each node in a session of its own, so signals to its group do not reach them)."""
+    if proc.poll() is None:
         try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(wait)
-            return
+            subprocess.run(["rosnode", "kill", "-a"], env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, timeout=20, check=False)
         except subprocess.TimeoutExpired:
+            pass
+        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+            try:
+                os.killpg(proc.pid, sig)
+                proc.wait(wait)
+                break
+            except ProcessLookupError:
+                break
+            except subprocess.TimeoutExpired:
+                continue
+    _kill_processes_on(env["ROS_MASTER_URI"])
+
+
+def _kill_processes_on(master_uri: str) -> None:
+    """SIGKILL every process whose environment names this ROS master (leftovers of a trial)."""
+    needle = f"ROS_MASTER_URI={master_uri}".encode()
+    me = os.getpid()
+    for pid_dir in Path("/proc").iterdir():
+        if not pid_dir.name.isdigit() or int(pid_dir.name) == me:
             continue
+        try:
+            if needle in (pid_dir / "environ").read_bytes().split(b"\0"):
+                os.kill(int(pid_dir.name), signal.SIGKILL)
+        except (OSError, ProcessLookupError):
+            continue
+
+
+def _wait_recorder(rec: subprocess.Popen, launch: subprocess.Popen, timeout_s: float) -> tuple[int, str]:
+    """Wait for the recorder; stop it early when the launch dies (a required node crashed)."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        rc = rec.poll()
+        if rc is not None:
+            return rc, ""
+        if launch.poll() is not None:
+            time.sleep(2.0)   # let the recorder see the last events
+            if rec.poll() is None:
+                rec.kill()
+                rec.wait()
+                return -1, f"the launch exited ({launch.returncode}) before the trial ended"
+        time.sleep(0.5)
+    rec.kill()
+    rec.wait()
+    return -1, f"no result within {timeout_s:.0f} s (wall)"
 
 
 def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
@@ -128,17 +167,15 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
     with open(trial_dir / "launch.log", "w") as log, open(trial_dir / "recorder.log", "w") as rlog:
         launch = subprocess.Popen(launch_cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         try:
-            rec = subprocess.run(rec_cmd, stdout=rlog, stderr=subprocess.STDOUT, env=env,
-                                 timeout=rp.wall_timeout_s + rp.startup_timeout_s)
-            rec_rc = rec.returncode
-        except subprocess.TimeoutExpired:
-            rec_rc = -1
+            rec = subprocess.Popen(rec_cmd, stdout=rlog, stderr=subprocess.STDOUT, env=env)
+            rec_rc, why = _wait_recorder(rec, launch, rp.wall_timeout_s + rp.startup_timeout_s)
         finally:
             launch_rc = launch.poll()
-            _stop(launch)
+            _stop(launch, env)
     row["wall_time_s"] = time.monotonic() - t_wall
     if rec_rc != 0 or not rec_file.exists():
-        row.update(status="error", error=f"recorder exit {rec_rc}, launch exit {launch_rc}; see {trial_dir}/*.log")
+        row.update(status="error", error=f"{why or 'recorder exit ' + str(rec_rc)} (launch exit {launch_rc}); "
+                                         f"see {trial_dir}/launch.log and recorder.log")
         return row
     return {**row, **score_recording(rec_file, terrain, rp)}
 
