@@ -228,8 +228,13 @@ void LocalCorrectorRos::remember(const std_msgs::Header& header) {
   pose.x = std::numeric_limits<double>::quiet_NaN();  // no pose: the memory clears itself
   if (tf_buffer_ && memory_params_.duration > 0.0) {
     try {
+      // The pose at the cloud's stamp when it is there (waiting at most memory_tf_timeout_s), else the latest
+      // one: odometry a few ms older than the cloud moves the memory by millimetres, while waiting for it
+      // would add that delay to every command.
+      const ros::Duration wait(ros_params_.memory_tf_timeout_s);
+      const bool exact = tf_buffer_->canTransform(ros_params_.memory_frame, header.frame_id, header.stamp, wait);
       const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
-          ros_params_.memory_frame, header.frame_id, header.stamp, ros::Duration(ros_params_.memory_tf_timeout_s));
+          ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
       const auto& q = t.transform.rotation;
       pose.x = t.transform.translation.x;
       pose.y = t.transform.translation.y;

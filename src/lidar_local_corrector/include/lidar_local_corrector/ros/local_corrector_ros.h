@@ -37,7 +37,7 @@ struct LocalCorrectorRosParams {
                                        // (reconfigurable)
   std::string memory_frame = "odom";   // fixed frame of the obstacle memory (TF memory_frame -> frame_id
                                        // at the cloud stamp); "" disables the memory (frame id)
-  double memory_tf_timeout_s = 0.05;   // longest wait for that transform per cloud; none: memory cleared (s)
+  double memory_tf_timeout_s = 0.0;    // longest wait for the transform at the cloud's stamp, else the latest (s)
 };
 
 class LocalCorrectorRos {
