@@ -165,6 +165,9 @@ private:
   struct SearchTerms;  // step-cost terms, heuristic and padded geometry of one plan() call
   // Relaxes the 8 neighbours of the just-closed node `index` (in nodes) whose cost from the start is g_here.
   void expand(Node* nodes, std::int32_t index, double g_here, const SearchTerms& terms);
+  // Calls relax(next, direction, new_g) for each neighbour of `here` that the step improves (both searches).
+  template <class Relax>
+  static void relaxNeighbours(Node& here, double g_here, const SearchTerms& terms, Relax&& relax);
   BucketQueue open_;
 
   // Parallel bidirectional search (threads = 2): a second record array and queue for the backward side,

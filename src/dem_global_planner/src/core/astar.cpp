@@ -419,11 +419,10 @@ AStarResult AStar::plan(const CostGrid& grid, Cell start, Cell goal)
   return result;
 }
 
-[[gnu::always_inline]] inline void AStar::expand(Node* nodes, std::int32_t index, double g_here,
-                                                const SearchTerms& t)
+template <class Relax>
+[[gnu::always_inline]] inline void AStar::relaxNeighbours(Node& here, double g_here, const SearchTerms& t,
+                                                         Relax&& relax)
 {
-  Node& here = nodes[index];
-  const int r = t.rowOf(index), c = index - r * t.width;
   // Step cost (DESIGN.md sec. 6) length * (1 + k * (C_a + C_b) / 2) = base + length * k/2 * C_b, where
   // base = length * (1 + k/2 * C_a) is the same for the 4 straight and for the 4 diagonal neighbours.
   const double base_straight = g_here + t.res * (1.0 + t.half_k * here.cost);
@@ -438,12 +437,20 @@ AStarResult AStar::plan(const CostGrid& grid, Cell start, Cell goal)
   {
     Node& next = *neighbour[k];
     const double ng = k < 4 ? base_straight + t.slope_straight * next.cost : base_diag + t.slope_diag * next.cost;
-    if (!(ng < next.g))
-      continue;  // closed, impassable, padding (g = -inf) or no improvement
+    if (ng < next.g)  // not closed, impassable, padding (g = -inf) nor without improvement
+      relax(next, k, ng);
+  }
+}
+
+[[gnu::always_inline]] inline void AStar::expand(Node* nodes, std::int32_t index, double g_here,
+                                                const SearchTerms& t)
+{
+  const int r = t.rowOf(index), c = index - r * t.width;
+  relaxNeighbours(nodes[index], g_here, t, [&](Node& next, int k, double ng) {
     next.g = ng;
     next.parent = static_cast<std::uint8_t>(k);
     open_.push(ng + t.heuristic(r + kDr[k], c + kDc[k]), static_cast<std::int32_t>(&next - nodes));
-  }
+  });
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -622,18 +629,7 @@ void AStar::searchSide(Side& me, Meeting& m)
     ++me.expansions;
     const double g_here = here.g;
     const int r = t.rowOf(top.index), c = top.index - r * t.width;
-    const double base_straight = g_here + t.res * (1.0 + t.half_k * here.cost);
-    const double base_diag = g_here + t.diag * (1.0 + t.half_k * here.cost);
-    Node* const up = &here - t.width;
-    Node* const down = &here + t.width;
-    Node* const neighbour[8] = { up, down, &here - 1, &here + 1, up - 1, up + 1, down - 1, down + 1 };
-#pragma GCC unroll 8
-    for (int k = 0; k < 8; ++k)
-    {
-      Node& next = *neighbour[k];
-      const double ng = k < 4 ? base_straight + t.slope_straight * next.cost : base_diag + t.slope_diag * next.cost;
-      if (!(ng < next.g))
-        continue;  // impassable, padding (g = -inf) or no improvement
+    relaxNeighbours(here, g_here, t, [&](Node& next, int k, double ng) {
       storeG(&next.g, ng);
       next.parent = static_cast<std::uint8_t>(k);
       const auto index = static_cast<std::int32_t>(&next - nodes);
@@ -644,7 +640,7 @@ void AStar::searchSide(Side& me, Meeting& m)
         mu = meet;
         atomicMin(m.mu.value, meet);
       }
-    }
+    });
   }
   m.done.store(true, std::memory_order_release);  // stopped, or this side's component is exhausted
 }
