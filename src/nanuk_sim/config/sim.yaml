@@ -14,6 +14,14 @@ clear_radius_m: 3.5         # no hazard within this distance of the start and th
 # goal_y: 0.0
 goal_tolerance_m: 1.0       # GOAL_REACHED within this horizontal distance, m
 real_time_factor: 1.0       # sim seconds per wall second; 0 = as fast as possible
+sync:                       # lock-step with the stack (nanuk_sim/lockstep.py); sim_stack.launch sets topics
+  topics: []                # stamped topics (Header first) the simulator waits for; empty: no lock-step
+  margin_s: 0.02            # never step further than a topic's newest stamp + its period + this, s (sim)
+  initial_period_s: 0.1     # a topic's period until two stamps are heard (then: longest recent interval), s (sim)
+  max_period_s: 1.0         # longer stamp intervals count as this, s (sim)
+  period_window: 8          # recent stamp intervals the period is the longest of (count)
+  timeout_s: 2.0            # a topic silent this long is dropped until it publishes again, s (wall)
+  startup_timeout_s: 60.0   # hold the start this long for a publisher on every topic, s (wall)
 physics_rate_hz: 100.0      # fixed physics step rate, Hz
 solver_iterations: 20       # Bullet solver iterations per step (count)
 clock_rate_hz: 100.0        # /clock publications per sim second, Hz

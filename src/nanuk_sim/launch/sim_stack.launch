@@ -24,6 +24,8 @@
   <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
   <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
+  <arg name="lockstep" default="true"/>             <!-- the simulator waits for the stack (nanuk_sim.lockstep): outcomes independent of machine load -->
+  <arg name="sync_margin_s" default="0.02"/>      <!-- lock-step: sim time the simulator may run past a node's next output (s) -->
   <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
 
   <param name="use_sim_time" value="true"/>
@@ -41,6 +43,12 @@
   <param if="$(eval arg('start_yaw') != '')" name="sim/start_yaw" value="$(arg start_yaw)"/>
   <param if="$(eval arg('goal_x') != '')" name="sim/goal_x" value="$(arg goal_x)"/>
   <param if="$(eval arg('goal_y') != '')" name="sim/goal_y" value="$(arg goal_y)"/>
+  <!-- lock-step: the corrector stamps corrector/state with its cloud, the adjuster adjuster/status with its step -->
+  <group if="$(arg lockstep)">
+    <rosparam if="$(arg use_corrector)" param="sim/sync/topics">[corrector/state, adjuster/status]</rosparam>
+    <rosparam unless="$(arg use_corrector)" param="sim/sync/topics">[adjuster/status]</rosparam>
+    <param name="sim/sync/margin_s" value="$(arg sync_margin_s)"/>
+  </group>
 
   <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
     <arg if="$(arg path_from_origin)" name="start_x" value="0.0"/>
