@@ -133,3 +133,52 @@ def test_no_hit_rays_are_dropped():
     world = pts @ R.T + origin
     assert len(pts) > 0 and np.all(np.abs(world[:, :2]) <= 2.5 + 0.25)
     sim.close()
+
+
+def test_worker_process_gives_the_same_scans_as_in_process():
+    """lidar_worker casts in a child process with its own ray world and RNG: same seed, same points,
+    while physics steps on between submit and collect; and it follows a reload to a new terrain."""
+    from nanuk_sim.sources import make_terrain
+    t = make_terrain("pits", 4)
+    runs = []
+    for worker in (False, True):
+        sim = Simulation(SimParams(seed=7, lidar_worker=worker))
+        try:
+            sim.load(t, t.start, t.goal)
+            sim.set_command(0.8, 0.2)
+            scans = []
+            for i in range(60):
+                sim.step()
+                if i % 20 == 0:
+                    sim.scan_submit()
+                    assert sim.scan_pending()
+                if i % 20 == 2:
+                    scans.append(sim.scan_collect())
+                    assert not sim.scan_pending()
+            flat = make_terrain("flat", 0)
+            sim.load(flat, flat.start, flat.goal)
+            scans.append(sim.scan())
+            runs.append(scans)
+        finally:
+            sim.close()
+    assert len(runs[0]) == len(runs[1]) == 4
+    for a, b in zip(*runs):
+        assert len(a[0]) > 1000
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
+        np.testing.assert_array_equal(a[2], b[2])
+    assert np.ptp(runs[1][-1][0][:, 2]) < np.ptp(runs[1][0][0][:, 2])   # flat after pits: the reload took
+
+
+def test_worker_errors_are_raised_in_the_simulator():
+    from nanuk_sim.scan_worker import ScanWorker
+    w = ScanWorker(LidarParams())
+    try:
+        w.submit(np.zeros(3), np.eye(3))   # no terrain loaded yet
+        with pytest.raises(RuntimeError, match="scan before load"):
+            w.collect()
+        with pytest.raises(RuntimeError, match="no scan in flight"):
+            w.collect()
+    finally:
+        w.close()
+    assert w.proc.poll() is not None

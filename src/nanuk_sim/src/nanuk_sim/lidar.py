@@ -9,6 +9,8 @@ from __future__ import annotations
 import itertools
 import logging
 import math
+import os
+import tempfile
 from operator import itemgetter
 from dataclasses import dataclass
 
@@ -149,6 +151,20 @@ class Lidar:
         # Intensity: Lambertian return falling off with range, 0-255 like a Velodyne's reflectivity byte.
         intensity = np.clip(255.0 * cos_inc / (1.0 + (rng_m / 30.0) ** 2), 0, 255)
         return pts, intensity, self.rings[idx]
+
+
+def add_ray_mesh(pb, client: int, verts: np.ndarray, tris: np.ndarray) -> int:
+    """The terrain as a static BVH triangle mesh in a pybullet client (vertices m, 0-based triangles)."""
+    fd, path = tempfile.mkstemp(suffix=".obj", prefix="nanuk_terrain_")
+    try:
+        with os.fdopen(fd, "w") as f:
+            np.savetxt(f, verts, fmt="v %.5f %.5f %.5f")
+            np.savetxt(f, tris + 1, fmt="f %d %d %d")
+        shape = pb.createCollisionShape(pb.GEOM_MESH, fileName=path, flags=pb.GEOM_FORCE_CONCAVE_TRIMESH,
+                                        physicsClientId=client)
+    finally:
+        os.unlink(path)
+    return pb.createMultiBody(0, shape, physicsClientId=client)
 
 
 def pack_points(pts: np.ndarray, intensity: np.ndarray, ring: np.ndarray) -> bytes:

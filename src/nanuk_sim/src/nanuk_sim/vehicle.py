@@ -122,6 +122,7 @@ class BulletVehicle:
         self.com_offset = np.array(info[3])
         self.izz = float(info[2][2])   # base yaw inertia, kg m^2
         self.yaw_integral = 0.0
+        self._state = None   # state() of the current physics step; stepped() clears it
         self.drive(0.0, 0.0)
 
     def place(self, x: float, y: float, yaw: float, ground_z: float) -> None:
@@ -134,6 +135,7 @@ class BulletVehicle:
         for j in self.left + self.right:
             self.pb.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=self.client)
         self.yaw_integral = 0.0
+        self.stepped()
 
     def drive(self, left_rate: float, right_rate: float) -> None:
         """Set the wheel motor targets (rad/s), each motor limited to wheel_torque_nm."""
@@ -148,9 +150,8 @@ class BulletVehicle:
         p = self.p
         if p.yaw_assist_max_nm <= 0:
             return
-        _, quat = self.pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
-        _, ang = self.pb.getBaseVelocity(self.body, physicsClientId=self.client)
-        z_axis = quat_to_matrix(np.array(quat))[:, 2]
+        _, quat, _, ang = self.state()
+        z_axis = quat_to_matrix(quat)[:, 2]
         err = omega_cmd - float(np.dot(ang, z_axis))
         lim = p.yaw_assist_max_nm / max(self.izz * p.yaw_assist_integral, 1e-9)   # anti-windup
         self.yaw_integral = min(max(self.yaw_integral + err * dt, -lim), lim)
@@ -159,14 +160,22 @@ class BulletVehicle:
         self.pb.applyExternalTorque(self.body, -1, (z_axis * tau).tolist(), self.pb.WORLD_FRAME,
                                     physicsClientId=self.client)
 
+    def stepped(self) -> None:
+        """The body moved (a physics step or a reset): state() reads Bullet again."""
+        self._state = None
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """base_link origin world position (3), quaternion xyzw (4), its world linear velocity (3) and
-        angular velocity (3)."""
-        com, quat = self.pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
-        lin, ang = self.pb.getBaseVelocity(self.body, physicsClientId=self.client)
-        quat, ang = np.array(quat), np.array(ang)
-        arm = quat_to_matrix(quat) @ self.com_offset
-        return np.array(com) - arm, quat, np.array(lin) - np.cross(ang, arm), ang
+        angular velocity (3). Read once per physics step (callers must not modify the arrays)."""
+        if self._state is None:
+            com, quat = self.pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+            lin, ang = self.pb.getBaseVelocity(self.body, physicsClientId=self.client)
+            quat, ang = np.array(quat), np.array(ang)
+            arm = quat_to_matrix(quat) @ self.com_offset
+            w = ang
+            cross = np.array([w[1] * arm[2] - w[2] * arm[1], w[2] * arm[0] - w[0] * arm[2], w[0] * arm[1] - w[1] * arm[0]])
+            self._state = (np.array(com) - arm, quat, np.array(lin) - cross, ang)
+        return self._state
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

@@ -5,18 +5,18 @@ ray world holding the same terrain as a BVH triangle mesh (cell centres as verti
 own sample points). Bullet's heightfield ray test walks every triangle under the ray's bounding box
 and was 3-4x slower here than the BVH mesh; the mesh world also cannot see the vehicle, so the LiDAR
 never returns points on its own body. Deterministic: fixed time step, one seeded RNG for the noise.
+With `lidar_worker` the ray world lives in a worker process (scan_worker.py) and scans overlap physics.
 """
 from __future__ import annotations
 
 import logging
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .lidar import Lidar, LidarParams
+from .lidar import Lidar, LidarParams, add_ray_mesh
+from .scan_worker import ScanWorker
 from .terrain import Terrain
 from .vehicle import BulletVehicle, CommandLimiter, VehicleParams, quat_to_matrix, tilt_of, wheel_rates, yaw_of
 
@@ -44,6 +44,7 @@ class SimParams:
     footprint_length_m: float = 1.0    # vehicle footprint checked against the hazard mask, metres
     footprint_width_m: float = 0.67
     seed: int = 0                      # seed of the LiDAR noise
+    lidar_worker: bool = False         # cast scans in a worker process (scan_submit / scan_collect overlap physics)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     lidar: LidarParams = field(default_factory=LidarParams)
 
@@ -68,6 +69,8 @@ class Simulation:
         self.p = params
         self.phys = pb.connect(pb.DIRECT)
         self.rays = pb.connect(pb.DIRECT)
+        self.worker = ScanWorker(params.lidar) if params.lidar_worker else None
+        self._scan = None   # in-process scan of scan_submit() awaiting scan_collect()
         self.time = 0.0
         self.steps = 0
         self.terrain: Terrain | None = None
@@ -95,11 +98,17 @@ class Simulation:
         pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / p.physics_rate_hz, numSolverIterations=p.solver_iterations,
                                      deterministicOverlappingPairs=1, physicsClientId=self.phys)
         self._add_heightfield(terrain)
-        self._add_ray_mesh(terrain)
-        self.vehicle = BulletVehicle(pb, self.phys, p.vehicle)
+        lo = [terrain.x_west, terrain.y_south, float(terrain.height.min()) - 0.05]
+        hi = [terrain.x_east, terrain.y_north, float(terrain.height.max()) + 0.05]
+        verts, tris = terrain.mesh()
         self.lidar = Lidar(pb, self.rays, p.lidar, np.random.default_rng(p.seed))
-        self.lidar.set_bounds([terrain.x_west, terrain.y_south, float(terrain.height.min()) - 0.05],
-                              [terrain.x_east, terrain.y_north, float(terrain.height.max()) + 0.05])
+        self.lidar.set_bounds(lo, hi)
+        if self.worker is not None:
+            self.worker.load(verts, tris, lo, hi, p.seed)
+        else:
+            self.ray_ground = add_ray_mesh(pb, self.rays, verts, tris)
+        self._scan = None
+        self.vehicle = BulletVehicle(pb, self.phys, p.vehicle)
         self.reset_vehicle(start)
         self.events.append(Event(self.time, RESET, f"terrain {terrain.source} seed {p.seed}", self.position()))
 
@@ -111,19 +120,6 @@ class Simulation:
                                         physicsClientId=self.phys)
         self.ground = pb.createMultiBody(0, shape, basePosition=centre, physicsClientId=self.phys)
         pb.changeDynamics(self.ground, -1, lateralFriction=self.p.vehicle.ground_friction, physicsClientId=self.phys)
-
-    def _add_ray_mesh(self, t: Terrain) -> None:
-        verts, tris = t.mesh()
-        fd, path = tempfile.mkstemp(suffix=".obj", prefix="nanuk_terrain_")
-        try:
-            with os.fdopen(fd, "w") as f:
-                np.savetxt(f, verts, fmt="v %.5f %.5f %.5f")
-                np.savetxt(f, tris + 1, fmt="f %d %d %d")
-            shape = self.pb.createCollisionShape(self.pb.GEOM_MESH, fileName=path,
-                                                 flags=self.pb.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self.rays)
-        finally:
-            os.unlink(path)
-        self.ray_ground = self.pb.createMultiBody(0, shape, physicsClientId=self.rays)
 
     def reset_vehicle(self, start: tuple[float, float, float]) -> None:
         """Vehicle at rest at start, wheels just above the highest ground under its footprint."""
@@ -164,6 +160,7 @@ class Simulation:
             self.rates = rates
         self.vehicle.assist_yaw(self.applied[1], self.dt)
         self.pb.stepSimulation(physicsClientId=self.phys)
+        self.vehicle.stepped()
         self.steps += 1
         self.time = self.steps * self.dt   # never reset: /clock stays monotonic across resets
         if self.time + 1e-9 >= self.next_event:
@@ -178,9 +175,35 @@ class Simulation:
         return False
 
     def scan(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Points [n, 3] in the lidar frame, intensity [n], ring [n]."""
+        """Points [n, 3] in the lidar frame, intensity [n], ring [n], from the pose now."""
+        self.scan_submit()
+        return self.scan_collect()
+
+    def scan_submit(self) -> None:
+        """Start a scan from the pose now (in the worker, if any: the caller may go on stepping)."""
         pos, quat, _, _ = self.vehicle.state()
-        return self.lidar.scan(pos, quat_to_matrix(quat))
+        if self.worker is not None:
+            self.worker.submit(pos, quat_to_matrix(quat))
+        elif self._scan is not None:
+            raise RuntimeError("a scan is already in flight: scan_collect() it first")
+        else:
+            self._scan = self.lidar.scan(pos, quat_to_matrix(quat))
+
+    def scan_pending(self) -> bool:
+        return self.worker.pending if self.worker is not None else self._scan is not None
+
+    def scan_ready(self) -> bool:
+        """True when the scan in flight can be collected without waiting."""
+        return self.worker.ready() if self.worker is not None else self._scan is not None
+
+    def scan_collect(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scan of the last scan_submit() (waits for the worker)."""
+        if self.worker is not None:
+            return self.worker.collect()
+        if self._scan is None:
+            raise RuntimeError("no scan in flight")
+        out, self._scan = self._scan, None
+        return out
 
     def pose(self) -> tuple[np.ndarray, np.ndarray]:
         """base_link position (m) and quaternion (x, y, z, w) in map."""
@@ -253,6 +276,8 @@ class Simulation:
             self.events.append(Event(self.time, STUCK, f"no progress for {self.time - t0:.1f} s", here))
 
     def close(self) -> None:
+        if self.worker is not None:
+            self.worker.close()
         for c in (self.phys, self.rays):
             try:
                 self.pb.disconnect(physicsClientId=c)
