@@ -52,6 +52,7 @@ class Lockstep:
         self.stamp: dict[str, float | None] = {t: None for t in params.topics}
         self.active: dict[str, bool] = {t: True for t in params.topics}
         self.intervals: dict[str, deque] = {t: deque(maxlen=params.period_window) for t in params.topics}
+        self.waited: dict[str, float] = {t: 0.0 for t in params.topics}   # wall s spent waiting on each topic
 
     @property
     def enabled(self) -> bool:
@@ -92,7 +93,9 @@ class Lockstep:
         wall are dropped. Returns the topics dropped by this call (for the caller to report)."""
         dropped: list[str] = []
         with self.cv:
-            deadline = self.wall() + self.p.timeout_s
+            start = self.wall()
+            deadline = start + self.p.timeout_s
+            late = []
             while not stop():
                 late = self.blocking(t_next)
                 if not late:
@@ -104,6 +107,8 @@ class Lockstep:
                         dropped.append(t)
                     break
                 self.cv.wait(timeout=min(left, 0.1))
+                self.waited[late[0]] += self.wall() - start
+                start = self.wall()
         for t in dropped:
             log.warning("lockstep: %s not heard in time for step %.2f s for %.1f s of wall time; the simulator goes on "
                         "without it until it publishes again", t, t_next, self.p.timeout_s)
