@@ -27,7 +27,17 @@ float64 skewness            # Pearson skewness S = 3 (mean - median) / std, pape
 float64 height_left         # h_L, median height of the points with y > 0 (m)
 float64 height_right        # h_R, median height of the points with y < 0 (m)
 int8 side                   # turn direction: +1 left, -1 right, 0 none
-float64 turn_angle          # theta_turn = atan(W / D), paper eq. 10 (rad)
+float64 turn_angle          # theta_turn = atan(W_turn / D), paper eq. 10 (rad)
+float64 y_min               # rightmost obstacle point in the corridor, base_link y (m)
+float64 y_max               # leftmost obstacle point in the corridor, base_link y (m)
+float64 turn_width          # W_turn, the width in eq. 10: W, or with clearance_width the lateral shift
+                            # that clears the obstacle on the chosen side (m)
+bool skewed                 # |S| >= tau_skew (paper eq. 9): the side follows the sign of S
+bool side_kept              # the side is the one kept from an earlier cloud (side_reset_time), not chosen
+                            # from this cloud's S and h_L/h_R
+uint32 flank_points         # obstacle points beside the corridor, corridor_half_width < |y| <= flank_half_width (count)
+float64 flank_half_width    # half width of the flank test: corridor_half_width, + avoid_corridor_margin
+                            # while a side is kept (m)
 
 # Command
 uint8 NONE = 0              # no correction: the path follower keeps control

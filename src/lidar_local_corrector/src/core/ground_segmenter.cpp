@@ -21,23 +21,128 @@ constexpr float kLutPerMetre = 20.0f;
 constexpr float kLayer = 0.1f, kLayerLow = -20.0f;  // z histogram of the ground height estimate [m]
 constexpr int kLayers = 400;  // radial look-up buckets per metre (ring edges are re-checked)
 
-// Accumulates the mean and covariance of points; plane = eigenvector of the smallest eigenvalue.
+// Structure-of-arrays points (x, y, z each contiguous), so that plane heights and moments are
+// computed a packet of kLanes points at a time. Packets are GCC/Clang vector types: SSE on x86-64,
+// NEON on ARM, plain scalars elsewhere; their comparisons give lane masks (-1 / 0), so the ground
+// band test has no branch (Eigen's Array4f evaluates `&&` and select() lane by lane, with branches).
+// Every array holds kLanes - 1 zeros beyond the points: the last packet of a range is loaded whole
+// and its extra lanes are masked out (zeros: finite, so masking them gives exact zeros).
+typedef float Packet __attribute__((vector_size(16)));
+typedef std::int32_t PacketMask __attribute__((vector_size(16)));
+constexpr int kLanes = 4;
+constexpr int kBlock = 256;  // points per float partial sum before it is added into the double sums
+
+Packet loadPacket(const float* p) {
+  Packet v;
+  std::memcpy(&v, p, sizeof(v));  // unaligned load
+  return v;
+}
+
+double laneSum(const Packet& v) {
+  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) +
+         static_cast<double>(v[3]);
+}
+
+struct SoaPoints {
+  std::vector<float> x, y, z;
+  void resize(std::size_t n) {  // never shrinks the capacity: no allocation once grown
+    for (std::vector<float>* v : {&x, &y, &z}) {
+      v->resize(n + kLanes - 1);
+      std::fill(v->begin() + static_cast<long>(n), v->end(), 0.0f);
+    }
+  }
+  void set(std::size_t k, const Eigen::Vector3f& q) {
+    x[k] = q.x();
+    y[k] = q.y();
+    z[k] = q.z();
+  }
+  Eigen::Vector3f point(std::size_t k) const { return {x[k], y[k], z[k]}; }
+};
+
+// Accumulates the first and second moments of points about a pivot (one pass, no copy); plane =
+// eigenvector of the smallest eigenvalue of their covariance. Moments about a pivot inside the
+// points (not the origin) keep float partial sums exact to micrometres; the sums are double.
 struct PlaneAccumulator {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  double sx = 0.0, sy = 0.0, sz = 0.0;                                // sums of x, y, z - pivot
+  double xx = 0.0, xy = 0.0, xz = 0.0, yy = 0.0, yz = 0.0, zz = 0.0;  // sums of their products
   int n = 0;
+
+  PlaneAccumulator() = default;
+  explicit PlaneAccumulator(const Eigen::Vector3f& p) : pivot(p.cast<double>()) {}
+
   void add(const Eigen::Vector3f& p) {
-    const Eigen::Vector3d q = p.cast<double>();
-    sum += q;
-    outer.noalias() += q * q.transpose();
+    const Eigen::Vector3d q = p.cast<double>() - pivot;
+    sx += q.x();
+    sy += q.y();
+    sz += q.z();
+    xx += q.x() * q.x();
+    xy += q.x() * q.y();
+    xz += q.x() * q.z();
+    yy += q.y() * q.y();
+    yz += q.y() * q.z();
+    zz += q.z() * q.z();
     ++n;
   }
+
+  // Adds the points k in [first, last) whose height above `plane` lies in (lo, hi), a packet at a
+  // time without a branch (the band test is data dependent). The heights are computed as
+  // GroundPlane::height does, so the same points pass as in a scalar loop.
+  void addBand(const SoaPoints& pts, int first, int last, const GroundPlane& plane, float lo, float hi) {
+    const float a = plane.normal.x(), b = plane.normal.y(), c = plane.normal.z(), e = plane.offset;
+    const float px = static_cast<float>(pivot.x()), py = static_cast<float>(pivot.y()),
+                pz = static_cast<float>(pivot.z());
+    const Packet lane = {0.0f, 1.0f, 2.0f, 3.0f}, one = {1.0f, 1.0f, 1.0f, 1.0f};
+    const PacketMask one_bits = (PacketMask)one;  // vector casts reinterpret the bits
+    for (int block = first; block < last; block += kBlock) {
+      const int end = std::min(last, block + kBlock);
+      Packet m[10] = {};
+      for (int k = block; k < end; k += kLanes) {
+        const Packet x = loadPacket(pts.x.data() + k), y = loadPacket(pts.y.data() + k),
+                     z = loadPacket(pts.z.data() + k);
+        const Packet h = a * x + b * y + c * z + e;
+        const PacketMask in = (h > lo) & (h < hi) & (lane < static_cast<float>(end - k));
+        const Packet w = (Packet)(in & one_bits);  // 1 in the band, else 0
+        const Packet dx = x - px, dy = y - py, dz = z - pz;
+        const Packet wx = w * dx, wy = w * dy, wz = w * dz;
+        m[0] += w;
+        m[1] += wx;
+        m[2] += wy;
+        m[3] += wz;
+        m[4] += wx * dx;
+        m[5] += wx * dy;
+        m[6] += wx * dz;
+        m[7] += wy * dy;
+        m[8] += wy * dz;
+        m[9] += wz * dz;
+      }
+      n += static_cast<int>(laneSum(m[0]));  // exact: at most kBlock / kLanes per lane
+      sx += laneSum(m[1]);
+      sy += laneSum(m[2]);
+      sz += laneSum(m[3]);
+      xx += laneSum(m[4]);
+      xy += laneSum(m[5]);
+      xz += laneSum(m[6]);
+      yy += laneSum(m[7]);
+      yz += laneSum(m[8]);
+      zz += laneSum(m[9]);
+    }
+  }
+
+  // Covariance of the points added and their mean (absolute coordinates); n >= 1.
+  Eigen::Matrix3d covariance(Eigen::Vector3d& mean) const {
+    const Eigen::Vector3d m = Eigen::Vector3d(sx, sy, sz) / n;
+    Eigen::Matrix3d outer;
+    outer << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    mean = m + pivot;
+    return outer / n - m * m.transpose();
+  }
+
   // Least-squares plane (n.x + d = 0, eq. 3) with n.z >= 0; false when degenerate.
   bool fit(GroundPlane& plane) const {
     if (n < 3) return false;
-    const Eigen::Vector3d mean = sum / n;
-    const Eigen::Matrix3d cov = outer / n - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+    Eigen::Vector3d mean;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance(mean));
     if (solver.info() != Eigen::Success) return false;
     Eigen::Vector3d normal = solver.eigenvectors().col(0);
     if (!normal.allFinite() || normal.norm() < 0.5) return false;
@@ -47,6 +152,48 @@ struct PlaneAccumulator {
     plane.valid = true;
     return true;
   }
+
+  // The second-largest spread of the points is not ~0 (they span a plane, not a line or a point).
+  bool spansPlane() const {
+    if (n < 3) return false;
+    Eigen::Vector3d mean;
+    const Eigen::Vector3d ev =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance(mean), Eigen::EigenvaluesOnly).eigenvalues();
+    return ev.allFinite() && ev[1] > 1e-6;
+  }
+};
+
+// The k smallest values of a stream, in a max-heap of k: once it is full, a value above its top costs
+// one comparison. The low point references (mean of the N lowest) without copying or sorting the
+// points. The heap's storage is kept between uses (reset() allocates only on the first use).
+class LowestK {
+ public:
+  void reset(int k) {
+    k_ = static_cast<std::size_t>(std::max(k, 1));
+    heap_.clear();
+    heap_.reserve(k_);
+  }
+  void add(float v) {
+    if (heap_.size() < k_) {
+      heap_.push_back(v);  // within the reserved capacity
+      std::push_heap(heap_.begin(), heap_.end());
+    } else if (v < heap_.front()) {
+      std::pop_heap(heap_.begin(), heap_.end());
+      heap_.back() = v;
+      std::push_heap(heap_.begin(), heap_.end());
+    }
+  }
+  bool empty() const { return heap_.empty(); }
+  // Mean of the min(k, values added) smallest values; not empty().
+  float mean() const {
+    double sum = 0.0;
+    for (float v : heap_) sum += v;
+    return static_cast<float>(sum / static_cast<double>(heap_.size()));
+  }
+
+ private:
+  std::vector<float> heap_;
+  std::size_t k_ = 1;
 };
 
 // atan2 in [0, 2 pi) with a 7th-order minimax polynomial (|error| < 1e-5 rad): sector lookup only.
@@ -66,15 +213,6 @@ float fastAngle(float y, float x) {
 float planeZ(const GroundPlane& plane, float x, float y) {
   const float nz = std::max(plane.normal.z(), 1e-3f);
   return -(plane.normal.x() * x + plane.normal.y() * y + plane.offset) / nz;
-}
-
-// Mean of the k smallest values (values reordered); values must not be empty.
-float meanOfLowest(std::vector<float>& values, int k) {
-  const std::size_t m = std::min(values.size(), static_cast<std::size_t>(std::max(k, 1)));
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(m - 1), values.end());
-  double sum = 0.0;
-  for (std::size_t i = 0; i < m; ++i) sum += values[i];
-  return static_cast<float>(sum / static_cast<double>(m));
 }
 
 }  // namespace
@@ -156,18 +294,16 @@ struct GroundSegmenter::Impl {
   std::vector<Eigen::Vector3f> pts;  // finite points
   std::vector<int> input_index;      // input index of each finite point
   std::vector<std::uint8_t> is_ground;
-  std::vector<float> values;         // scratch: heights
-  std::vector<float> ref_heights;    // scratch: heights above a region's reference plane
-  std::vector<int> scratch;          // scratch: point indices (seeds)
+  std::vector<int> scratch;          // scratch: counting sort write cursors
+  LowestK lowest;                    // scratch: the lowest points of a low point reference
   pcl::PointCloud<pcl::PointXYZ>::Ptr seed_cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   pcl::Indices inliers;              // RANSAC inliers of the last fit
   // Robust mode: region layout, counting-sort bins, per-region effective planes.
-  std::vector<float> radius;         // horizontal range of each finite point
   std::vector<int> bin_of;           // region of each finite point (-1: outside the zones)
   std::vector<int> bin_start;        // counting sort offsets (size regions + 1)
   std::vector<int> bin_points;       // point indices sorted by region
-  std::vector<Eigen::Vector3f> binned; // the points in bin_points order (contiguous per region)
-  std::vector<Eigen::Vector3f> local_points;  // candidates of the local plane
+  SoaPoints binned;                  // the points in bin_points order (contiguous per region)
+  SoaPoints local_points;            // candidates of the local plane
   std::vector<GroundPlane> effective;// plane used to label each region
   std::vector<int> ring_first_bin;   // first region of each global ring
   std::vector<int> ring_sectors;     // sectors of each global ring
@@ -191,6 +327,7 @@ struct GroundSegmenter::Impl {
   void binPoints(const GroundSegmenterParams& p, float ox, float oy);
   void fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy,
                  float spacing);
+  int labelRegion(const GroundSegmenterParams& p, int first, int last, const GroundPlane& plane);
 };
 
 void GroundSegmenter::Impl::layout(const GroundSegmenterParams& p) {
@@ -239,31 +376,43 @@ void GroundSegmenter::Impl::collect(const CloudView& cloud) {
   result.regions_total = result.regions_rejected = 0;
   result.origin_x = result.origin_y = 0.0f;
   if (cloud.data == nullptr) return;
-  pts.reserve(cloud.size);  // no-ops once the buffers have grown to the cloud size
-  input_index.reserve(cloud.size);
-  result.ground.reserve(cloud.size);
-  result.nonground.reserve(cloud.size);
+  // Sized for the whole cloud, then trimmed: resize never shrinks the capacity, so once the buffers
+  // have grown to the cloud size nothing allocates.
+  pts.resize(cloud.size);
+  input_index.resize(cloud.size);
+  std::size_t n = 0;
   for (std::size_t i = 0; i < cloud.size; ++i) {
     const Eigen::Vector3f q = cloud.point(i);
+    pts[n] = q;  // overwritten by the next point when q is not finite
+    input_index[n] = static_cast<int>(i);
     if (q.allFinite()) {
-      pts.push_back(q);
-      input_index.push_back(static_cast<int>(i));
+      ++n;
     } else {
-      result.invalid.push_back(static_cast<int>(i));
+      result.invalid.push_back(static_cast<int>(i));  // rare; its capacity is kept between calls
     }
   }
-  is_ground.assign(pts.size(), 0);
+  pts.resize(n);
+  input_index.resize(n);
+  is_ground.assign(n, 0);
 }
 
+// Splits the finite points into ground and non-ground (in input order) with one write each: both
+// lists get every index, only the matching one advances.
 void GroundSegmenter::Impl::finish() {
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    (is_ground[i] ? result.ground : result.nonground).push_back(input_index[i]);
+  const std::size_t n = pts.size();
+  result.ground.resize(n);
+  result.nonground.resize(n);
+  std::size_t ng = 0, nn = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool g = is_ground[i] != 0;
+    result.ground[ng] = input_index[i];
+    result.nonground[nn] = input_index[i];
+    ng += g;
+    nn += !g;
   }
-  if (result.plane.valid) {
-    int inliers = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) inliers += is_ground[i];
-    if (result.plane.inliers == 0) result.plane.inliers = inliers;
-  }
+  result.ground.resize(ng);
+  result.nonground.resize(nn);
+  if (result.plane.valid && result.plane.inliers == 0) result.plane.inliers = static_cast<int>(ng);
 }
 
 // ------------------------------- mode PAPER: GPF + RANSAC -----------------------------------------
@@ -272,11 +421,7 @@ void GroundSegmenter::Impl::finish() {
 static bool spansPlane(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
   PlaneAccumulator acc;
   for (const pcl::PointXYZ& q : cloud.points) acc.add(q.getVector3fMap());
-  if (acc.n < 3) return false;
-  const Eigen::Vector3d mean = acc.sum / acc.n;
-  const Eigen::Matrix3d cov = acc.outer / acc.n - mean * mean.transpose();
-  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
-  return ev.allFinite() && ev[1] > 1e-6;
+  return acc.spansPlane();
 }
 
 bool GroundSegmenter::Impl::fitRansac(const GroundSegmenterParams& p, GroundPlane& plane) {
@@ -308,9 +453,9 @@ bool GroundSegmenter::Impl::fitRansac(const GroundSegmenterParams& p, GroundPlan
 }
 
 bool GroundSegmenter::Impl::paper(const GroundSegmenterParams& p) {
-  values.clear();
-  for (const Eigen::Vector3f& q : pts) values.push_back(q.z());
-  const float lpr = meanOfLowest(values, p.num_lpr);  // low point reference: mean of the N_LPR lowest
+  lowest.reset(p.num_lpr);
+  for (const Eigen::Vector3f& q : pts) lowest.add(q.z());
+  const float lpr = lowest.mean();  // low point reference: mean of the N_LPR lowest
   seed_cloud->clear();
   for (const Eigen::Vector3f& q : pts)
     if (q.z() < lpr + p.seed_threshold) seed_cloud->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
@@ -397,35 +542,48 @@ float GroundSegmenter::Impl::estimateGroundZ(const GroundSegmenterParams& p) {
 // GPF on the points near the sensor, outliers below ground_z - below_ground_margin excluded.
 bool GroundSegmenter::Impl::localPlane(const GroundSegmenterParams& p, float ground_z, GroundPlane& plane) {
   const float z_min = ground_z - p.below_ground_margin, z_max = ground_z + p.max_point_height;
-  // The binned points of the rings that start inside local_plane_radius (contiguous in memory).
-  int end_ring = 0;
+  // The binned points of the rings that start inside local_plane_radius (contiguous in memory); only
+  // the rings that reach beyond it (the last one) need the range of each point.
+  int end_ring = 0, check_ring = 0;
   while (end_ring < static_cast<int>(ring_inner.size()) && ring_inner[end_ring] < p.local_plane_radius) ++end_ring;
+  while (check_ring < end_ring && ring_outer[check_ring] <= p.local_plane_radius) ++check_ring;
   const int k_end = bin_start[ring_first_bin[end_ring]];
-  local_points.clear();
-  values.clear();
+  const int k_check = bin_start[ring_first_bin[check_ring]];
+  const float ox = result.origin_x, oy = result.origin_y;
+  local_points.resize(static_cast<std::size_t>(k_end));
+  lowest.reset(p.num_lpr);
+  int n = 0;
   for (int k = 0; k < k_end; ++k) {
-    const Eigen::Vector3f& q = binned[k];
-    if (radius[bin_points[k]] > p.local_plane_radius || q.z() < z_min || q.z() > z_max) continue;
-    local_points.push_back(q);
-    values.push_back(q.z());
+    const float z = binned.z[k];
+    if (z < z_min || z > z_max) continue;
+    if (k >= k_check) {
+      const float dx = binned.x[k] - ox, dy = binned.y[k] - oy;
+      if (std::sqrt(dx * dx + dy * dy) > p.local_plane_radius) continue;  // as binPoints measures it
+    }
+    local_points.x[n] = binned.x[k];
+    local_points.y[n] = binned.y[k];
+    local_points.z[n] = z;
+    ++n;
+    lowest.add(z);
   }
-  if (static_cast<int>(local_points.size()) < 3) return false;
-  const float lpr = meanOfLowest(values, p.num_lpr);
-  PlaneAccumulator acc;
-  for (const Eigen::Vector3f& q : local_points)
-    if (q.z() < lpr + p.seed_threshold) acc.add(q);
+  local_points.resize(static_cast<std::size_t>(n));
+  if (n < 3) return false;
+  const float lpr = lowest.mean();
+  const Eigen::Vector3f pivot(ox, oy, lpr);
+  GroundPlane horizontal;  // height above it = z: the seeds are the points below lpr + seed_threshold
+  PlaneAccumulator acc(pivot);
+  acc.addBand(local_points, 0, n, horizontal, -std::numeric_limits<float>::infinity(), lpr + p.seed_threshold);
   for (int it = 0; it < p.num_iterations; ++it) {
     if (!acc.fit(plane)) return false;
-    acc = PlaneAccumulator();
-    for (const Eigen::Vector3f& q : local_points)
-      if (std::abs(plane.height(q)) < p.distance_threshold) acc.add(q);  // eq. 3
+    acc = PlaneAccumulator(pivot);
+    acc.addBand(local_points, 0, n, plane, -p.distance_threshold, p.distance_threshold);  // |n.x + d| < tau (eq. 3)
     plane.inliers = acc.n;
   }
   return plane.valid && acc.n >= 3;
 }
 
+// Counting sort of the points into regions: binned holds each region's points contiguously.
 void GroundSegmenter::Impl::binPoints(const GroundSegmenterParams& p, float ox, float oy) {
-  radius.resize(pts.size());
   bin_of.resize(pts.size());
   std::fill(bin_start.begin(), bin_start.end(), 0);
   const float r_lo = std::max(p.min_range, p.zone_edges.front());
@@ -435,7 +593,6 @@ void GroundSegmenter::Impl::binPoints(const GroundSegmenterParams& p, float ox, 
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const float dx = pts[i].x() - ox, dy = pts[i].y() - oy;
     const float r = std::sqrt(dx * dx + dy * dy);
-    radius[i] = r;
     bin_of[i] = -1;
     if (r < r_lo || r >= r_hi) continue;
     if (r <= p.local_plane_radius) {  // z layers near the sensor, for estimateGroundZ
@@ -458,12 +615,13 @@ void GroundSegmenter::Impl::binPoints(const GroundSegmenterParams& p, float ox, 
     if (bin_of[i] < 0) continue;
     const int k = scratch[bin_of[i]]++;
     bin_points[k] = static_cast<int>(i);
-    binned[k] = pts[i];
+    binned.set(static_cast<std::size_t>(k), pts[i]);
   }
 }
 
 // Fits the region's plane from its lowest points (outliers below the reference excluded), checks it
-// against the reference (inner neighbour) plane, and labels the region's points.
+// against the reference (inner neighbour) plane, and labels the region's points. One pass over the
+// region per step (LPR, seed fit, refits, labels), no copy of the points, no sort.
 void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref,
                                       float cx, float cy, float spacing) {
   const int first = bin_start[bin], last = bin_start[bin + 1];
@@ -472,38 +630,30 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
   ++result.regions_total;
   const float bend = p.max_grade_change * spacing;
   const float floor = -std::min(p.below_ground_margin, p.max_height_drop + bend);  // deeper: never seeds
-  values.clear();
-  ref_heights.clear();
+  lowest.reset(p.region_num_lpr);
+  int candidates = 0;  // points above the floor: below-ground outliers and pit floors never seed
   for (int k = first; k < last; ++k) {
-    const float h = ref.height(binned[k]);
-    ref_heights.push_back(h);
-    if (h > floor) values.push_back(h);  // below-ground outliers and pit floors never seed
+    const float h = ref.height(binned.point(k));
+    if (h > floor) {
+      lowest.add(h);
+      ++candidates;
+    }
   }
   bool accepted = false, labelled = false;  // labelled: is_ground already holds this plane's band
   GroundPlane plane;
-  if (static_cast<int>(values.size()) >= p.region_min_points) {
-    const float lpr = meanOfLowest(values, p.region_num_lpr);
-    PlaneAccumulator acc;
-    for (int k = first; k < last; ++k) {
-      const float h = ref_heights[k - first];
-      if (h > floor && h < lpr + p.region_seed_threshold) acc.add(binned[k]);
-    }
+  if (candidates >= p.region_min_points) {
+    const Eigen::Vector3f pivot = binned.point(first);
+    PlaneAccumulator acc(pivot);
+    acc.addBand(binned, first, last, ref, floor, lowest.mean() + p.region_seed_threshold);  // the seeds
     for (int it = 0; it < p.region_num_iterations && acc.fit(plane); ++it) {
-      const bool last_pass = it + 1 == p.region_num_iterations;  // labels instead of a next fit
-      acc = PlaneAccumulator();
-      int inliers = 0;
-      for (int k = first; k < last; ++k) {
-        const float h = plane.height(binned[k]);
-        const bool in = h < p.region_distance_threshold && h > -p.region_below_threshold;
-        if (last_pass) {
-          is_ground[bin_points[k]] = in;
-          inliers += in;
-        } else if (in) {
-          acc.add(binned[k]);
-        }
+      if (it + 1 == p.region_num_iterations) {  // the last plane labels instead of seeding a next fit
+        plane.inliers = labelRegion(p, first, last, plane);
+        labelled = true;
+      } else {
+        acc = PlaneAccumulator(pivot);
+        acc.addBand(binned, first, last, plane, -p.region_below_threshold, p.region_distance_threshold);
+        plane.inliers = acc.n;
       }
-      plane.inliers = last_pass ? inliers : acc.n;
-      labelled = last_pass;
     }
     const float jump = planeZ(plane, cx, cy) - planeZ(ref, cx, cy);
     accepted = plane.valid && plane.inliers >= 3 &&
@@ -514,11 +664,21 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
   }
   if (accepted) effective[bin] = plane;
   if (accepted && labelled) return;
-  const GroundPlane& use = effective[bin];
+  labelRegion(p, first, last, effective[bin]);
+}
+
+// Labels a region's points by their height above plane (the ground band of eq. 3, asymmetric);
+// returns how many are ground.
+int GroundSegmenter::Impl::labelRegion(const GroundSegmenterParams& p, int first, int last,
+                                       const GroundPlane& plane) {
+  int ground = 0;
   for (int k = first; k < last; ++k) {
-    const float h = use.height(binned[k]);
-    is_ground[bin_points[k]] = h < p.region_distance_threshold && h > -p.region_below_threshold;
+    const float h = plane.height(binned.point(k));
+    const bool in = h < p.region_distance_threshold && h > -p.region_below_threshold;
+    is_ground[bin_points[k]] = in;
+    ground += in;
   }
+  return ground;
 }
 
 bool GroundSegmenter::Impl::robust(const GroundSegmenterParams& p) {

@@ -48,7 +48,14 @@ const FieldTable<ObstacleSteeringParams>& steeringFields() {
       FIELD(corridor_half_width), FIELD(min_obstacle_height), FIELD(min_obstacle_points), FIELD(tau_skew),
       FIELD(omega_base), FIELD(omega_max), FIELD(v_nominal), FIELD(v_avoid), FIELD(v_max),
       FIELD(escape_distance), FIELD(escape_omega_gain), FIELD(tie_side), FIELD(avoid_only_on_warn),
-      FIELD(halt_duration), FIELD(backup_duration), FIELD(backup_speed)};
+      FIELD(halt_duration), FIELD(backup_duration), FIELD(backup_speed), FIELD(side_reset_time),
+      FIELD(avoid_corridor_margin), FIELD(clearance_width)};
+  return table;
+}
+
+const FieldTable<ObstacleMemoryParams>& memoryFields() {
+  static const FieldTable<ObstacleMemoryParams> table = {FIELD(duration), FIELD(radius), FIELD(resolution),
+      FIELD(min_height)};
   return table;
 }
 #undef FIELD
@@ -130,6 +137,29 @@ std::vector<ObstaclePoint> asObstaclePoints(const py::array& points) {
   return out;
 }
 
+// Obstacle points -> float32 [n, 3] (x, y, h), the layout decide() and update() take.
+py::array_t<float> obstacleArray(const std::vector<ObstaclePoint>& points) {
+  py::array_t<float> out({static_cast<py::ssize_t>(points.size()), static_cast<py::ssize_t>(3)});
+  auto a = out.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto r = static_cast<py::ssize_t>(i);
+    a(r, 0) = points[i].x;
+    a(r, 1) = points[i].y;
+    a(r, 2) = points[i].h;
+  }
+  return out;
+}
+
+// Keyword params of a core class, with the core's validation errors as ValueError.
+template <typename Core, typename Params>
+std::unique_ptr<Core> makeCore(const FieldTable<Params>& table, const py::kwargs& kw, const char* what) {
+  try {
+    return std::make_unique<Core>(fromKwargs(Params(), table, kw, what));
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+}
+
 }  // namespace
 
 PYBIND11_MODULE(core, m) {
@@ -200,8 +230,17 @@ PYBIND11_MODULE(core, m) {
   py::class_<SteeringDecision>(m, "SteeringDecision", "The steering decision and every number behind it")
       .def_readonly("obstacle", &SteeringDecision::obstacle)
       .def_readonly("num_points", &SteeringDecision::num_points)
-      .def_readonly("W", &SteeringDecision::W)
-      .def_readonly("D", &SteeringDecision::D)
+      .def_readonly("W", &SteeringDecision::W, "y_max - y_min of the corridor's obstacle points, eq. 7 [m]")
+      .def_readonly("y_min", &SteeringDecision::y_min, "rightmost obstacle point [m]")
+      .def_readonly("y_max", &SteeringDecision::y_max, "leftmost obstacle point [m]")
+      .def_readonly("W_turn", &SteeringDecision::W_turn, "the width in eq. 10: W or the clearance width [m]")
+      .def_readonly("D", &SteeringDecision::D, "min x of the obstacle points, eq. 8 [m]")
+      .def_readonly("flank_points", &SteeringDecision::flank_points,
+                    "obstacle points beside the corridor within the widened half width [count]")
+      .def_readonly("half_width", &SteeringDecision::half_width,
+                    "half width of the flank test (widened while a side is kept) [m]")
+      .def_readonly("side_kept", &SteeringDecision::side_kept,
+                    "the side is the one kept from an earlier cloud (side_reset_time)")
       .def_readonly("mean_h", &SteeringDecision::mean_h)
       .def_readonly("median_h", &SteeringDecision::median_h)
       .def_readonly("std_h", &SteeringDecision::std_h)
@@ -218,12 +257,7 @@ PYBIND11_MODULE(core, m) {
 
   py::class_<ObstacleSteering>(m, "ObstacleSteering", "Pit/bump steering; keyword args = ObstacleSteeringParams")
       .def(py::init([](const py::kwargs& kw) {
-        try {
-          return std::make_unique<ObstacleSteering>(
-              fromKwargs(ObstacleSteeringParams(), steeringFields(), kw, "ObstacleSteering"));
-        } catch (const std::invalid_argument& e) {
-          throw py::value_error(e.what());
-        }
+        return makeCore<ObstacleSteering>(steeringFields(), kw, "ObstacleSteering");
       }))
       .def("decide",
            [](ObstacleSteering& s, const py::array& points, const SlopeReading& slope, double now) {
@@ -231,5 +265,31 @@ PYBIND11_MODULE(core, m) {
            },
            py::arg("points"), py::arg("slope") = SlopeReading(), py::arg("now") = 0.0,
            "points [n, 3] of (x forward, y left, h above ground) in base_link [m]")
-      .def("reset", &ObstacleSteering::reset);
+      .def("reset", &ObstacleSteering::reset, "leaves any emergency sequence and forgets the kept side");
+
+  py::class_<Pose2D>(m, "Pose2D", "Vehicle pose in the memory's fixed frame (odom): x, y [m], yaw [rad]")
+      .def(py::init([](double x, double y, double yaw) { return Pose2D{x, y, yaw}; }), py::arg("x") = 0.0,
+           py::arg("y") = 0.0, py::arg("yaw") = 0.0)
+      .def_readwrite("x", &Pose2D::x)
+      .def_readwrite("y", &Pose2D::y)
+      .def_readwrite("yaw", &Pose2D::yaw);
+
+  py::class_<ObstacleMemory>(m, "ObstacleMemory",
+                             "Short-term memory of obstacle points in a fixed frame, as the LocalCorrector "
+                             "nodelet keeps it; keyword args = ObstacleMemoryParams (duration 0: off)")
+      .def(py::init([](const py::kwargs& kw) {
+        return makeCore<ObstacleMemory>(memoryFields(), kw, "ObstacleMemory");
+      }))
+      .def("update",
+           [](ObstacleMemory& mem, const py::array& points, const Pose2D& pose, double now) {
+             std::vector<ObstaclePoint> merged;
+             mem.update(asObstaclePoints(points), pose, now, merged);
+             return obstacleArray(merged);
+           },
+           py::arg("points"), py::arg("pose"), py::arg("now"),
+           "points [n, 3] (x, y, h) in base_link of the vehicle at pose (fixed frame) at time now [s] -> "
+           "the merged points [m, 3]: the current ones + the remembered ones moved into base_link; feed "
+           "them to ObstacleSteering.decide like the nodelet does")
+      .def("clear", &ObstacleMemory::clear)
+      .def("size", &ObstacleMemory::size, py::arg("now"), "cells holding a point younger than duration");
 }

@@ -293,6 +293,13 @@ void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecis
   s.height_right = d.h_right;
   s.side = static_cast<int8_t>(d.side);
   s.turn_angle = d.theta_turn;
+  s.y_min = d.y_min;
+  s.y_max = d.y_max;
+  s.turn_width = d.W_turn;
+  s.skewed = d.skewed;
+  s.side_kept = d.side_kept;
+  s.flank_points = static_cast<uint32_t>(std::max(0, d.flank_points));
+  s.flank_half_width = d.half_width;
   s.action = toStateAction(d.action);
   s.override = d.action != SteeringDecision::NONE;
   s.linear_velocity = d.v;
