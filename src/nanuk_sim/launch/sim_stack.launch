@@ -48,6 +48,9 @@
     <rosparam if="$(arg use_corrector)" param="sim/sync/topics">[corrector/state, adjuster/status]</rosparam>
     <rosparam unless="$(arg use_corrector)" param="sim/sync/topics">[adjuster/status]</rosparam>
     <param name="sim/sync/margin_s" value="$(arg sync_margin_s)"/>
+    <!-- under lock-step the cast is on the critical path either way: in-process is faster (bench_sim:
+         full stack 2.51x in-process vs 2.22x with the LiDAR worker) -->
+    <param name="sim/lidar_worker" value="false"/>
   </group>
 
   <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
