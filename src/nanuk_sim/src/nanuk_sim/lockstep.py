@@ -2,7 +2,8 @@
 
 Run as fast as possible (real_time_factor 0), a simulator races ahead of nodes that are slower than it
 on a loaded machine: a decision made from a cloud then reaches the vehicle late by a varying amount, and
-the same seed gives different outcomes on a busy and an idle machine. Lock-step removes that: the
+the same seed gives different outcomes on a busy and an idle machine. Lock-step bounds that latency
+(timing inside the margin still varies, so reruns of a seed can still differ slightly): the
 simulator never advances past the newest stamp each sync topic has published plus that topic's period
 (the longest of its recent stamp intervals) plus `margin_s`: the node's next output is then all it
 waits for. The corrector stamps its state with the cloud it came from, the adjuster its status with
@@ -95,7 +96,6 @@ class Lockstep:
         with self.cv:
             start = self.wall()
             deadline = start + self.p.timeout_s
-            late = []
             while not stop():
                 late = self.blocking(t_next)
                 if not late:

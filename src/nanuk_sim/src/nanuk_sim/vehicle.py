@@ -172,8 +172,9 @@ class BulletVehicle:
             lin, ang = self.pb.getBaseVelocity(self.body, physicsClientId=self.client)
             quat, ang = np.array(quat), np.array(ang)
             arm = quat_to_matrix(quat) @ self.com_offset
-            w = ang
-            cross = np.array([w[1] * arm[2] - w[2] * arm[1], w[2] * arm[0] - w[0] * arm[2], w[0] * arm[1] - w[1] * arm[0]])
+            # ang x arm written out: np.cross costs ~0.1 ms a call, and this runs every step
+            cross = np.array([ang[1] * arm[2] - ang[2] * arm[1], ang[2] * arm[0] - ang[0] * arm[2],
+                              ang[0] * arm[1] - ang[1] * arm[0]])
             self._state = (np.array(com) - arm, quat, np.array(lin) - cross, ang)
         return self._state
 
