@@ -7,6 +7,12 @@ target_frame: base_link      # frame the cloud is transformed into and the outpu
 tf_timeout_s: 0.05           # longest wait for the sensor -> target_frame transform per cloud (s)
 warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
 queue_size: 1                # input queue (clouds); 1 keeps only the newest cloud (count)
+num_threads: 2               # threads segmenting one cloud, the callback's own included (count); 1 = no
+                             # helper thread. The labels are the same for any count; a helper that is slow
+                             # to start leaves its work to the callback instead of holding the cloud up
+cpu_dma_latency_us: -1       # while running, keep idle CPUs out of idle states slower than this to wake (us),
+                             # through /dev/cpu_dma_latency (PM QoS, system-wide, needs root); 0 = idle CPUs
+                             # poll. -1 = leave the idle states alone. See the README's latency section
 
 # --- Mode ---
 mode: robust                 # paper (the paper's GPF + RANSAC, one plane) | robust (for real sensors) (enum)

@@ -259,3 +259,80 @@ TEST(GroundSegmenter, RejectsBadParams) {
   EXPECT_THROW(parseSegmentationMode("fancy"), std::invalid_argument);
   EXPECT_EQ(parseSegmentationMode("robust"), SegmentationMode::ROBUST);
 }
+
+namespace {
+
+// A scan big enough for several chunks of every parallel pass (~115 k points): four noisy copies of a
+// tilted plane, a box, a pit floor, and a NaN point every 997 points.
+pcl::PointCloud<pcl::PointXYZ> bigScan() {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    Scene s = tiltedPlane(0.04, 1.0, -1.7f, 60.0f, seed);
+    addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, -1.7f);
+    for (float x = 8.0f; x < 9.5f; x += 0.05f)
+      for (float y = 2.0f; y < 3.5f; y += 0.05f) s.add(x, y, -2.4f, 0);
+    cloud += s.cloud;
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < cloud.size(); i += 997) cloud.points[i].z = nan;
+  return cloud;
+}
+
+}  // namespace
+
+TEST(GroundSegmenter, LabelsAreTheSameForAnyNumberOfThreads) {
+  const pcl::PointCloud<pcl::PointXYZ> cloud = bigScan();
+  for (const std::vector<int>& sectors : {std::vector<int>{16, 32, 54, 32}, std::vector<int>{15, 32, 54, 32}}) {
+    GroundSegmenterParams p = paramsFor(SegmentationMode::ROBUST);
+    p.zone_sectors = sectors;  // gcd 2: two wedges fitted in parallel; gcd 1: one
+    GroundSegmenter one(p);
+    const Segmentation reference = one.segment(cloud);
+    ASSERT_TRUE(reference.ok) << reference.reason;
+    ASSERT_EQ(reference.invalid.size(), (cloud.size() + 996) / 997);
+    for (int threads : {2, 3}) {
+      p.num_threads = threads;
+      GroundSegmenter many(p);
+      for (int repeat = 0; repeat < 3; ++repeat) {
+        const Segmentation& r = many.segment(cloud);
+        EXPECT_EQ(r.ground, reference.ground) << threads << " threads";
+        EXPECT_EQ(r.nonground, reference.nonground);
+        EXPECT_EQ(r.invalid, reference.invalid);
+        EXPECT_EQ(r.regions_total, reference.regions_total);
+        EXPECT_EQ(r.regions_rejected, reference.regions_rejected);
+        EXPECT_EQ(r.plane.normal, reference.plane.normal);
+        EXPECT_EQ(r.plane.offset, reference.plane.offset);
+      }
+    }
+  }
+}
+
+TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud) {
+  // The sensor 1.7 m above base_link, turned 30 degrees and tilted 3: the segmenter transforms in place.
+  const Eigen::Affine3f to_base = Eigen::Translation3f(0.5f, -0.2f, 1.7f) *
+                                  Eigen::AngleAxisf(0.52f, Eigen::Vector3f::UnitZ()) *
+                                  Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitY());
+  const pcl::PointCloud<pcl::PointXYZ> sensor = bigScan();
+  pcl::PointCloud<pcl::PointXYZ> base = sensor;
+  for (auto& q : base.points) q.getVector3fMap() = to_base * q.getVector3fMap();
+  for (SegmentationMode mode : {SegmentationMode::PAPER, SegmentationMode::ROBUST}) {
+    GroundSegmenterParams p = paramsFor(mode);
+    p.num_threads = 2;
+    GroundSegmenter a(p), b(p);
+    const Segmentation& expected = a.segment(base);
+    const Segmentation& r = b.segment(CloudView::fromPcl(sensor), to_base);
+    ASSERT_TRUE(r.ok) << r.reason;
+    EXPECT_EQ(r.ground, expected.ground) << toString(mode);
+    EXPECT_EQ(r.invalid, expected.invalid);
+    // points(), inputIndex() and groundFlags() are aligned, in input order, in base_link.
+    ASSERT_EQ(b.points().size(), sensor.size() - r.invalid.size());
+    ASSERT_EQ(b.inputIndex().size(), b.points().size());
+    ASSERT_EQ(b.groundFlags().size(), b.points().size());
+    std::vector<int> flagged;
+    for (std::size_t k = 0; k < b.points().size(); ++k) {
+      const int i = b.inputIndex()[k];
+      ASSERT_TRUE(b.points()[k].isApprox(base.points[static_cast<std::size_t>(i)].getVector3fMap()));
+      if (b.groundFlags()[k]) flagged.push_back(i);
+    }
+    EXPECT_EQ(flagged, r.ground);
+  }
+}

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -74,6 +75,12 @@ struct GroundSegmenterParams {
                                         // normal by more than this is rejected [rad]
   float local_plane_radius = 12.0f;     // the reported (global) plane is fitted over points within this
                                         // horizontal range of the sensor [m]
+
+  // --- Both modes: threads ---
+  int num_threads = 1;  // threads of one segment() call, the caller's included (1: no helper thread).
+                        // ROBUST splits its passes into fixed chunks (a cloud's points; azimuth wedges of
+                        // the regions, as many as the greatest common divisor of zone_sectors), so the
+                        // labels are the same for any number of threads; PAPER uses one thread only.
 };
 
 // Plane n.x + d = 0 (eq. 3), n unit with n.z >= 0.
@@ -84,6 +91,15 @@ struct GroundPlane {
   bool valid = false;                                 // false: no plane could be fitted
   // Signed height of p above the plane [m].
   float height(const Eigen::Vector3f& p) const { return normal.dot(p) + offset; }
+};
+
+// Wall time of the steps of one segment() call [s] (ROBUST fills bin, local_plane and regions).
+struct SegmentationTiming {
+  double collect = 0.0;      // finite points copied (and transformed)
+  double bin = 0.0;          // sensor origin and the counting sort into regions
+  double local_plane = 0.0;  // ground height estimate and the plane near the sensor
+  double regions = 0.0;      // region planes fitted, points labelled
+  double finish = 0.0;       // ground / non-ground index lists
 };
 
 struct Segmentation {
@@ -97,6 +113,7 @@ struct Segmentation {
   int regions_rejected = 0;    // ROBUST: regions whose own plane failed a check
   float origin_x = 0.0f;       // ROBUST: sensor origin used (input frame) [m]
   float origin_y = 0.0f;
+  SegmentationTiming timing;   // how long each step took
 };
 
 // A read-only view on xyz float32 coordinates in any point layout (no copy): point i's x is the float
@@ -131,11 +148,22 @@ class GroundSegmenter {
   void setParams(const GroundSegmenterParams& params);
   const GroundSegmenterParams& params() const { return params_; }
 
-  // Segments the cloud; the result stays valid until the next call (buffers are reused).
+  // Segments the cloud; the result stays valid until the next call (buffers are reused). With
+  // to_target, every point is transformed first (sensor frame -> the frame of the parameters), in the
+  // same pass that drops NaN/inf points.
   const Segmentation& segment(const CloudView& cloud);
+  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f& to_target);
   const Segmentation& segment(const pcl::PointCloud<pcl::PointXYZ>& cloud);
 
+  // The finite points of the last cloud after the transform, in input order, and whether each is
+  // ground: points()[k] is input point inputIndex()[k] and groundFlags()[k] != 0 when it is ground.
+  // Valid until the next segment() or setParams().
+  const std::vector<Eigen::Vector3f>& points() const;
+  const std::vector<int>& inputIndex() const;
+  const std::vector<std::uint8_t>& groundFlags() const;
+
  private:
+  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f* to_target);
   struct Impl;
   GroundSegmenterParams params_;
   std::unique_ptr<Impl> impl_;

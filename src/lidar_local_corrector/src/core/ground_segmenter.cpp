@@ -1,14 +1,18 @@
 #include "lidar_local_corrector/ground_segmenter.h"
 
+#include "lidar_local_corrector/parallel_chunks.h"
+
 #include <pcl/sample_consensus/ransac.h>
 #include <pcl/sample_consensus/sac_model_plane.h>
 
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 
@@ -31,6 +35,20 @@ typedef float Packet __attribute__((vector_size(16)));
 typedef std::int32_t PacketMask __attribute__((vector_size(16)));
 constexpr int kLanes = 4;
 constexpr int kBlock = 256;  // points per float partial sum before it is added into the double sums
+constexpr std::size_t kChunkPoints = 16384;  // points per chunk of a parallel pass (at least)
+constexpr int kMaxChunks = 8;                // chunks of a parallel pass over the points (at most)
+
+// Seconds since `since`, and `since` moved to now: the step timings of a Segmentation.
+double lap(std::chrono::steady_clock::time_point& since) {
+  const auto now = std::chrono::steady_clock::now();
+  const double seconds = std::chrono::duration<double>(now - since).count();
+  since = now;
+  return seconds;
+}
+
+// Chunks of a pass over n points: contiguous ranges, chunk c is [n c / chunks, n (c + 1) / chunks).
+int pointChunks(std::size_t n) { return static_cast<int>(std::clamp<std::size_t>(n / kChunkPoints, 1, kMaxChunks)); }
+std::size_t chunkBegin(std::size_t n, int chunks, int c) { return n * static_cast<std::size_t>(c) / chunks; }
 
 Packet loadPacket(const float* p) {
   Packet v;
@@ -285,6 +303,7 @@ std::string validate(const GroundSegmenterParams& p) {
   if (!(p.max_grade_change >= 0.0f)) err << "max_grade_change must be >= 0 m/m; ";
   positive("max_normal_change", p.max_normal_change);
   positive("local_plane_radius", p.local_plane_radius);
+  if (p.num_threads < 1 || p.num_threads > 64) err << "num_threads must be in [1, 64] (got " << p.num_threads << "); ";
   return err.str();
 }
 
@@ -294,8 +313,16 @@ struct GroundSegmenter::Impl {
   std::vector<Eigen::Vector3f> pts;  // finite points
   std::vector<int> input_index;      // input index of each finite point
   std::vector<std::uint8_t> is_ground;
-  std::vector<int> scratch;          // scratch: counting sort write cursors
   LowestK lowest;                    // scratch: the lowest points of a low point reference
+  std::unique_ptr<ParallelChunks> pool = std::make_unique<ParallelChunks>(1);
+  std::vector<LowestK> slot_lowest;  // per thread of the pool: the region LPRs
+  // Per chunk of a parallel pass: points kept, NaN/inf inputs, region counts then write cursors
+  // (chunks x regions), z layers (chunks x kLayers); per wedge: regions fitted and rejected.
+  std::vector<std::size_t> chunk_kept;
+  std::vector<std::vector<int>> chunk_invalid;
+  std::vector<int> chunk_bins, chunk_layers;
+  std::vector<int> wedge_total, wedge_rejected;
+  int wedges = 1;                    // azimuth wedges of the regions: gcd of the ring sector counts
   pcl::PointCloud<pcl::PointXYZ>::Ptr seed_cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   pcl::Indices inliers;              // RANSAC inliers of the last fit
   // Robust mode: region layout, counting-sort bins, per-region effective planes.
@@ -316,7 +343,7 @@ struct GroundSegmenter::Impl {
   Segmentation result;
 
   void layout(const GroundSegmenterParams& p);
-  void collect(const CloudView& cloud);
+  void collect(const CloudView& cloud, const Eigen::Affine3f* to_target);
   void finish();
   bool paper(const GroundSegmenterParams& p);
   bool robust(const GroundSegmenterParams& p);
@@ -325,8 +352,9 @@ struct GroundSegmenter::Impl {
   float estimateGroundZ(const GroundSegmenterParams& p);  // after binPoints (uses z_layers)
   bool localPlane(const GroundSegmenterParams& p, float ground_z, GroundPlane& plane);
   void binPoints(const GroundSegmenterParams& p, float ox, float oy);
+  void fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, LowestK& lowest_k);
   void fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy,
-                 float spacing);
+                 float spacing, LowestK& lowest_k, int wedge);
   int labelRegion(const GroundSegmenterParams& p, int first, int last, const GroundPlane& plane);
 };
 
@@ -362,9 +390,22 @@ void GroundSegmenter::Impl::layout(const GroundSegmenterParams& p) {
   }
   effective.assign(static_cast<std::size_t>(bins), GroundPlane());
   bin_start.assign(static_cast<std::size_t>(bins) + 1, 0);
+  // A wedge's sector boundaries are sector boundaries in every ring, so the inner neighbour of each of
+  // its regions lies in the same wedge: wedges are fitted independently.
+  wedges = std::accumulate(ring_sectors.begin(), ring_sectors.end(), 0, [](int a, int b) { return std::gcd(a, b); });
+  wedge_total.assign(static_cast<std::size_t>(wedges), 0);
+  wedge_rejected.assign(static_cast<std::size_t>(wedges), 0);
+  if (pool->threads() != p.num_threads) pool = std::make_unique<ParallelChunks>(p.num_threads);
+  slot_lowest.resize(static_cast<std::size_t>(p.num_threads));
+  chunk_bins.assign(static_cast<std::size_t>(kMaxChunks) * bins, 0);
+  chunk_layers.assign(static_cast<std::size_t>(kMaxChunks) * kLayers, 0);
+  chunk_kept.assign(kMaxChunks, 0);
+  chunk_invalid.resize(kMaxChunks);
 }
 
-void GroundSegmenter::Impl::collect(const CloudView& cloud) {
+// The finite points (transformed) in input order. Each chunk packs its points at the start of its own
+// range; the ranges are then closed up (only when a chunk dropped a point).
+void GroundSegmenter::Impl::collect(const CloudView& cloud, const Eigen::Affine3f* to_target) {
   pts.clear();
   input_index.clear();
   result.ground.clear();
@@ -380,16 +421,34 @@ void GroundSegmenter::Impl::collect(const CloudView& cloud) {
   // have grown to the cloud size nothing allocates.
   pts.resize(cloud.size);
   input_index.resize(cloud.size);
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < cloud.size; ++i) {
-    const Eigen::Vector3f q = cloud.point(i);
-    pts[n] = q;  // overwritten by the next point when q is not finite
-    input_index[n] = static_cast<int>(i);
-    if (q.allFinite()) {
-      ++n;
-    } else {
-      result.invalid.push_back(static_cast<int>(i));  // rare; its capacity is kept between calls
+  const int chunks = pointChunks(cloud.size);
+  pool->run(chunks, [&](int c, int) {
+    const std::size_t begin = chunkBegin(cloud.size, chunks, c), end = chunkBegin(cloud.size, chunks, c + 1);
+    std::vector<int>& invalid = chunk_invalid[static_cast<std::size_t>(c)];
+    invalid.clear();
+    std::size_t n = begin;
+    for (std::size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3f q = to_target ? Eigen::Vector3f(*to_target * cloud.point(i)) : cloud.point(i);
+      pts[n] = q;  // overwritten by the next point when q is not finite
+      input_index[n] = static_cast<int>(i);
+      if (q.allFinite()) {
+        ++n;
+      } else {
+        invalid.push_back(static_cast<int>(i));  // rare; its capacity is kept between calls
+      }
     }
+    chunk_kept[static_cast<std::size_t>(c)] = n - begin;
+  });
+  std::size_t n = 0;
+  for (int c = 0; c < chunks; ++c) {
+    const std::size_t begin = chunkBegin(cloud.size, chunks, c), kept = chunk_kept[static_cast<std::size_t>(c)];
+    if (n != begin) {
+      std::copy(pts.begin() + begin, pts.begin() + begin + kept, pts.begin() + n);
+      std::copy(input_index.begin() + begin, input_index.begin() + begin + kept, input_index.begin() + n);
+    }
+    n += kept;
+    const std::vector<int>& invalid = chunk_invalid[static_cast<std::size_t>(c)];
+    result.invalid.insert(result.invalid.end(), invalid.begin(), invalid.end());
   }
   pts.resize(n);
   input_index.resize(n);
@@ -582,60 +641,84 @@ bool GroundSegmenter::Impl::localPlane(const GroundSegmenterParams& p, float gro
   return plane.valid && acc.n >= 3;
 }
 
-// Counting sort of the points into regions: binned holds each region's points contiguously.
+// Counting sort of the points into regions: binned holds each region's points contiguously, in input
+// order within a region. Each chunk counts its points per region, then writes them behind the points of
+// the chunks before it: the order is the one of a single pass, whatever the number of threads.
 void GroundSegmenter::Impl::binPoints(const GroundSegmenterParams& p, float ox, float oy) {
-  bin_of.resize(pts.size());
-  std::fill(bin_start.begin(), bin_start.end(), 0);
+  const std::size_t n = pts.size(), bins = bin_start.size() - 1;
+  bin_of.resize(n);
   const float r_lo = std::max(p.min_range, p.zone_edges.front());
   const float r_hi = std::min(p.max_range, p.zone_edges.back());
   const int buckets = static_cast<int>(ring_lut.size());
-  z_layers.assign(kLayers, 0);
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    const float dx = pts[i].x() - ox, dy = pts[i].y() - oy;
-    const float r = std::sqrt(dx * dx + dy * dy);
-    bin_of[i] = -1;
-    if (r < r_lo || r >= r_hi) continue;
-    if (r <= p.local_plane_radius) {  // z layers near the sensor, for estimateGroundZ
-      const int layer = static_cast<int>((pts[i].z() - kLayerLow) * (1.0f / kLayer));
-      if (layer >= 0 && layer < kLayers) ++z_layers[layer];
+  const int chunks = pointChunks(n);
+  pool->run(chunks, [&](int c, int) {
+    int* counts = chunk_bins.data() + static_cast<std::size_t>(c) * bins;
+    int* layers = chunk_layers.data() + static_cast<std::size_t>(c) * kLayers;
+    std::fill(counts, counts + bins, 0);
+    std::fill(layers, layers + kLayers, 0);
+    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i) {
+      const float dx = pts[i].x() - ox, dy = pts[i].y() - oy;
+      const float r = std::sqrt(dx * dx + dy * dy);
+      bin_of[i] = -1;
+      if (r < r_lo || r >= r_hi) continue;
+      if (r <= p.local_plane_radius) {  // z layers near the sensor, for estimateGroundZ
+        const int layer = static_cast<int>((pts[i].z() - kLayerLow) * (1.0f / kLayer));
+        if (layer >= 0 && layer < kLayers) ++layers[layer];
+      }
+      // Ring from the radial look-up table, corrected at a ring edge inside the bucket.
+      int ring = ring_lut[std::min(buckets - 1, static_cast<int>(r * kLutPerMetre))];
+      if (r >= ring_outer[ring]) ++ring;
+      const int sectors = ring_sectors[ring];
+      const int sector = std::min(sectors - 1, static_cast<int>(fastAngle(dy, dx) * ring_sector_scale[ring]));
+      bin_of[i] = ring_first_bin[ring] + sector;
+      ++counts[bin_of[i]];
     }
-    // Ring from the radial look-up table, corrected at a ring edge inside the bucket.
-    int ring = ring_lut[std::min(buckets - 1, static_cast<int>(r * kLutPerMetre))];
-    if (r >= ring_outer[ring]) ++ring;
-    const int sectors = ring_sectors[ring];
-    const int sector = std::min(sectors - 1, static_cast<int>(fastAngle(dy, dx) * ring_sector_scale[ring]));
-    bin_of[i] = ring_first_bin[ring] + sector;
-    ++bin_start[bin_of[i] + 1];
+  });
+  // Region offsets, and each chunk's write cursor in every region (the counts become the cursors).
+  z_layers.assign(kLayers, 0);
+  bin_start[0] = 0;
+  for (std::size_t b = 0; b < bins; ++b) {
+    int offset = bin_start[b];
+    for (int c = 0; c < chunks; ++c) {
+      int& count = chunk_bins[static_cast<std::size_t>(c) * bins + b];
+      const int points = count;
+      count = offset;
+      offset += points;
+    }
+    bin_start[b + 1] = offset;
   }
-  for (std::size_t b = 1; b < bin_start.size(); ++b) bin_start[b] += bin_start[b - 1];
+  for (int c = 0; c < chunks; ++c)
+    for (int k = 0; k < kLayers; ++k) z_layers[k] += chunk_layers[static_cast<std::size_t>(c) * kLayers + k];
   bin_points.resize(static_cast<std::size_t>(bin_start.back()));
   binned.resize(bin_points.size());
-  scratch.assign(bin_start.begin(), bin_start.end() - 1);  // write cursors
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (bin_of[i] < 0) continue;
-    const int k = scratch[bin_of[i]]++;
-    bin_points[k] = static_cast<int>(i);
-    binned.set(static_cast<std::size_t>(k), pts[i]);
-  }
+  pool->run(chunks, [&](int c, int) {
+    int* cursor = chunk_bins.data() + static_cast<std::size_t>(c) * bins;
+    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i) {
+      if (bin_of[i] < 0) continue;
+      const int k = cursor[bin_of[i]]++;
+      bin_points[k] = static_cast<int>(i);
+      binned.set(static_cast<std::size_t>(k), pts[i]);
+    }
+  });
 }
 
 // Fits the region's plane from its lowest points (outliers below the reference excluded), checks it
 // against the reference (inner neighbour) plane, and labels the region's points. One pass over the
 // region per step (LPR, seed fit, refits, labels), no copy of the points, no sort.
 void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref,
-                                      float cx, float cy, float spacing) {
+                                      float cx, float cy, float spacing, LowestK& lowest_k, int wedge) {
   const int first = bin_start[bin], last = bin_start[bin + 1];
   effective[bin] = ref;
   if (last == first) return;
-  ++result.regions_total;
+  ++wedge_total[wedge];
   const float bend = p.max_grade_change * spacing;
   const float floor = -std::min(p.below_ground_margin, p.max_height_drop + bend);  // deeper: never seeds
-  lowest.reset(p.region_num_lpr);
+  lowest_k.reset(p.region_num_lpr);
   int candidates = 0;  // points above the floor: below-ground outliers and pit floors never seed
   for (int k = first; k < last; ++k) {
     const float h = ref.height(binned.point(k));
     if (h > floor) {
-      lowest.add(h);
+      lowest_k.add(h);
       ++candidates;
     }
   }
@@ -644,7 +727,7 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
   if (candidates >= p.region_min_points) {
     const Eigen::Vector3f pivot = binned.point(first);
     PlaneAccumulator acc(pivot);
-    acc.addBand(binned, first, last, ref, floor, lowest.mean() + p.region_seed_threshold);  // the seeds
+    acc.addBand(binned, first, last, ref, floor, lowest_k.mean() + p.region_seed_threshold);  // the seeds
     for (int it = 0; it < p.region_num_iterations && acc.fit(plane); ++it) {
       if (it + 1 == p.region_num_iterations) {  // the last plane labels instead of seeding a next fit
         plane.inliers = labelRegion(p, first, last, plane);
@@ -660,7 +743,7 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
                std::acos(std::min(1.0f, plane.normal.z())) <= p.max_region_tilt &&
                std::acos(std::min(1.0f, plane.normal.dot(ref.normal))) <= p.max_normal_change &&
                jump <= p.max_height_jump + bend && jump >= -(p.max_height_drop + bend);
-    if (!accepted) ++result.regions_rejected;
+    if (!accepted) ++wedge_rejected[wedge];
   }
   if (accepted) effective[bin] = plane;
   if (accepted && labelled) return;
@@ -682,23 +765,41 @@ int GroundSegmenter::Impl::labelRegion(const GroundSegmenterParams& p, int first
 }
 
 bool GroundSegmenter::Impl::robust(const GroundSegmenterParams& p) {
+  auto clock = std::chrono::steady_clock::now();
   float ox = 0.0f, oy = 0.0f;
   estimateOrigin(p, ox, oy);
   result.origin_x = ox;
   result.origin_y = oy;
   binPoints(p, ox, oy);
+  result.timing.bin = lap(clock);
   const float ground_z = estimateGroundZ(p);
   GroundPlane local;
-  if (!localPlane(p, ground_z, local)) {
+  const bool found = localPlane(p, ground_z, local);
+  result.timing.local_plane = lap(clock);
+  if (!found) {
     result.reason = "no ground plane near the sensor (within local_plane_radius of the origin)";
     return false;
   }
   result.plane = local;
+  std::fill(wedge_total.begin(), wedge_total.end(), 0);
+  std::fill(wedge_rejected.begin(), wedge_rejected.end(), 0);
+  pool->run(wedges, [&](int wedge, int slot) { fitWedge(p, wedge, local, slot_lowest[static_cast<std::size_t>(slot)]); });
+  result.regions_total = std::accumulate(wedge_total.begin(), wedge_total.end(), 0);
+  result.regions_rejected = std::accumulate(wedge_rejected.begin(), wedge_rejected.end(), 0);
+  result.timing.regions = lap(clock);
+  return true;
+}
+
+// The regions of one azimuth wedge, ring by ring outwards: each region's reference is its inner
+// neighbour (the region of the ring inside at the same azimuth), the local plane for the first ring.
+void GroundSegmenter::Impl::fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local,
+                                     LowestK& lowest_k) {
+  const float ox = result.origin_x, oy = result.origin_y;
   const int rings = static_cast<int>(ring_sectors.size());
   for (int ring = 0; ring < rings; ++ring) {
-    const int sectors = ring_sectors[ring];
+    const int sectors = ring_sectors[ring], per_wedge = sectors / wedges;
     const float rc = 0.5f * (ring_inner[ring] + ring_outer[ring]);
-    for (int s = 0; s < sectors; ++s) {
+    for (int s = wedge * per_wedge; s < (wedge + 1) * per_wedge; ++s) {
       const float angle = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(sectors);
       const float cx = ox + rc * std::cos(angle), cy = oy + rc * std::sin(angle);
       const GroundPlane* ref = &local;
@@ -710,10 +811,9 @@ bool GroundSegmenter::Impl::robust(const GroundSegmenterParams& p) {
         const int is = std::min(inner - 1, static_cast<int>(angle / kTwoPi * static_cast<float>(inner)));
         ref = &effective[ring_first_bin[ring - 1] + is];
       }
-      fitRegion(p, ring_first_bin[ring] + s, *ref, cx, cy, spacing);
+      fitRegion(p, ring_first_bin[ring] + s, *ref, cx, cy, spacing, lowest_k, wedge);
     }
   }
-  return true;
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -734,10 +834,23 @@ const Segmentation& GroundSegmenter::segment(const pcl::PointCloud<pcl::PointXYZ
   return segment(CloudView::fromPcl(cloud));
 }
 
-const Segmentation& GroundSegmenter::segment(const CloudView& cloud) {
+const Segmentation& GroundSegmenter::segment(const CloudView& cloud) { return segment(cloud, nullptr); }
+
+const Segmentation& GroundSegmenter::segment(const CloudView& cloud, const Eigen::Affine3f& to_target) {
+  return segment(cloud, &to_target);
+}
+
+const std::vector<Eigen::Vector3f>& GroundSegmenter::points() const { return impl_->pts; }
+const std::vector<int>& GroundSegmenter::inputIndex() const { return impl_->input_index; }
+const std::vector<std::uint8_t>& GroundSegmenter::groundFlags() const { return impl_->is_ground; }
+
+const Segmentation& GroundSegmenter::segment(const CloudView& cloud, const Eigen::Affine3f* to_target) {
   Impl& m = *impl_;
-  m.collect(cloud);
+  auto clock = std::chrono::steady_clock::now();
+  m.result.timing = SegmentationTiming();
+  m.collect(cloud, to_target);
   Segmentation& r = m.result;
+  r.timing.collect = lap(clock);
   if (static_cast<int>(m.pts.size()) < params_.min_points) {
     r.reason = "only " + std::to_string(m.pts.size()) + " finite points (min_points = " +
                std::to_string(params_.min_points) + ")";
@@ -745,7 +858,9 @@ const Segmentation& GroundSegmenter::segment(const CloudView& cloud) {
     r.ok = params_.mode == SegmentationMode::PAPER ? m.paper(params_) : m.robust(params_);
   }
   if (!r.ok) std::fill(m.is_ground.begin(), m.is_ground.end(), 0);
+  lap(clock);  // the steps of the mode timed themselves
   m.finish();
+  r.timing.finish = lap(clock);
   return r;
 }
 

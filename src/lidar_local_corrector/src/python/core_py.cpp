@@ -32,8 +32,9 @@ const FieldTable<GroundSegmenterParams>& segmenterFields() {
       FIELD(max_range), FIELD(max_point_height), FIELD(auto_origin), FIELD(auto_origin_min_fraction),
       FIELD(origin_x), FIELD(origin_y), FIELD(zone_edges), FIELD(zone_rings), FIELD(zone_sectors),
       FIELD(region_num_lpr), FIELD(region_seed_threshold), FIELD(region_distance_threshold),
-      FIELD(region_below_threshold), FIELD(region_num_iterations), FIELD(region_min_points), FIELD(max_region_tilt), FIELD(max_height_jump), FIELD(max_height_drop), FIELD(max_grade_change),
-      FIELD(max_normal_change), FIELD(local_plane_radius)};
+      FIELD(region_below_threshold), FIELD(region_num_iterations), FIELD(region_min_points),
+      FIELD(max_region_tilt), FIELD(max_height_jump), FIELD(max_height_drop), FIELD(max_grade_change),
+      FIELD(max_normal_change), FIELD(local_plane_radius), FIELD(num_threads)};
   return table;
 }
 
@@ -110,6 +111,13 @@ py::dict planeDict(const Segmentation& s) {
   d["origin"] = py::make_tuple(s.origin_x, s.origin_y);
   d["num_ground"] = s.ground.size();
   d["num_invalid"] = s.invalid.size();
+  py::dict timing;  // seconds per step
+  timing["collect"] = s.timing.collect;
+  timing["bin"] = s.timing.bin;
+  timing["local_plane"] = s.timing.local_plane;
+  timing["regions"] = s.timing.regions;
+  timing["finish"] = s.timing.finish;
+  d["timing"] = timing;
   return d;
 }
 
@@ -123,9 +131,9 @@ py::tuple runSegment(GroundSegmenter& seg, const py::array& points) {
     s = &seg.segment(CloudView::fromXyzArray(pts.data(), n, k));
   }
   py::array_t<bool> mask(static_cast<py::ssize_t>(n));
-  auto m = mask.mutable_unchecked<1>();
-  for (std::size_t i = 0; i < n; ++i) m(static_cast<py::ssize_t>(i)) = false;
-  for (int i : s->ground) m(i) = true;
+  bool* m = mask.mutable_data();
+  std::fill(m, m + n, false);
+  for (int i : s->ground) m[i] = true;
   return py::make_tuple(mask, planeDict(*s));
 }
 

@@ -188,12 +188,30 @@ void writePoint(const pcl::PointXYZ& point, uint8_t* dst) {
 
 }  // namespace
 
-void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
-                    const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
-  prepareXyzMessage(indices.size(), header, msg);
+bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, CloudView& view) {
+  const bool float32 = layout.datatype[0] == PointField::FLOAT32 && layout.datatype[1] == PointField::FLOAT32 &&
+                       layout.datatype[2] == PointField::FLOAT32;
+  const bool host_order = static_cast<bool>(msg.is_bigendian) == hostIsBigEndian();
+  const bool packed_rows = msg.height <= 1 || msg.row_step == msg.width * msg.point_step;
+  if (!float32 || !host_order || !packed_rows) return false;
+  view.size = static_cast<size_t>(msg.width) * msg.height;
+  view.data = view.size > 0 ? msg.data.data() : nullptr;
+  view.point_step = msg.point_step;
+  view.x_offset = layout.offset[0];
+  view.y_offset = layout.offset[1];
+  view.z_offset = layout.offset[2];
+  return true;
+}
+
+void fillXyzMessage(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& flags,
+                    bool selected, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
+  size_t n = 0;
+  for (const uint8_t flag : flags) n += (flag != 0) == selected;
+  prepareXyzMessage(n, header, msg);
   uint8_t* dst = msg.data.data();
-  for (const int index : indices) {
-    writePoint(cloud.points[static_cast<size_t>(index)], dst);
+  for (size_t k = 0; k < points.size(); ++k) {
+    if ((flags[k] != 0) != selected) continue;
+    std::memcpy(dst, points[k].data(), 3 * sizeof(float));
     dst += msg.point_step;
   }
 }

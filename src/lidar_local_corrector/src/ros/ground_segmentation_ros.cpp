@@ -61,9 +61,15 @@ GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle
   pnh_.param("tf_timeout_s", ros_params_.tf_timeout_s, ros_params_.tf_timeout_s);
   pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
   pnh_.param("queue_size", ros_params_.queue_size, ros_params_.queue_size);
+  pnh_.param("cpu_dma_latency_us", ros_params_.cpu_dma_latency_us, ros_params_.cpu_dma_latency_us);
+  const std::string latency_error = cpu_latency_.request(ros_params_.cpu_dma_latency_us);
+  if (!latency_error.empty()) ROS_WARN("GroundSegmentation: no CPU latency request: %s", latency_error.c_str());
+  if (cpu_latency_.held())
+    ROS_INFO("GroundSegmentation: CPU wake-up latency held at <= %d us (PM QoS)", ros_params_.cpu_dma_latency_us);
   params_.zone_edges = vectorParam<float>(pnh_, "zone_edges", params_.zone_edges);
   params_.zone_rings = intVectorParam(pnh_, "zone_rings", params_.zone_rings);
   params_.zone_sectors = intVectorParam(pnh_, "zone_sectors", params_.zone_sectors);
+  pnh_.param("num_threads", params_.num_threads, params_.num_threads);
   double fraction = params_.auto_ground_min_fraction;
   pnh_.param("auto_ground_min_fraction", fraction, fraction);
   params_.auto_ground_min_fraction = static_cast<float>(fraction);
@@ -171,31 +177,44 @@ void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
     publishInvalid(header, config_error_, received, 0);
     return;
   }
-  const ros_wrap::ConversionStats stats = ros_wrap::toXyzCloud(*msg, layout, transform, cloud_);
-  if (stats.non_finite > 0) {
-    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %zu of %zu points are NaN/inf: ignored",
-                      stats.non_finite, stats.total);
-  }
-  const double converted = ros::WallTime::now().toSec();
   const Segmentation* result = nullptr;
   try {
     updateSensorOrigin(transform);
-    result = &segmenter_->segment(cloud_);
+    result = &segment(*msg, layout, transform);
   } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: segmenter failed: %s", e.what());
-    publishInvalid(header, std::string("segmenter failed: ") + e.what(), received, stats.finite);
+    publishInvalid(header, std::string("segmenter failed: ") + e.what(), received, 0);
     return;
   }
   const Segmentation& seg = *result;
-  ROS_DEBUG_NAMED("timing", "GroundSegmentation: %zu points, convert %.2f ms, segment %.2f ms", stats.total,
-                  1e3 * (converted - received), 1e3 * (ros::WallTime::now().toSec() - converted));
+  const size_t total = static_cast<size_t>(msg->width) * msg->height, finite = segmenter_->points().size();
+  if (finite < total) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %zu of %zu points are NaN/inf: ignored",
+                      total - finite, total);
+  }
+  const SegmentationTiming& t = seg.timing;
+  ROS_DEBUG_NAMED("timing", "GroundSegmentation: %zu points, %.2f ms from arrival: collect %.2f, bin %.2f, "
+                  "local plane %.2f, regions %.2f, finish %.2f ms", total,
+                  1e3 * (ros::WallTime::now().toSec() - received), 1e3 * t.collect, 1e3 * t.bin,
+                  1e3 * t.local_plane, 1e3 * t.regions, 1e3 * t.finish);
   if (!seg.ok) {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: cloud not segmented: %s",
                       seg.reason.c_str());
-    publishInvalid(header, seg.reason, received, stats.finite);
+    publishInvalid(header, seg.reason, received, finite);
     return;
   }
   publish(header, seg, received);
+}
+
+// float32 clouds are read in place and transformed by the segmenter (one pass over the points); other
+// layouts are converted into cloud_ first.
+const Segmentation& GroundSegmentationRos::segment(const sensor_msgs::PointCloud2& msg,
+                                                   const ros_wrap::XyzLayout& layout,
+                                                   const Eigen::Affine3f& transform) {
+  CloudView view;
+  if (ros_wrap::xyzView(msg, layout, view)) return segmenter_->segment(view, transform);
+  ros_wrap::toXyzCloud(msg, layout, transform, cloud_);
+  return segmenter_->segment(cloud_);
 }
 
 void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const std::string& reason,
@@ -225,7 +244,7 @@ void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmen
   plane->normal.z = seg.plane.normal.z();
   plane->offset = seg.plane.offset;
   plane->inliers = static_cast<uint32_t>(std::max(0, seg.plane.inliers));
-  plane->input_points = static_cast<uint32_t>(cloud_.size());
+  plane->input_points = static_cast<uint32_t>(segmenter_->points().size());
   plane->ground_points = static_cast<uint32_t>(seg.ground.size());
   plane->obstacle_points = static_cast<uint32_t>(seg.nonground.size());
   plane->valid = seg.plane.valid;
@@ -233,11 +252,11 @@ void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmen
   plane->received_wall_time = received;
   if (ground_pub_.getNumSubscribers() > 0) {
     auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
-    ros_wrap::fillXyzMessage(cloud_, seg.ground, header, *ground);
+    ros_wrap::fillXyzMessage(segmenter_->points(), segmenter_->groundFlags(), true, header, *ground);
     ground_pub_.publish(ground);
   }
   auto obstacles = boost::make_shared<sensor_msgs::PointCloud2>();
-  ros_wrap::fillXyzMessage(cloud_, seg.nonground, header, *obstacles);
+  ros_wrap::fillXyzMessage(segmenter_->points(), segmenter_->groundFlags(), false, header, *obstacles);
   obstacle_pub_.publish(obstacles);  // shared_ptr: no copy to subscribers in the same manager
   plane->processing_time = ros::WallTime::now().toSec() - received;
   plane_pub_.publish(plane);

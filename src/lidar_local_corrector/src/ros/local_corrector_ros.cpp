@@ -204,19 +204,21 @@ bool LocalCorrectorRos::toObstaclePoints(const sensor_msgs::PointCloud2& cloud,
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", layout.error.c_str());
     return false;
   }
-  ros_wrap::toXyzCloud(cloud, layout, Eigen::Affine3f::Identity(), cloud_);
   const Eigen::Vector3f normal(plane.normal.x, plane.normal.y, plane.normal.z);
   const float norm = normal.norm();
   if (!(norm > 0.0f) || !std::isfinite(norm)) return false;
   const Eigen::Vector3f unit = normal / norm;
   const float offset = static_cast<float>(plane.offset) / norm;
-  points_.reserve(cloud_.size());
-  for (const auto& p : cloud_.points) {
-    ObstaclePoint o;
-    o.x = p.x;
-    o.y = p.y;
-    o.h = unit.dot(p.getVector3fMap()) + offset;  // signed height above n.x + d = 0 (eq. 3)
-    if (std::isfinite(o.h)) points_.push_back(o);
+  CloudView view;  // float32 clouds (GroundSegmentation's) are read in place, others converted first
+  if (!ros_wrap::xyzView(cloud, layout, view)) {
+    ros_wrap::toXyzCloud(cloud, layout, Eigen::Affine3f::Identity(), cloud_);
+    view = CloudView::fromPcl(cloud_);
+  }
+  points_.reserve(view.size);
+  for (std::size_t i = 0; i < view.size; ++i) {
+    const Eigen::Vector3f p = view.point(i);
+    const ObstaclePoint o{p.x(), p.y(), unit.dot(p) + offset};  // signed height above n.x + d = 0 (eq. 3)
+    if (std::isfinite(o.x) && std::isfinite(o.y) && std::isfinite(o.h)) points_.push_back(o);
   }
   return true;
 }

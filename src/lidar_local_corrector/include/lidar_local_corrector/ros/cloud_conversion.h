@@ -8,6 +8,8 @@
 #include <pcl/point_types.h>
 #include <sensor_msgs/PointCloud2.h>
 
+#include "lidar_local_corrector/ground_segmenter.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,10 +42,16 @@ struct ConversionStats {
 ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
                            const Eigen::Affine3f& transform, pcl::PointCloud<pcl::PointXYZ>& out);
 
-// Builds a PointCloud2 (fields x, y, z float32, unorganised, dense) of the points of cloud
-// selected by indices, stamped with header.
-void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<int>& indices,
-                    const std_msgs::Header& header, sensor_msgs::PointCloud2& msg);
+// A view on msg's points in place (no copy) when x, y, z are float32 in the host byte order and the
+// rows have no padding (the layout of most drivers); false otherwise (then convert with toXyzCloud).
+// layout must be the valid result of findXyzLayout(msg).
+bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, CloudView& view);
+
+// Builds a PointCloud2 (fields x, y, z float32, unorganised, dense) of the points whose flag equals
+// `selected` (points and flags aligned, as GroundSegmenter::points() and groundFlags()), stamped with
+// header. msg.data keeps its capacity: a reused message allocates only when it grows.
+void fillXyzMessage(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& flags,
+                    bool selected, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg);
 
 // Same, for every point of cloud.
 void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std_msgs::Header& header,

@@ -5,6 +5,7 @@
 #include "lidar_local_corrector/GroundSegmentationConfig.h"
 #include "lidar_local_corrector/ground_segmenter.h"
 #include "lidar_local_corrector/ros/cloud_conversion.h"
+#include "lidar_local_corrector/ros/cpu_latency_request.h"
 
 #include <dynamic_reconfigure/server.h>
 #include <ros/ros.h>
@@ -24,6 +25,7 @@ struct GroundSegmentationRosParams {
   double tf_timeout_s = 0.05;              // longest wait for the sensor -> target transform (s)
   double warn_period_s = 5.0;              // throttle period of the bad-input warnings (s)
   int queue_size = 1;                      // input queue (clouds); 1 = always the newest cloud
+  int cpu_dma_latency_us = -1;             // PM QoS bound on CPU wake-up latency while running (us); -1 off
 };
 
 class GroundSegmentationRos {
@@ -41,13 +43,16 @@ class GroundSegmentationRos {
   void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
                       size_t finite_points);
   void publish(const std_msgs::Header& header, const Segmentation& seg, double received);
+  const Segmentation& segment(const sensor_msgs::PointCloud2& msg, const ros_wrap::XyzLayout& layout,
+                              const Eigen::Affine3f& transform);
 
   ros::NodeHandle nh_, pnh_;
   GroundSegmentationRosParams ros_params_;
   GroundSegmenterParams params_;
   std::unique_ptr<GroundSegmenter> segmenter_;  // null until a valid configuration arrives
   std::mutex mutex_;  // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
-  pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer, in target_frame
+  ros_wrap::CpuLatencyRequest cpu_latency_;
+  pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer (layouts not read in place), in target_frame
 
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
