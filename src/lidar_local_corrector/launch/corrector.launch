@@ -17,6 +17,7 @@
   <arg name="mode" default="" doc="paper | robust; empty: the value in segmentation_config"/>
   <arg name="target_frame" default="base_link" doc="frame of the outputs; the cloud is transformed into it"/>
   <arg name="stale_timeout_s" default="" doc="BLIND after this long without input (s); empty: the config's"/>
+  <arg name="num_threads" default="" doc="threads segmenting one cloud (count); empty: the config's"/>
   <arg name="cpu_dma_latency_us" default="" doc="PM QoS bound on CPU wake-up latency while running (us; 0: idle CPUs poll; -1: off); empty: the config's"/>
 
   <group ns="$(arg ns)">
@@ -31,6 +32,7 @@
       <param if="$(eval mode != '')" name="mode" value="$(arg mode)"/>
       <param name="target_frame" value="$(arg target_frame)"/>
       <param if="$(eval cpu_dma_latency_us != '')" name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
+      <param if="$(eval num_threads != '')" name="num_threads" value="$(arg num_threads)"/>
       <remap from="points" to="$(arg points)"/>
     </node>
     <node unless="$(arg nodelet)" pkg="lidar_local_corrector" type="ground_segmentation_node"
@@ -39,6 +41,7 @@
       <param if="$(eval mode != '')" name="mode" value="$(arg mode)"/>
       <param name="target_frame" value="$(arg target_frame)"/>
       <param if="$(eval cpu_dma_latency_us != '')" name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
+      <param if="$(eval num_threads != '')" name="num_threads" value="$(arg num_threads)"/>
       <remap from="points" to="$(arg points)"/>
     </node>
 

@@ -92,6 +92,7 @@ class ObstacleMemory {
   int side_ = 0;              // cells per grid side
   std::vector<Cell> cells_;   // side_ x side_, indexed by global index modulo side_
   double last_time_ = -1.0;
+  bool stored_ = false;       // a cell was written since the last clear (else clear() has nothing to do)
 };
 
 struct SteeringDecision {

@@ -315,7 +315,11 @@ struct GroundSegmenter::Impl {
   std::vector<std::uint8_t> is_ground;
   LowestK lowest;                    // scratch: the lowest points of a low point reference
   std::unique_ptr<ParallelChunks> pool = std::make_unique<ParallelChunks>(1);
-  std::vector<LowestK> slot_lowest;  // per thread of the pool: the region LPRs
+  struct SlotScratch {               // per thread of the pool
+    LowestK lowest;                  // a region's LPR
+    SoaPoints region;                // a region's points, structure of arrays for PlaneAccumulator
+  };
+  std::vector<SlotScratch> slot_scratch;
   // Per chunk of a parallel pass: points kept, NaN/inf inputs, region counts then write cursors
   // (chunks x regions), z layers (chunks x kLayers); per wedge: regions fitted and rejected.
   std::vector<std::size_t> chunk_kept;
@@ -328,8 +332,14 @@ struct GroundSegmenter::Impl {
   // Robust mode: region layout, counting-sort bins, per-region effective planes.
   std::vector<int> bin_of;           // region of each finite point (-1: outside the zones)
   std::vector<int> bin_start;        // counting sort offsets (size regions + 1)
-  std::vector<int> bin_points;       // point indices sorted by region
-  SoaPoints binned;                  // the points in bin_points order (contiguous per region)
+  // A point sorted into its region: one 16-byte record, so the counting sort writes one stream per
+  // region (not four: x, y, z, index), the cost of the sort on a cold cache.
+  struct BinnedPoint {
+    float x, y, z;
+    std::int32_t index;  // into pts
+    Eigen::Vector3f point() const { return {x, y, z}; }
+  };
+  std::vector<BinnedPoint> binned;   // the points sorted by region (contiguous per region)
   SoaPoints local_points;            // candidates of the local plane
   std::vector<GroundPlane> effective;// plane used to label each region
   std::vector<int> ring_first_bin;   // first region of each global ring
@@ -352,10 +362,11 @@ struct GroundSegmenter::Impl {
   float estimateGroundZ(const GroundSegmenterParams& p);  // after binPoints (uses z_layers)
   bool localPlane(const GroundSegmenterParams& p, float ground_z, GroundPlane& plane);
   void binPoints(const GroundSegmenterParams& p, float ox, float oy);
-  void fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, LowestK& lowest_k);
+  void fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, SlotScratch& scratch);
   void fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy,
-                 float spacing, LowestK& lowest_k, int wedge);
-  int labelRegion(const GroundSegmenterParams& p, int first, int last, const GroundPlane& plane);
+                 float spacing, SlotScratch& scratch, int wedge);
+  int labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
+                  const GroundPlane& plane);
 };
 
 void GroundSegmenter::Impl::layout(const GroundSegmenterParams& p) {
@@ -396,7 +407,7 @@ void GroundSegmenter::Impl::layout(const GroundSegmenterParams& p) {
   wedge_total.assign(static_cast<std::size_t>(wedges), 0);
   wedge_rejected.assign(static_cast<std::size_t>(wedges), 0);
   if (pool->threads() != p.num_threads) pool = std::make_unique<ParallelChunks>(p.num_threads);
-  slot_lowest.resize(static_cast<std::size_t>(p.num_threads));
+  slot_scratch.resize(static_cast<std::size_t>(p.num_threads));
   chunk_bins.assign(static_cast<std::size_t>(kMaxChunks) * bins, 0);
   chunk_layers.assign(static_cast<std::size_t>(kMaxChunks) * kLayers, 0);
   chunk_kept.assign(kMaxChunks, 0);
@@ -613,14 +624,15 @@ bool GroundSegmenter::Impl::localPlane(const GroundSegmenterParams& p, float gro
   lowest.reset(p.num_lpr);
   int n = 0;
   for (int k = 0; k < k_end; ++k) {
-    const float z = binned.z[k];
+    const BinnedPoint& b = binned[static_cast<std::size_t>(k)];
+    const float z = b.z;
     if (z < z_min || z > z_max) continue;
     if (k >= k_check) {
-      const float dx = binned.x[k] - ox, dy = binned.y[k] - oy;
+      const float dx = b.x - ox, dy = b.y - oy;
       if (std::sqrt(dx * dx + dy * dy) > p.local_plane_radius) continue;  // as binPoints measures it
     }
-    local_points.x[n] = binned.x[k];
-    local_points.y[n] = binned.y[k];
+    local_points.x[n] = b.x;
+    local_points.y[n] = b.y;
     local_points.z[n] = z;
     ++n;
     lowest.add(z);
@@ -689,34 +701,40 @@ void GroundSegmenter::Impl::binPoints(const GroundSegmenterParams& p, float ox, 
   }
   for (int c = 0; c < chunks; ++c)
     for (int k = 0; k < kLayers; ++k) z_layers[k] += chunk_layers[static_cast<std::size_t>(c) * kLayers + k];
-  bin_points.resize(static_cast<std::size_t>(bin_start.back()));
-  binned.resize(bin_points.size());
+  binned.resize(static_cast<std::size_t>(bin_start.back()));
   pool->run(chunks, [&](int c, int) {
     int* cursor = chunk_bins.data() + static_cast<std::size_t>(c) * bins;
+    const int* region = bin_of.data();  // locals: the stores below cannot move them
+    const Eigen::Vector3f* in = pts.data();
+    BinnedPoint* out = binned.data();
     for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i) {
-      if (bin_of[i] < 0) continue;
-      const int k = cursor[bin_of[i]]++;
-      bin_points[k] = static_cast<int>(i);
-      binned.set(static_cast<std::size_t>(k), pts[i]);
+      if (region[i] < 0) continue;
+      out[cursor[region[i]]++] = {in[i].x(), in[i].y(), in[i].z(), static_cast<std::int32_t>(i)};
     }
   });
 }
 
 // Fits the region's plane from its lowest points (outliers below the reference excluded), checks it
-// against the reference (inner neighbour) plane, and labels the region's points. One pass over the
-// region per step (LPR, seed fit, refits, labels), no copy of the points, no sort.
+// against the reference (inner neighbour) plane, and labels the region's points. The first pass
+// copies the region into the thread's scratch (structure of arrays, in L1); then one pass per step
+// (LPR, seed fit, refits, labels), no sort.
 void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref,
-                                      float cx, float cy, float spacing, LowestK& lowest_k, int wedge) {
-  const int first = bin_start[bin], last = bin_start[bin + 1];
+                                      float cx, float cy, float spacing, SlotScratch& scratch, int wedge) {
+  const int first = bin_start[bin], count = bin_start[bin + 1] - first;
   effective[bin] = ref;
-  if (last == first) return;
+  if (count == 0) return;
   ++wedge_total[wedge];
   const float bend = p.max_grade_change * spacing;
   const float floor = -std::min(p.below_ground_margin, p.max_height_drop + bend);  // deeper: never seeds
+  LowestK& lowest_k = scratch.lowest;
+  SoaPoints& region = scratch.region;
+  region.resize(static_cast<std::size_t>(count));
   lowest_k.reset(p.region_num_lpr);
   int candidates = 0;  // points above the floor: below-ground outliers and pit floors never seed
-  for (int k = first; k < last; ++k) {
-    const float h = ref.height(binned.point(k));
+  for (int j = 0; j < count; ++j) {
+    const Eigen::Vector3f q = binned[static_cast<std::size_t>(first + j)].point();
+    region.set(static_cast<std::size_t>(j), q);
+    const float h = ref.height(q);
     if (h > floor) {
       lowest_k.add(h);
       ++candidates;
@@ -725,16 +743,16 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
   bool accepted = false, labelled = false;  // labelled: is_ground already holds this plane's band
   GroundPlane plane;
   if (candidates >= p.region_min_points) {
-    const Eigen::Vector3f pivot = binned.point(first);
+    const Eigen::Vector3f pivot = region.point(0);
     PlaneAccumulator acc(pivot);
-    acc.addBand(binned, first, last, ref, floor, lowest_k.mean() + p.region_seed_threshold);  // the seeds
+    acc.addBand(region, 0, count, ref, floor, lowest_k.mean() + p.region_seed_threshold);  // the seeds
     for (int it = 0; it < p.region_num_iterations && acc.fit(plane); ++it) {
       if (it + 1 == p.region_num_iterations) {  // the last plane labels instead of seeding a next fit
-        plane.inliers = labelRegion(p, first, last, plane);
+        plane.inliers = labelRegion(p, first, region, count, plane);
         labelled = true;
       } else {
         acc = PlaneAccumulator(pivot);
-        acc.addBand(binned, first, last, plane, -p.region_below_threshold, p.region_distance_threshold);
+        acc.addBand(region, 0, count, plane, -p.region_below_threshold, p.region_distance_threshold);
         plane.inliers = acc.n;
       }
     }
@@ -747,18 +765,18 @@ void GroundSegmenter::Impl::fitRegion(const GroundSegmenterParams& p, int bin, c
   }
   if (accepted) effective[bin] = plane;
   if (accepted && labelled) return;
-  labelRegion(p, first, last, effective[bin]);
+  labelRegion(p, first, region, count, effective[bin]);
 }
 
-// Labels a region's points by their height above plane (the ground band of eq. 3, asymmetric);
-// returns how many are ground.
-int GroundSegmenter::Impl::labelRegion(const GroundSegmenterParams& p, int first, int last,
-                                       const GroundPlane& plane) {
+// Labels a region's points (region: the scratch copy of binned[first, first + count)) by their height
+// above plane (the ground band of eq. 3, asymmetric); returns how many are ground.
+int GroundSegmenter::Impl::labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region,
+                                       int count, const GroundPlane& plane) {
   int ground = 0;
-  for (int k = first; k < last; ++k) {
-    const float h = plane.height(binned.point(k));
+  for (int j = 0; j < count; ++j) {
+    const float h = plane.height(region.point(static_cast<std::size_t>(j)));
     const bool in = h < p.region_distance_threshold && h > -p.region_below_threshold;
-    is_ground[bin_points[k]] = in;
+    is_ground[static_cast<std::size_t>(binned[static_cast<std::size_t>(first + j)].index)] = in;
     ground += in;
   }
   return ground;
@@ -783,7 +801,7 @@ bool GroundSegmenter::Impl::robust(const GroundSegmenterParams& p) {
   result.plane = local;
   std::fill(wedge_total.begin(), wedge_total.end(), 0);
   std::fill(wedge_rejected.begin(), wedge_rejected.end(), 0);
-  pool->run(wedges, [&](int wedge, int slot) { fitWedge(p, wedge, local, slot_lowest[static_cast<std::size_t>(slot)]); });
+  pool->run(wedges, [&](int wedge, int slot) { fitWedge(p, wedge, local, slot_scratch[static_cast<std::size_t>(slot)]); });
   result.regions_total = std::accumulate(wedge_total.begin(), wedge_total.end(), 0);
   result.regions_rejected = std::accumulate(wedge_rejected.begin(), wedge_rejected.end(), 0);
   result.timing.regions = lap(clock);
@@ -793,7 +811,7 @@ bool GroundSegmenter::Impl::robust(const GroundSegmenterParams& p) {
 // The regions of one azimuth wedge, ring by ring outwards: each region's reference is its inner
 // neighbour (the region of the ring inside at the same azimuth), the local plane for the first ring.
 void GroundSegmenter::Impl::fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local,
-                                     LowestK& lowest_k) {
+                                     SlotScratch& scratch) {
   const float ox = result.origin_x, oy = result.origin_y;
   const int rings = static_cast<int>(ring_sectors.size());
   for (int ring = 0; ring < rings; ++ring) {
@@ -811,7 +829,7 @@ void GroundSegmenter::Impl::fitWedge(const GroundSegmenterParams& p, int wedge, 
         const int is = std::min(inner - 1, static_cast<int>(angle / kTwoPi * static_cast<float>(inner)));
         ref = &effective[ring_first_bin[ring - 1] + is];
       }
-      fitRegion(p, ring_first_bin[ring] + s, *ref, cx, cy, spacing, lowest_k, wedge);
+      fitRegion(p, ring_first_bin[ring] + s, *ref, cx, cy, spacing, scratch, wedge);
     }
   }
 }

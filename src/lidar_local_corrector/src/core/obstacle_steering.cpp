@@ -262,10 +262,13 @@ void ObstacleMemory::setParams(const ObstacleMemoryParams& params) {
   side_ = params_.duration > 0.0 ? 2 * static_cast<int>(std::ceil(params_.radius / params_.resolution)) + 2 : 0;
   cells_.assign(static_cast<std::size_t>(side_) * side_, Cell());
   last_time_ = -1.0;
+  stored_ = false;
 }
 
 void ObstacleMemory::clear() {
+  if (!stored_) return;  // without a pose (no odometry TF) this runs every cloud: skip the empty grid
   for (Cell& c : cells_) c.t = -1.0;
+  stored_ = false;
 }
 
 std::size_t ObstacleMemory::size(double now) const {
@@ -299,6 +302,7 @@ void ObstacleMemory::update(const std::vector<ObstaclePoint>& current, const Pos
     const int ky = static_cast<int>(std::floor((pose.y + s * p.x + c * p.y) / res));
     Cell& cell = slot(kx, ky);
     cell = {kx, ky, p.h, now};
+    stored_ = true;
   }
   const int kx0 = static_cast<int>(std::floor(pose.x / res)), ky0 = static_cast<int>(std::floor(pose.y / res));
   const int reach = static_cast<int>(std::ceil(params_.radius / res));

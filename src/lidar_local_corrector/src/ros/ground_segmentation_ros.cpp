@@ -53,6 +53,14 @@ void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p) {
   p.local_plane_radius = static_cast<float>(c.local_plane_radius);
 }
 
+// The message to fill: the last one when nobody holds it any more (its buffer is reused: no allocation,
+// no zero fill of a 1 MB cloud), else a new one. Only this node hands it out, so a message that is unique
+// stays so; subscribers get it read-only (ConstPtr).
+boost::shared_ptr<sensor_msgs::PointCloud2> reusable(boost::shared_ptr<sensor_msgs::PointCloud2>& last) {
+  if (!last || !last.unique()) last = boost::make_shared<sensor_msgs::PointCloud2>();
+  return last;
+}
+
 }  // namespace
 
 GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh)
@@ -251,11 +259,11 @@ void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmen
   plane->reason = seg.plane.valid ? "" : "no ground plane could be fitted";
   plane->received_wall_time = received;
   if (ground_pub_.getNumSubscribers() > 0) {
-    auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
+    auto ground = reusable(ground_msg_);
     ros_wrap::fillXyzMessage(segmenter_->points(), segmenter_->groundFlags(), true, header, *ground);
     ground_pub_.publish(ground);
   }
-  auto obstacles = boost::make_shared<sensor_msgs::PointCloud2>();
+  auto obstacles = reusable(obstacle_msg_);
   ros_wrap::fillXyzMessage(segmenter_->points(), segmenter_->groundFlags(), false, header, *obstacles);
   obstacle_pub_.publish(obstacles);  // shared_ptr: no copy to subscribers in the same manager
   plane->processing_time = ros::WallTime::now().toSec() - received;

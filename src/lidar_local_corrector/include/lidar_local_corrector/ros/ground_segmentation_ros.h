@@ -52,6 +52,7 @@ class GroundSegmentationRos {
   std::unique_ptr<GroundSegmenter> segmenter_;  // null until a valid configuration arrives
   std::mutex mutex_;  // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
   ros_wrap::CpuLatencyRequest cpu_latency_;
+  boost::shared_ptr<sensor_msgs::PointCloud2> ground_msg_, obstacle_msg_;  // last published, reused when free
   pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer (layouts not read in place), in target_frame
 
   tf2_ros::Buffer tf_buffer_;
