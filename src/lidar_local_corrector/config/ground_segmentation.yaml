@@ -7,9 +7,10 @@ target_frame: base_link      # frame the cloud is transformed into and the outpu
 tf_timeout_s: 0.05           # longest wait for the sensor -> target_frame transform per cloud (s)
 warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
 queue_size: 1                # input queue (clouds); 1 keeps only the newest cloud (count)
-num_threads: 2               # threads segmenting one cloud, the callback's own included (count); 1 = no
-                             # helper thread. The labels are the same for any count; a helper that is slow
-                             # to start leaves its work to the callback instead of holding the cloud up
+num_threads: 1               # threads segmenting one cloud, the callback's own included (count); 1 = no
+                             # helper thread. The labels are the same for any count. 2 pays off on clouds
+                             # back to back (a bag replayed fast: 6.2 -> 4.9 ms), hardly at 10 Hz on an
+                             # otherwise idle 2-core VM; a helper slow to start leaves its work to the callback
 cpu_dma_latency_us: -1       # while running, keep idle CPUs out of idle states slower than this to wake (us),
                              # through /dev/cpu_dma_latency (PM QoS, system-wide, needs root); 0 = idle CPUs
                              # poll. -1 = leave the idle states alone. See the README's latency section
