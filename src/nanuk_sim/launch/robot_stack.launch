@@ -24,6 +24,9 @@
   <arg name="static_map_odom" default="false"/>   <!-- publish an identity map -> odom (no localisation) -->
   <arg name="rviz" default="false"/>
   <arg name="segmentation_mode" default=""/>      <!-- paper | robust; empty: lidar_local_corrector's config -->
+  <arg name="cpu_dma_latency_us" default="0"/>    <!-- PM QoS bound on CPU wake-up while running (us): 0 keeps the
+                                                       corrector's p99 latency low; -1 off; needs write access to
+                                                       /dev/cpu_dma_latency (root or a udev rule), else a warning -->
   <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
   <arg name="use_corrector" value="$(eval arg('method') == 'paper')"/>
@@ -51,6 +54,7 @@
     <include if="$(arg use_corrector)" file="$(find lidar_local_corrector)/launch/corrector.launch">
       <arg name="mode" value="$(arg segmentation_mode)"/>
       <arg name="corrector_config" value="$(arg corrector_config)"/>
+      <arg name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
     </include>
 
     <include file="$(find path_adjuster)/launch/path_adjuster.launch">

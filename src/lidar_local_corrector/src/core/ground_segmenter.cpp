@@ -417,17 +417,20 @@ void GroundSegmenter::Impl::layout(const GroundSegmenterParams& p) {
 // The finite points (transformed) in input order. Each chunk packs its points at the start of its own
 // range; the ranges are then closed up (only when a chunk dropped a point).
 void GroundSegmenter::Impl::collect(const CloudView& cloud, const Eigen::Affine3f* to_target) {
-  pts.clear();
-  input_index.clear();
-  result.ground.clear();
-  result.nonground.clear();
+  // pts, input_index and the ground / non-ground lists are resized, not cleared: a vector grows by value
+  // initialisation (a memset of megabytes for a full cloud), and every element is written anyway.
   result.invalid.clear();
   result.plane = GroundPlane();
   result.ok = false;
   result.reason.clear();
   result.regions_total = result.regions_rejected = 0;
   result.origin_x = result.origin_y = 0.0f;
-  if (cloud.data == nullptr) return;
+  if (cloud.data == nullptr) {
+    pts.clear();
+    input_index.clear();
+    is_ground.clear();
+    return;
+  }
   // Sized for the whole cloud, then trimmed: resize never shrinks the capacity, so once the buffers
   // have grown to the cloud size nothing allocates.
   pts.resize(cloud.size);
