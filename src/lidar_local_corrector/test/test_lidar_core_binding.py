@@ -1,5 +1,8 @@
 """The pybind11 module lidar_local_corrector.core against known planes and hand-computed steering values."""
 import math
+import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -90,3 +93,21 @@ def test_steering_binding_turns_left_for_a_right_skewed_pit():
     assert d.S == pytest.approx(s_oracle, rel=1e-4) and d.S > 0.2
     assert d.side == 1 and d.omega == pytest.approx(0.5 * math.atan(1.0 / 2.0))
     assert d.action == core.Action.AVOID
+
+
+def test_refuses_an_interpreter_with_numpy_2():
+    """pybind11 < 2.12 returns arrays with wrong strides under NumPy 2: the module must not load there."""
+    others = {shutil.which(name) for name in ("python3", "python3.11", "python")} - {None, sys.executable}
+    probe = "import numpy; print(numpy.__version__)"
+    for exe in sorted(others):  # with this environment (devel/setup.bash's PYTHONPATH), as a user runs them
+        version = subprocess.run([exe, "-c", probe], capture_output=True, text=True).stdout.strip()
+        if not version.startswith("2"):
+            continue
+        tag = subprocess.run([exe, "-c", "import sys; print(sys.implementation.cache_tag)"],
+                             capture_output=True, text=True).stdout.strip()
+        if tag != sys.implementation.cache_tag:
+            continue  # another Python version cannot load this build at all
+        run = subprocess.run([exe, "-c", "from lidar_local_corrector import core"], capture_output=True, text=True)
+        assert run.returncode != 0 and "does not support NumPy" in run.stderr, run.stderr[-500:]
+        return
+    pytest.skip("no other interpreter with NumPy 2 on this machine")

@@ -170,7 +170,22 @@ std::unique_ptr<Core> makeCore(const FieldTable<Params>& table, const py::kwargs
 
 }  // namespace
 
+// pybind11 before 2.12 reads NumPy 1's array descriptors: under NumPy 2 its arrays come back with wrong
+// strides (a segment() mask of all True or all False), silently. Refuse to load there instead.
+void requireSupportedNumpy() {
+#if PYBIND11_VERSION_MAJOR == 2 && PYBIND11_VERSION_MINOR < 12
+  const std::string version = py::module_::import("numpy").attr("__version__").cast<std::string>();
+  if (!version.empty() && version[0] != '0' && version[0] != '1') {
+    throw py::import_error("lidar_local_corrector.core is built with pybind11 " PYBIND11_TOSTRING(PYBIND11_VERSION_MAJOR)
+                           "." PYBIND11_TOSTRING(PYBIND11_VERSION_MINOR) ", which does not support NumPy " + version +
+                           " (this interpreter's); run with Debian's /usr/bin/python3 (NumPy 1), as the workspace's "
+                           "scripts do");
+  }
+#endif
+}
+
 PYBIND11_MODULE(core, m) {
+  requireSupportedNumpy();
   m.doc() = "LiDAR local corrector core: ground segmentation, slope monitor, obstacle steering (C++)";
 
   py::class_<GroundSegmenter>(m, "GroundSegmenter",
