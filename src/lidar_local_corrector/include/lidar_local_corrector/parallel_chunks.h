@@ -46,7 +46,7 @@ class ParallelChunks {
   void helperLoop(int slot);
   // Claims the next chunk of job `generation`; -1 when that job has none left (or is over).
   int claim(std::uint32_t generation, int chunks);
-  void execute(int chunk, int slot);
+  void execute(Call call, void* ctx, int chunks, int chunk, int slot);
 
   // Job state: the claim word holds the job's generation (high 32 bits) and its next chunk (low 32), so a
   // helper that wakes after its job ended can never claim a chunk of the next one.

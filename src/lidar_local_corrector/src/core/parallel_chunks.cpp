@@ -43,7 +43,7 @@ void ParallelChunks::runJob(int chunks, Call call, void* ctx) {
     claim_word_.store(static_cast<std::uint64_t>(generation) << 32, std::memory_order_release);
   }
   wake_.notify_all();
-  for (int chunk; (chunk = claim(generation, chunks)) >= 0;) execute(chunk, 0);
+  for (int chunk; (chunk = claim(generation, chunks)) >= 0;) execute(call, ctx, chunks, chunk, 0);
   if (finished_.load(std::memory_order_acquire) < chunks) {  // helpers still run chunks they claimed
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [&] { return finished_.load(std::memory_order_acquire) == chunks; });
@@ -55,16 +55,8 @@ void ParallelChunks::runJob(int chunks, Call call, void* ctx) {
   }
 }
 
-void ParallelChunks::execute(int chunk, int slot) {
-  Call call;
-  void* ctx;
-  int chunks;
-  {  // the job's fields were written under the mutex; a claimed chunk keeps its job alive until it finishes
-    std::lock_guard<std::mutex> lock(mutex_);
-    call = call_;
-    ctx = ctx_;
-    chunks = chunks_;
-  }
+// A claimed chunk keeps its job alive until it finishes, so call and ctx are valid here.
+void ParallelChunks::execute(Call call, void* ctx, int chunks, int chunk, int slot) {
   try {
     call(ctx, chunk, slot);
   } catch (...) {
@@ -80,15 +72,19 @@ void ParallelChunks::execute(int chunk, int slot) {
 void ParallelChunks::helperLoop(int slot) {
   std::uint32_t seen = 0;
   for (;;) {
+    Call call;
+    void* ctx;
     int chunks;
-    {
+    {  // the job of generation `seen`; claim() hands out its chunks only while it runs
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
       if (stop_) return;
       seen = generation_;
+      call = call_;
+      ctx = ctx_;
       chunks = chunks_;
     }
-    for (int chunk; (chunk = claim(seen, chunks)) >= 0;) execute(chunk, slot);
+    for (int chunk; (chunk = claim(seen, chunks)) >= 0;) execute(call, ctx, chunks, chunk, slot);
   }
 }
 

@@ -203,6 +203,14 @@ bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, Cloud
   return true;
 }
 
+CloudView viewOrConvert(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
+                        pcl::PointCloud<pcl::PointXYZ>& buffer) {
+  CloudView view;
+  if (xyzView(msg, layout, view)) return view;
+  toXyzCloud(msg, layout, Eigen::Affine3f::Identity(), buffer);
+  return CloudView::fromPcl(buffer);
+}
+
 void fillXyzMessage(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& flags,
                     bool selected, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
   size_t n = 0;

@@ -188,7 +188,8 @@ void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   const Segmentation* result = nullptr;
   try {
     updateSensorOrigin(transform);
-    result = &segment(*msg, layout, transform);
+    // float32 clouds are read in place, other layouts converted first; the segmenter transforms them.
+    result = &segmenter_->segment(ros_wrap::viewOrConvert(*msg, layout, cloud_), transform);
   } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: segmenter failed: %s", e.what());
     publishInvalid(header, std::string("segmenter failed: ") + e.what(), received, 0);
@@ -212,17 +213,6 @@ void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
     return;
   }
   publish(header, seg, received);
-}
-
-// float32 clouds are read in place and transformed by the segmenter (one pass over the points); other
-// layouts are converted into cloud_ first.
-const Segmentation& GroundSegmentationRos::segment(const sensor_msgs::PointCloud2& msg,
-                                                   const ros_wrap::XyzLayout& layout,
-                                                   const Eigen::Affine3f& transform) {
-  CloudView view;
-  if (ros_wrap::xyzView(msg, layout, view)) return segmenter_->segment(view, transform);
-  ros_wrap::toXyzCloud(msg, layout, transform, cloud_);
-  return segmenter_->segment(cloud_);
 }
 
 void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const std::string& reason,

@@ -209,11 +209,7 @@ bool LocalCorrectorRos::toObstaclePoints(const sensor_msgs::PointCloud2& cloud,
   if (!(norm > 0.0f) || !std::isfinite(norm)) return false;
   const Eigen::Vector3f unit = normal / norm;
   const float offset = static_cast<float>(plane.offset) / norm;
-  CloudView view;  // float32 clouds (GroundSegmentation's) are read in place, others converted first
-  if (!ros_wrap::xyzView(cloud, layout, view)) {
-    ros_wrap::toXyzCloud(cloud, layout, Eigen::Affine3f::Identity(), cloud_);
-    view = CloudView::fromPcl(cloud_);
-  }
+  const CloudView view = ros_wrap::viewOrConvert(cloud, layout, cloud_);  // GroundSegmentation's: in place
   points_.reserve(view.size);
   for (std::size_t i = 0; i < view.size; ++i) {
     const Eigen::Vector3f p = view.point(i);
@@ -275,7 +271,9 @@ void LocalCorrectorRos::decide(const std_msgs::Header& header, const GroundPlane
   publish(state);
 }
 
-void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecision& d, StateMsg& s) const {
+namespace {
+
+void fillSlope(const SlopeReading& slope, CorrectorState& s) {
   s.slope = slope.theta;
   s.slope_mean = slope.mean;
   s.slope_std = slope.std;
@@ -283,6 +281,12 @@ void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecis
   s.tau_crit = slope.tau_crit;
   s.window_fill = static_cast<uint32_t>(std::max(0, slope.window_size));
   s.slope_state = static_cast<uint8_t>(slope.state);
+}
+
+}  // namespace
+
+void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecision& d, StateMsg& s) const {
+  fillSlope(slope, s);
   s.obstacle = d.obstacle;
   s.corridor_points = static_cast<uint32_t>(std::max(0, d.num_points));
   s.width = d.W;
@@ -313,14 +317,7 @@ void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::
   auto state = boost::make_shared<StateMsg>();
   state->header = header;
   state->header.frame_id = ros_params_.frame_id;
-  const SlopeReading slope = slope_ ? slope_->last() : SlopeReading();
-  state->slope = slope.theta;
-  state->slope_mean = slope.mean;
-  state->slope_std = slope.std;
-  state->tau_warn = slope.tau_warn;
-  state->tau_crit = slope.tau_crit;
-  state->window_fill = static_cast<uint32_t>(std::max(0, slope.window_size));
-  state->slope_state = static_cast<uint8_t>(slope.state);
+  fillSlope(slope_ ? slope_->last() : SlopeReading(), *state);
   state->action = StateMsg::BLIND;
   state->override = ros_params_.stop_when_blind;
   state->linear_velocity = 0.0;

@@ -47,6 +47,11 @@ ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout&
 // layout must be the valid result of findXyzLayout(msg).
 bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, CloudView& view);
 
+// msg's points as a view: in place when xyzView can, else converted (untransformed, NaN/inf dropped)
+// into buffer and viewed there. layout must be the valid result of findXyzLayout(msg).
+CloudView viewOrConvert(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
+                        pcl::PointCloud<pcl::PointXYZ>& buffer);
+
 // Builds a PointCloud2 (fields x, y, z float32, unorganised, dense) of the points whose flag equals
 // `selected` (points and flags aligned, as GroundSegmenter::points() and groundFlags()), stamped with
 // header. msg.data keeps its capacity: a reused message allocates only when it grows.

@@ -43,8 +43,6 @@ class GroundSegmentationRos {
   void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
                       size_t finite_points);
   void publish(const std_msgs::Header& header, const Segmentation& seg, double received);
-  const Segmentation& segment(const sensor_msgs::PointCloud2& msg, const ros_wrap::XyzLayout& layout,
-                              const Eigen::Affine3f& transform);
 
   ros::NodeHandle nh_, pnh_;
   GroundSegmentationRosParams ros_params_;
@@ -53,7 +51,7 @@ class GroundSegmentationRos {
   std::mutex mutex_;  // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
   ros_wrap::CpuLatencyRequest cpu_latency_;
   boost::shared_ptr<sensor_msgs::PointCloud2> ground_msg_, obstacle_msg_;  // last published, reused when free
-  pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer (layouts not read in place), in target_frame
+  pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer of layouts not read in place (sensor frame)
 
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;

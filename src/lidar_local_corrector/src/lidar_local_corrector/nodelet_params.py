@@ -1,0 +1,35 @@
+"""The GroundSegmentation nodelet's segmenter, offline: its YAML parameters for the binding, and a timer.
+
+Benchmarks and tools that compare against the nodelet build ``core.GroundSegmenter(mode, **segmenter_params())``
+so that they run the segmenter with the parameters the nodelet loads.
+"""
+import time
+from pathlib import Path
+from typing import Callable, Dict, List, Optional
+
+import yaml
+
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "ground_segmentation.yaml"
+# Start-up parameters of the ROS wrapper in that file: not fields of GroundSegmenterParams.
+WRAPPER_KEYS = frozenset({"target_frame", "tf_timeout_s", "warn_period_s", "queue_size", "cpu_dma_latency_us",
+                          "mode"})
+
+
+def segmenter_params(config: Optional[Path] = None) -> Dict:
+    """The GroundSegmenterParams fields of the nodelet's YAML (default: the package's config), as keyword
+    arguments of core.GroundSegmenter. The nodelet's sensor origin comes from TF: pass auto_origin=False."""
+    values = yaml.safe_load(Path(config or CONFIG).read_text()) or {}
+    return {k: v for k, v in values.items() if k not in WRAPPER_KEYS}
+
+
+def segment_times(segment: Callable[[], object], calls: int, wait: Callable[[], None]) -> List[float]:
+    """Wall time of `calls` calls of segment() [s], wait() after each; one untimed call first."""
+    segment()
+    wait()
+    times = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        segment()
+        times.append(time.perf_counter() - start)
+        wait()
+    return times
