@@ -10,6 +10,7 @@ add_compile_options(-Wall -Wextra)
 
 # Sources are collected by folder (re-run cmake, e.g. catkin_make --force-cmake, after adding a file):
 #   src/core/*.cpp      ROS-free core: A* and the cost-map bundle reader (GDAL)  -> dem_global_planner_core
+#                       (src/core/*.h are its internal headers; include/ holds the public ones)
 #   src/python/*.cpp    pybind11 module dem_global_planner.astar                  -> astar (Python)
 #   src/ros/*.cpp       the GlobalPlanner ROS class and its nodelet              -> dem_global_planner_ros
 #   src/ros/nodes/*.cpp standalone nodes (one executable per file)
@@ -23,7 +24,8 @@ file(GLOB CORE_TESTS ${PROJECT_SOURCE_DIR}/test/test_*.cpp)
 file(GLOB ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/ros/*.test)
 file(GLOB PY_SCRIPTS ${PROJECT_SOURCE_DIR}/scripts/*)
 
-set(CATKIN_COMPONENTS roscpp rospy nodelet pluginlib nav_msgs geometry_msgs std_msgs tf2 tf2_ros tf2_geometry_msgs)
+set(CATKIN_COMPONENTS roscpp rospy nodelet pluginlib nav_msgs geometry_msgs std_msgs diagnostic_msgs diagnostic_updater
+                      tf2 tf2_ros tf2_geometry_msgs)
 find_package(catkin REQUIRED COMPONENTS ${CATKIN_COMPONENTS})
 find_package(GDAL REQUIRED)
 catkin_python_setup()
@@ -31,7 +33,7 @@ catkin_python_setup()
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES dem_global_planner_core
-  CATKIN_DEPENDS roscpp nodelet nav_msgs geometry_msgs std_msgs tf2 tf2_ros
+  CATKIN_DEPENDS roscpp nodelet nav_msgs geometry_msgs std_msgs diagnostic_msgs diagnostic_updater tf2 tf2_ros
 )
 
 include_directories(include ${catkin_INCLUDE_DIRS})
@@ -85,6 +87,7 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   if(CORE_TESTS)
     catkin_add_gtest(dem_global_planner_test ${CORE_TESTS})
+    target_include_directories(dem_global_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/src/core)  # the internal classes
     target_link_libraries(dem_global_planner_test dem_global_planner_core gtest_main)
   endif()
   if(ROSTESTS)

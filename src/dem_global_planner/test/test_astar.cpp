@@ -1,4 +1,4 @@
-// Tests of the A* core against an independent Dijkstra written here.
+// Tests of the A* core (AStar::plan, both searches) against the independent Dijkstra of grid_oracle.h.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "dem_global_planner/astar.h"
+#include "grid_oracle.h"
 
 using dem_global_planner::AStar;
 using dem_global_planner::AStarParams;
@@ -20,102 +21,13 @@ using dem_global_planner::Cell;
 using dem_global_planner::CostGrid;
 using dem_global_planner::nearestTraversable;
 
-namespace
-{
-const float kNaN = std::numeric_limits<float>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
-
-// The step cost of docs/algorithms.md, written out again so the test does not trust the code under test.
-double oracleStep(const std::vector<float>& cost, int cols, Cell a, Cell b, double res, double k)
-{
-  const bool diagonal = a.row != b.row && a.col != b.col;
-  const double length = diagonal ? res * std::sqrt(2.0) : res;
-  const double ca = cost[a.row * cols + a.col], cb = cost[b.row * cols + b.col];
-  return length * (1.0 + k * (ca + cb) / 2.0);
-}
-
-// Plain Dijkstra over the 8-connected grid: the cost of the cheapest path, +inf when unreachable.
-double dijkstra(const std::vector<float>& cost, int rows, int cols, Cell s, Cell t, double res, double k)
-{
-  std::vector<double> dist(cost.size(), kInf);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> pq;
-  dist[s.row * cols + s.col] = 0.0;
-  pq.push({ 0.0, s.row * cols + s.col });
-  while (!pq.empty())
-  {
-    const auto [d, i] = pq.top();
-    pq.pop();
-    if (d > dist[i])
-      continue;
-    const Cell a{ i / cols, i % cols };
-    if (a == t)
-      return d;
-    for (int dr = -1; dr <= 1; ++dr)
-      for (int dc = -1; dc <= 1; ++dc)
-      {
-        const Cell b{ a.row + dr, a.col + dc };
-        if ((dr == 0 && dc == 0) || b.row < 0 || b.row >= rows || b.col < 0 || b.col >= cols)
-          continue;
-        const int j = b.row * cols + b.col;
-        if (!std::isfinite(cost[j]))
-          continue;
-        const double nd = d + oracleStep(cost, cols, a, b, res, k);
-        if (nd < dist[j])
-        {
-          dist[j] = nd;
-          pq.push({ nd, j });
-        }
-      }
-  }
-  return kInf;
-}
-
-// Checks that the path runs from start to goal through traversable, 8-adjacent cells and that its step
-// costs add up to the reported total.
-void expectValidPath(const AStarResult& r, const std::vector<float>& cost, int rows, int cols, double res, double k)
-{
-  ASSERT_TRUE(r.found);
-  ASSERT_FALSE(r.path.empty());
-  EXPECT_EQ(r.path.front(), r.start);
-  EXPECT_EQ(r.path.back(), r.goal);
-  double sum = 0.0;
-  for (std::size_t i = 0; i < r.path.size(); ++i)
-  {
-    const Cell c = r.path[i];
-    ASSERT_TRUE(c.row >= 0 && c.row < rows && c.col >= 0 && c.col < cols);
-    ASSERT_TRUE(std::isfinite(cost[c.row * cols + c.col])) << "path enters an impassable cell";
-    if (i == 0)
-      continue;
-    const Cell p = r.path[i - 1];
-    const int dr = std::abs(c.row - p.row), dc = std::abs(c.col - p.col);
-    ASSERT_TRUE(dr <= 1 && dc <= 1 && (dr + dc) > 0) << "consecutive cells are not 8-adjacent";
-    sum += oracleStep(cost, cols, p, c, res, k);
-  }
-  EXPECT_NEAR(sum, r.total_cost, 1e-9 * std::max(1.0, r.total_cost));
-}
-
-std::vector<float> randomGrid(std::mt19937& rng, int rows, int cols, double blocked, float scale)
-{
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  std::vector<float> cost(static_cast<std::size_t>(rows) * cols);
-  for (float& c : cost)
-    c = u(rng) < blocked ? kNaN : scale * u(rng);
-  return cost;
-}
-
-Cell randomTraversable(std::mt19937& rng, const std::vector<float>& cost, int rows, int cols)
-{
-  std::uniform_int_distribution<int> ur(0, rows - 1), uc(0, cols - 1);
-  for (int tries = 0; tries < 10000; ++tries)
-  {
-    const Cell c{ ur(rng), uc(rng) };
-    if (std::isfinite(cost[c.row * cols + c.col]))
-      return c;
-  }
-  return Cell{ -1, -1 };
-}
-}  // namespace
+using grid_oracle::dijkstra;
+using grid_oracle::expectValidPath;
+using grid_oracle::kInf;
+using grid_oracle::kNaN;
+using grid_oracle::oracleStep;
+using grid_oracle::randomGrid;
+using grid_oracle::randomTraversable;
 
 TEST(AStar, MatchesDijkstraOnRandomGrids)
 {

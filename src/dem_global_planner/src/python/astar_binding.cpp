@@ -79,6 +79,9 @@ AStarResult runPlan(const py::array& cost, const std::pair<long long, long long>
   }
 }
 
+// The keyword defaults are AStarParams' (one definition; test/test_dem_parameters.py checks the docs).
+const AStarParams kDefaults;
+
 struct PlanResult  // what plan_detailed returns
 {
   py::array_t<long long> path;
@@ -119,8 +122,9 @@ PYBIND11_MODULE(astar, m)
             runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
         return py::make_tuple(pathArray(r), r.found ? r.total_cost : std::numeric_limits<double>::infinity());
       },
-      py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = 1.0, py::arg("cost_weight") = 1.0,
-      py::arg("snap") = false, py::arg("snap_radius_cells") = 50, py::arg("threads") = AStarParams().threads,
+      py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = kDefaults.resolution_m,
+      py::arg("cost_weight") = kDefaults.cost_weight, py::arg("snap") = kDefaults.snap_to_traversable,
+      py::arg("snap_radius_cells") = kDefaults.snap_radius_cells, py::arg("threads") = kDefaults.threads,
       R"doc(Plan a least-cost 8-connected path on a cost grid.
 
 cost: C-contiguous float32 array [rows, cols] in raster order (row 0 = north), used without copying;
@@ -145,8 +149,9 @@ impassable (when snap is False), negative costs or bad parameters.)doc");
         return PlanResult{ pathArray(r), r.total_cost, r.expansions, r.found, r.reason, cellTuple(r.start),
                            cellTuple(r.goal) };
       },
-      py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = 1.0, py::arg("cost_weight") = 1.0,
-      py::arg("snap") = false, py::arg("snap_radius_cells") = 50, py::arg("threads") = AStarParams().threads,
+      py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = kDefaults.resolution_m,
+      py::arg("cost_weight") = kDefaults.cost_weight, py::arg("snap") = kDefaults.snap_to_traversable,
+      py::arg("snap_radius_cells") = kDefaults.snap_radius_cells, py::arg("threads") = kDefaults.threads,
       "Same arguments as plan(); returns a PlanResult with .path .total_cost .expansions .found .reason "
       ".start .goal (start/goal after snapping, (row, col)).");
 }
