@@ -9,5 +9,6 @@ local_costmap_rate_hz: 1.0    # local_costmap publishing rate, Hz (0 = off)
 map_frame: map                # frame of the cost map, paths and grids (frame id)
 robot_frame: base_link        # robot frame looked up in TF for the start and the local_costmap (frame id)
 tf_timeout_s: 0.5             # how long a goal or make_plan request waits for TF, seconds
+pose_max_age_s: 1.0           # diagnostics: a robot pose (TF) older than this is reported stale (WARN), seconds
 filled_cost_penalty: 1.0      # added to the [0,1] cost of cells filled over DEM voids (band `filled`), cost units
 filled_traversable: true      # false: cells filled over DEM voids are not traversable

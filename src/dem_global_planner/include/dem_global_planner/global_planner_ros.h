@@ -1,11 +1,16 @@
-// The global planner ROS wrapper: loads a cost-map bundle, publishes it, plans with the A* core.
+// The global planner ROS wrapper: loads a cost-map bundle, publishes it, plans with the A* core, and
+// reports its health on /diagnostics (diagnostic_updater; what each status means: README_node.md).
 // Used by both global_planner_node and the GlobalPlannerNodelet (the same class, given NodeHandles).
 #pragma once
 
+#include <cstddef>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <nav_msgs/GetPlan.h>
 #include <nav_msgs/OccupancyGrid.h>
@@ -30,6 +35,7 @@ struct GlobalPlannerRosParams
   std::string map_frame = "map";       ///< frame of the cost map, the paths and the grids
   std::string robot_frame = "base_link";  ///< robot frame looked up in TF for the start and local_costmap
   double tf_timeout_s = 0.5;           ///< how long a goal or plan request waits for TF, seconds
+  double pose_max_age_s = 1.0;         ///< diagnostics: a robot pose (TF) older than this is stale, seconds
   double filled_cost_penalty = 1.0;    ///< added to the [0,1] cost of cells filled over DEM voids, cost units
   bool filled_traversable = true;      ///< false: cells filled over DEM voids are not traversable
 };
@@ -56,6 +62,18 @@ public:
   GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh);
 
 private:
+  /// What the diagnostics report (guarded by status_mutex_: the nodelet's callbacks may run in parallel).
+  struct Status
+  {
+    ros::Time last_goal;          // when the last goal or make_plan request arrived (zero: none yet)
+    std::string last_goal_from;   // "move_base_simple/goal" or "make_plan"
+    std::size_t plans_ok = 0, plans_failed = 0;
+    bool last_ok = false;
+    std::string last_outcome;     // the last plan's summary, or why it failed
+    double last_planning_ms = 0.0, max_planning_ms = 0.0;  // wall time of the A* call, milliseconds
+    std::string local_costmap_why;  // why the last local_costmap was not published ("" = it was)
+  };
+
   void onGoal(const geometry_msgs::PoseStampedConstPtr& goal);
   bool onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPlan::Response& res);
   void onLocalTimer(const ros::TimerEvent&);
@@ -64,10 +82,19 @@ private:
   bool toMapFrame(const geometry_msgs::PoseStamped& in, geometry_msgs::PoseStamped& out, std::string& why) const;
   bool cellOf(const geometry_msgs::PoseStamped& pose, const char* what, Cell& cell, std::string& why) const;
   /// Plans between two poses in the map frame; goal_tolerance_m > 0 lets an untraversable goal move.
+  /// `why` gets the reason of a failure, or the path's summary on success; planning_ms the A* wall time.
   bool plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal, double goal_tolerance_m,
-            nav_msgs::Path& path, std::string& why);
+            nav_msgs::Path& path, std::string& why, double& planning_ms);
   nav_msgs::Path toPath(const AStarResult& result, const geometry_msgs::PoseStamped& goal) const;
   void buildGlobalGrid();
+  void setUpDiagnostics();
+  void recordGoal(const char* from);
+  void recordPlan(bool ok, const std::string& outcome, double planning_ms);
+  void diagnoseGoal(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnoseRobotPose(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnosePlanning(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnoseGlobalCostmap(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnoseLocalCostmap(diagnostic_updater::DiagnosticStatusWrapper& status);
 
   GlobalPlannerRosParams params_;
   CostmapBundle bundle_;
@@ -75,6 +102,7 @@ private:
   AStar astar_;
   std::mutex plan_mutex_;                 // one search at a time (the A* object keeps its buffers)
   nav_msgs::OccupancyGrid global_grid_;   // row 0 = south (ROS convention)
+  std::size_t global_lethal_ = 0, global_unknown_ = 0;  // cells of global_grid_ at 100 and at -1
   nav_msgs::OccupancyGrid local_grid_;    // reused by every local_costmap message
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
@@ -82,6 +110,13 @@ private:
   ros::Subscriber goal_sub_;
   ros::ServiceServer make_plan_srv_;
   ros::Timer local_timer_;
+
+  std::mutex status_mutex_;
+  Status status_;
+  double local_rate_min_hz_ = 0.0, local_rate_max_hz_ = 0.0;  // accepted local_costmap rate band, Hz
+  diagnostic_updater::Updater diagnostics_;
+  std::unique_ptr<diagnostic_updater::FrequencyStatus> local_rate_;  // null when local_costmap is off
+  ros::Timer diagnostics_timer_;
 };
 
 }  // namespace dem_global_planner

@@ -11,7 +11,7 @@ from typing import Optional, Sequence
 
 from .errors import DemError, NoPathError, OutputError, PlanError
 from .dem_io import DEFAULT_MAX_VOID_SHARE
-from .planning import DEFAULT_FILLED_COST_PENALTY
+from .planning import DEFAULT_COST_WEIGHT, DEFAULT_FILLED_COST_PENALTY
 from .region import DEFAULT_CENTER_LAT, DEFAULT_CENTER_LON, DEFAULT_RADIUS_M, Region, parse_lat_lon
 
 # The workspace's exit-code convention (every command-line tool): 0 ok, 2 bad input or arguments (the
@@ -102,6 +102,8 @@ def _positive(text: str) -> float:
 
 
 def preprocess_parser() -> argparse.ArgumentParser:
+    from .costmap import DEFAULT_RESOLUTION_M, CostParams  # rasterio: imported only for this tool
+    cost = CostParams()  # the defaults of the cost parameters (one definition: the dataclass)
     p = _Parser(prog="preprocess_dem", formatter_class=_Formatter,
                 description="Turn DEM tiles into a cost-map bundle (costmap.tif, costmap.yaml, quicklook.png) "
                             "over a circular region, per section III.A of the paper. " + NEGATIVE_NOTE,
@@ -113,18 +115,19 @@ def preprocess_parser() -> argparse.ArgumentParser:
     p.add_argument("--center", type=_lat_lon_arg, default=(DEFAULT_CENTER_LAT, DEFAULT_CENTER_LON),
                    metavar="LAT,LON", help="region centre, degrees WGS84")
     p.add_argument("--radius", type=_positive, default=DEFAULT_RADIUS_M, metavar="M", help="region radius, metres")
-    p.add_argument("--resolution", type=_positive, default=1.0, metavar="M", help="output cell size, metres")
+    p.add_argument("--resolution", type=_positive, default=DEFAULT_RESOLUTION_M, metavar="M",
+                   help="output cell size, metres")
     p.add_argument("--out", required=True, metavar="DIR",
                    help="bundle directory (new, empty, or a previous bundle)")
-    p.add_argument("--w-s", type=float, default=1.0, help="slope weight w_s, dimensionless (eq. 2)")
-    p.add_argument("--w-z", type=float, default=0.5, help="elevation weight w_z, dimensionless (eq. 2)")
-    p.add_argument("--penalty", type=float, default=10.0,
+    p.add_argument("--w-s", type=float, default=cost.w_s, help="slope weight w_s, dimensionless (eq. 2)")
+    p.add_argument("--w-z", type=float, default=cost.w_z, help="elevation weight w_z, dimensionless (eq. 2)")
+    p.add_argument("--penalty", type=float, default=cost.penalty,
                    help="penalty P added where z > z_H or z < z_L, dimensionless")
-    p.add_argument("--z-high", type=float, default=0.95, help="z_H, normalised elevation [0,1]")
-    p.add_argument("--z-low", type=float, default=0.05, help="z_L, normalised elevation [0,1]")
-    p.add_argument("--max-slope-deg", type=float, default=None,
+    p.add_argument("--z-high", type=float, default=cost.z_high, help="z_H, normalised elevation [0,1]")
+    p.add_argument("--z-low", type=float, default=cost.z_low, help="z_L, normalised elevation [0,1]")
+    p.add_argument("--max-slope-deg", type=float, default=cost.max_slope_deg,
                    help="vehicle slope limit, degrees; steeper cells are not traversable (default: no limit)")
-    p.add_argument("--interpolation", choices=("cubic", "bilinear"), default="cubic",
+    p.add_argument("--interpolation", choices=("cubic", "bilinear"), default=cost.interpolation,
                    help="resampling to the local grid (cubic: smooth slope field)")
     p.add_argument("--max-void-share", type=_share, default=DEFAULT_MAX_VOID_SHARE, metavar="SHARE",
                    help="largest share [0,1] of void (nodata) DEM samples inside the region circle that is "
@@ -190,7 +193,7 @@ def plan_parser() -> argparse.ArgumentParser:
                    help="goal: LAT,LON in degrees WGS84, or map:X,Y in metres")
     p.add_argument("--out", required=True, metavar="DIR",
                    help="output directory (new, empty, or a previous output)")
-    p.add_argument("--cost-weight", type=float, default=1.0,
+    p.add_argument("--cost-weight", type=float, default=DEFAULT_COST_WEIGHT,
                    help="k in the step cost step_length_m * (1 + k (C_a + C_b)/2), dimensionless")
     p.add_argument("--snap", action="store_true",
                    help="move a non-traversable start/goal to the nearest traversable cell")

@@ -56,6 +56,9 @@ class CostParams:
         return {k: {"value": v, "unit": unit[k]} for k, v in asdict(self).items()}
 
 
+DEFAULT_RESOLUTION_M = 1.0  # output cell size, metres: the paper's "finer resolution" (2000^2 cells for r = 1 km)
+
+
 @dataclass
 class Grid:
     """The local square grid: [-n*res, n*res]^2 in map metres, row 0 north."""

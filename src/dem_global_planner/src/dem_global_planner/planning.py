@@ -59,6 +59,10 @@ def to_map(bundle: Bundle, point: Point) -> Tuple[float, float]:
     return float(x), float(y)
 
 
+# k of the step cost, dimensionless: AStarParams::cost_weight (astar.h) and the node's ~cost_weight
+# (test/test_dem_parameters.py keeps the three equal).
+DEFAULT_COST_WEIGHT = 1.0
+
 # Added to the [0,1] cost of cells interpolated over DEM voids (band `filled`): one whole cost range, so a
 # path crosses invented terrain only where the way around costs more than the worst measured cell would.
 DEFAULT_FILLED_COST_PENALTY = 1.0
@@ -106,7 +110,7 @@ def path_length_m(path_rc: np.ndarray, resolution_m: float) -> float:
     return float(np.hypot(d[:, 0], d[:, 1]).sum() * resolution_m)
 
 
-def plan_on_bundle(bundle: Bundle, start: Point, goal: Point, cost_weight: float = 1.0,
+def plan_on_bundle(bundle: Bundle, start: Point, goal: Point, cost_weight: float = DEFAULT_COST_WEIGHT,
                    snap: bool = False, filled_cost_penalty: float = DEFAULT_FILLED_COST_PENALTY,
                    filled_traversable: bool = True) -> PlanResult:
     """Plan with the C++ A*; raises PlanError on bad start/goal, NoPathError when none exists.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -22,7 +23,8 @@ std::string trim(const std::string& s)
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-std::string fmt(double x, double y)
+// "(x, y) m" with centimetres, for messages.
+std::string describeXY(double x, double y)
 {
   std::ostringstream s;
   s.precision(2);
@@ -72,6 +74,7 @@ GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
   pnh.param("map_frame", p.map_frame, p.map_frame);
   pnh.param("robot_frame", p.robot_frame, p.robot_frame);
   pnh.param("tf_timeout_s", p.tf_timeout_s, p.tf_timeout_s);
+  pnh.param("pose_max_age_s", p.pose_max_age_s, p.pose_max_age_s);
   pnh.param("filled_cost_penalty", p.filled_cost_penalty, p.filled_cost_penalty);
   pnh.param("filled_traversable", p.filled_traversable, p.filled_traversable);
   const std::string ns = pnh.getNamespace();
@@ -93,6 +96,8 @@ GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
                              std::to_string(p.filled_cost_penalty));
   if (!(p.tf_timeout_s >= 0.0))
     throw std::runtime_error(ns + "/tf_timeout_s must be >= 0 s, got " + std::to_string(p.tf_timeout_s));
+  if (!(p.pose_max_age_s > 0.0))
+    throw std::runtime_error(ns + "/pose_max_age_s must be > 0 s, got " + std::to_string(p.pose_max_age_s));
   return p;
 }
 
@@ -101,6 +106,7 @@ GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
   , bundle_(loadCostmapBundle(params_.bundle))
   , search_cost_(searchCost(bundle_, params_.filled_cost_penalty, params_.filled_traversable))
   , tf_listener_(tf_buffer_)
+  , diagnostics_(nh, pnh, pnh.getNamespace())
 {
   AStarParams ap;
   ap.resolution_m = bundle_.resolution_m;
@@ -109,6 +115,7 @@ GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
   ap.snap_radius_cells = static_cast<int>(std::ceil(params_.snap_radius_m / bundle_.resolution_m));
   astar_.setParams(ap);
   buildGlobalGrid();
+  setUpDiagnostics();  // before any callback that reports to it can run
 
   global_costmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("global_costmap", 1, true);
   local_costmap_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("local_costmap", 1);
@@ -118,6 +125,8 @@ GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
   global_costmap_pub_.publish(global_grid_);
   if (params_.local_costmap_rate_hz > 0.0)
     local_timer_ = nh.createTimer(ros::Duration(1.0 / params_.local_costmap_rate_hz), &GlobalPlanner::onLocalTimer, this);
+  // update() publishes once per ~diagnostic_period (1 s by default); ticking faster keeps that period.
+  diagnostics_timer_ = nh.createTimer(ros::Duration(0.25), [this](const ros::TimerEvent&) { diagnostics_.update(); });
 
   const long n_filled = std::count(bundle_.filled.begin(), bundle_.filled.end(), uint8_t(1));
   const std::string filled_rule = params_.filled_traversable ?
@@ -152,6 +161,9 @@ void GlobalPlanner::buildGlobalGrid()
     for (int j = 0; j < bundle_.cols; ++j)
       dst[j] = occupancyOf(src[j], bundle_.insideRegion(Cell{ r, j }));
   }
+  const auto& cells = global_grid_.data;
+  global_lethal_ = static_cast<std::size_t>(std::count(cells.begin(), cells.end(), kOccupancyLethal));
+  global_unknown_ = static_cast<std::size_t>(std::count(cells.begin(), cells.end(), kOccupancyUnknown));
   const int n = std::max(1, static_cast<int>(std::lround(params_.local_costmap_size_m / bundle_.resolution_m)));
   local_grid_.header.frame_id = params_.map_frame;
   local_grid_.info = info;
@@ -210,7 +222,7 @@ bool GlobalPlanner::cellOf(const geometry_msgs::PoseStamped& pose, const char* w
   const std::optional<Cell> c = bundle_.cellAt(x, y);
   if (!c)
   {
-    why = std::string(what) + " " + fmt(x, y) + " is outside the cost map x [" + std::to_string(bundle_.xmin) +
+    why = std::string(what) + " " + describeXY(x, y) + " is outside the cost map x [" + std::to_string(bundle_.xmin) +
           ", " + std::to_string(bundle_.xmax()) + "] y [" + std::to_string(bundle_.ymin()) + ", " +
           std::to_string(bundle_.ymax) + "] m in '" + params_.map_frame + "'";
     return false;
@@ -220,7 +232,7 @@ bool GlobalPlanner::cellOf(const geometry_msgs::PoseStamped& pose, const char* w
 }
 
 bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal,
-                         double goal_tolerance_m, nav_msgs::Path& path, std::string& why)
+                         double goal_tolerance_m, nav_msgs::Path& path, std::string& why, double& planning_ms)
 {
   Cell s, g;
   if (!cellOf(start, "start", s, why) || !cellOf(goal, "goal", g, why))
@@ -241,12 +253,12 @@ bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry
   }
   catch (const std::invalid_argument& e)
   {
-    why = std::string(e.what()) + " (start " + fmt(start.pose.position.x, start.pose.position.y) + ", goal " +
-          fmt(goal.pose.position.x, goal.pose.position.y) + "; a goal in an untraversable cell can be moved with "
+    why = std::string(e.what()) + " (start " + describeXY(start.pose.position.x, start.pose.position.y) + ", goal " +
+          describeXY(goal.pose.position.x, goal.pose.position.y) + "; a goal in an untraversable cell can be moved with "
           "~snap_to_traversable or the GetPlan tolerance)";
     return false;
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!result.found)
   {
     why = result.reason;
@@ -257,8 +269,11 @@ bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry
   for (std::size_t i = 1; i < path.poses.size(); ++i)
     length += std::hypot(path.poses[i].pose.position.x - path.poses[i - 1].pose.position.x,
                          path.poses[i].pose.position.y - path.poses[i - 1].pose.position.y);
-  ROS_INFO("global planner: path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms", path.poses.size(),
-           length, result.total_cost, result.expansions, ms);
+  char summary[160];
+  std::snprintf(summary, sizeof(summary), "path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms",
+                path.poses.size(), length, result.total_cost, result.expansions, planning_ms);
+  why = summary;  // on success the caller records the summary
+  ROS_INFO("global planner: %s", summary);
   return true;
 }
 
@@ -292,11 +307,15 @@ nav_msgs::Path GlobalPlanner::toPath(const AStarResult& result, const geometry_m
 
 void GlobalPlanner::onGoal(const geometry_msgs::PoseStampedConstPtr& goal_msg)
 {
+  recordGoal("move_base_simple/goal");
   geometry_msgs::PoseStamped start, goal;
   std::string why;
+  double planning_ms = 0.0;
   nav_msgs::Path path;
-  if (!toMapFrame(*goal_msg, goal, why) || !robotPose(ros::Duration(params_.tf_timeout_s), start, why) ||
-      !plan(start, goal, 0.0, path, why))
+  const bool ok = toMapFrame(*goal_msg, goal, why) && robotPose(ros::Duration(params_.tf_timeout_s), start, why) &&
+                  plan(start, goal, 0.0, path, why, planning_ms);
+  recordPlan(ok, why, planning_ms);
+  if (!ok)
   {
     ROS_ERROR_THROTTLE(2.0, "global planner: no path for the goal on move_base_simple/goal: %s", why.c_str());
     path.header.frame_id = params_.map_frame;  // an empty path tells followers there is no plan
@@ -310,15 +329,20 @@ bool GlobalPlanner::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPla
 {
   // Start: from the request, or from TF (map -> robot_frame) when the request's start has an empty frame_id.
   // Goal: an empty frame_id means the map frame. tolerance (m) lets an untraversable goal move that far.
+  recordGoal("make_plan");
   res.plan.header.frame_id = params_.map_frame;
   res.plan.header.stamp = ros::Time::now();
   geometry_msgs::PoseStamped start, goal;
   std::string why;
+  double planning_ms = 0.0;
   const bool start_ok = req.start.header.frame_id.empty() ?
                             robotPose(ros::Duration(params_.tf_timeout_s), start, why) :
                             toMapFrame(req.start, start, why);
   nav_msgs::Path path;
-  if (start_ok && toMapFrame(req.goal, goal, why) && plan(start, goal, req.tolerance, path, why))
+  const bool ok =
+      start_ok && toMapFrame(req.goal, goal, why) && plan(start, goal, req.tolerance, path, why, planning_ms);
+  recordPlan(ok, why, planning_ms);
+  if (ok)
   {
     res.plan = path;
     path_pub_.publish(path);
@@ -334,14 +358,14 @@ void GlobalPlanner::onLocalTimer(const ros::TimerEvent&)
 {
   geometry_msgs::PoseStamped robot;
   std::string why;
-  if (!robotPose(ros::Duration(0), robot, why))
+  if (!robotPose(ros::Duration(0), robot, why) ||
+      !(std::isfinite(robot.pose.position.x) && std::isfinite(robot.pose.position.y)))
   {
+    if (why.empty())
+      why = "the robot pose from TF is not finite";
     ROS_ERROR_THROTTLE(10.0, "global planner: local_costmap not published: %s", why.c_str());
-    return;
-  }
-  if (!std::isfinite(robot.pose.position.x) || !std::isfinite(robot.pose.position.y))
-  {
-    ROS_ERROR_THROTTLE(10.0, "global planner: local_costmap not published: the robot pose from TF is not finite");
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.local_costmap_why = why;
     return;
   }
   // The window is aligned with the global grid so its cells are the global cells around the robot.
@@ -369,6 +393,141 @@ void GlobalPlanner::onLocalTimer(const ros::TimerEvent&)
     }
   }
   local_costmap_pub_.publish(local_grid_);
+  {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.local_costmap_why.clear();
+  }
+  if (local_rate_)
+    local_rate_->tick();
+}
+
+// ---- Diagnostics (what each status means for a person: README_node.md, "Diagnostics") ---------------
+
+void GlobalPlanner::setUpDiagnostics()
+{
+  diagnostics_.setHardwareID("cost map " + bundle_.tif_path);
+  diagnostics_.add("goal", this, &GlobalPlanner::diagnoseGoal);
+  diagnostics_.add("robot pose", this, &GlobalPlanner::diagnoseRobotPose);
+  diagnostics_.add("planning", this, &GlobalPlanner::diagnosePlanning);
+  diagnostics_.add("global_costmap", this, &GlobalPlanner::diagnoseGlobalCostmap);
+  if (params_.local_costmap_rate_hz > 0.0)
+  {
+    // The timer's rate within 10 %, over the last 5 updates.
+    local_rate_min_hz_ = local_rate_max_hz_ = params_.local_costmap_rate_hz;
+    local_rate_ = std::make_unique<diagnostic_updater::FrequencyStatus>(
+        diagnostic_updater::FrequencyStatusParam(&local_rate_min_hz_, &local_rate_max_hz_, 0.1, 5),
+        "local_costmap rate");
+    diagnostics_.add(*local_rate_);
+  }
+  diagnostics_.add("local_costmap", this, &GlobalPlanner::diagnoseLocalCostmap);
+}
+
+void GlobalPlanner::recordGoal(const char* from)
+{
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  status_.last_goal = ros::Time::now();
+  status_.last_goal_from = from;
+}
+
+void GlobalPlanner::recordPlan(bool ok, const std::string& outcome, double planning_ms)
+{
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  ++(ok ? status_.plans_ok : status_.plans_failed);
+  status_.last_ok = ok;
+  status_.last_outcome = outcome;
+  status_.last_planning_ms = planning_ms;
+  status_.max_planning_ms = std::max(status_.max_planning_ms, planning_ms);
+}
+
+void GlobalPlanner::diagnoseGoal(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  // Goals come when a person or a mission sends one: their age is information, never a fault.
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  using diagnostic_msgs::DiagnosticStatus;
+  if (status_.last_goal.isZero())
+  {
+    status.summary(DiagnosticStatus::OK, "no goal received yet (move_base_simple/goal or make_plan)");
+    return;
+  }
+  const double age_s = (ros::Time::now() - status_.last_goal).toSec();
+  status.summaryf(DiagnosticStatus::OK, "last goal %.1f s ago from %s", age_s, status_.last_goal_from.c_str());
+  status.add("last goal age (s)", age_s);
+  status.add("last goal from", status_.last_goal_from);
+}
+
+void GlobalPlanner::diagnoseRobotPose(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  using diagnostic_msgs::DiagnosticStatus;
+  geometry_msgs::PoseStamped robot;
+  std::string why;
+  status.add("transform", params_.map_frame + " -> " + params_.robot_frame);
+  if (!robotPose(ros::Duration(0), robot, why))
+  {
+    status.summary(DiagnosticStatus::ERROR, why + ": goals without a start and local_costmap cannot be served");
+    return;
+  }
+  if (robot.header.stamp.isZero())
+  {
+    status.summary(DiagnosticStatus::OK, "static transform");
+    return;
+  }
+  const double age_s = (ros::Time::now() - robot.header.stamp).toSec();
+  status.add("age (s)", age_s);
+  status.add("pose_max_age_s", params_.pose_max_age_s);
+  if (age_s > params_.pose_max_age_s)
+    status.summaryf(DiagnosticStatus::WARN, "robot pose is %.2f s old (more than ~pose_max_age_s = %.2f s): is the "
+                    "localisation running?", age_s, params_.pose_max_age_s);
+  else
+    status.summaryf(DiagnosticStatus::OK, "robot pose %.2f s old", age_s);
+}
+
+void GlobalPlanner::diagnosePlanning(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  using diagnostic_msgs::DiagnosticStatus;
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  status.add("plans ok", status_.plans_ok);
+  status.add("plans failed", status_.plans_failed);
+  status.add("last planning time (ms)", status_.last_planning_ms);
+  status.add("longest planning time (ms)", status_.max_planning_ms);
+  if (status_.plans_ok + status_.plans_failed == 0)
+    status.summary(DiagnosticStatus::OK, "idle: no plan requested yet");
+  else if (status_.last_ok)
+    status.summary(DiagnosticStatus::OK, "last plan ok: " + status_.last_outcome);
+  else
+    status.summary(DiagnosticStatus::WARN, "last plan failed: " + status_.last_outcome);
+}
+
+void GlobalPlanner::diagnoseGlobalCostmap(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  using diagnostic_msgs::DiagnosticStatus;
+  const std::size_t cells = global_grid_.data.size();
+  const std::size_t traversable = cells - global_lethal_ - global_unknown_;
+  status.add("cells", cells);
+  status.add("traversable cells", traversable);
+  status.add("lethal cells (100)", global_lethal_);
+  status.add("unknown cells (-1)", global_unknown_);
+  status.add("filled cells (DEM voids)", std::count(bundle_.filled.begin(), bundle_.filled.end(), uint8_t(1)));
+  status.add("subscribers", global_costmap_pub_.getNumSubscribers());
+  if (traversable == 0)
+    status.summary(DiagnosticStatus::ERROR, "published (latched) but no cell is traversable: check the bundle");
+  else
+    status.summaryf(DiagnosticStatus::OK, "published (latched): %u x %u cells of %.2f m", global_grid_.info.width,
+                    global_grid_.info.height, global_grid_.info.resolution);
+}
+
+void GlobalPlanner::diagnoseLocalCostmap(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  using diagnostic_msgs::DiagnosticStatus;
+  if (params_.local_costmap_rate_hz <= 0.0)
+  {
+    status.summary(DiagnosticStatus::OK, "off (~local_costmap_rate_hz = 0)");
+    return;
+  }
+  std::lock_guard<std::mutex> lock(status_mutex_);
+  if (!status_.local_costmap_why.empty())
+    status.summary(DiagnosticStatus::ERROR, "not published: " + status_.local_costmap_why);
+  else
+    status.summaryf(DiagnosticStatus::OK, "published at %.2f Hz around the robot", params_.local_costmap_rate_hz);
 }
 
 }  // namespace dem_global_planner

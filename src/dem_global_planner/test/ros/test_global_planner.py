@@ -14,6 +14,7 @@ import numpy as np
 import rasterio
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan, GetPlanRequest
@@ -96,6 +97,22 @@ class GlobalPlannerTest(unittest.TestCase):
             self.assertAlmostEqual(x, self.xmin + (c + 0.5) * self.res, places=6)
             self.assertAlmostEqual(y, self.ymax - (r + 0.5) * self.res, places=6)
         return xy
+
+    def wait_for_status(self, name: str, accept, publish=None) -> DiagnosticStatus:
+        """The first status '<node>: name' on /diagnostics that `accept` takes, calling `publish` (if given)
+        before each wait; fails after WAIT_S with the last status seen."""
+        last = None
+        deadline = rospy.Time.now() + rospy.Duration(WAIT_S)
+        while rospy.Time.now() < deadline and not rospy.is_shutdown():
+            if publish:
+                publish()
+            msg = rospy.wait_for_message("/diagnostics", DiagnosticArray, timeout=WAIT_S)
+            for status in msg.status:
+                if status.name.endswith(": " + name):
+                    last = status
+                    if accept(status):
+                        return status
+        self.fail(f"no accepted '{name}' status on /diagnostics; last seen: {last}")
 
     # ---- tests -----------------------------------------------------------------------------------
     def test_global_costmap(self):
@@ -197,6 +214,28 @@ class GlobalPlannerTest(unittest.TestCase):
         ymin = self.ymax - self.rows * self.res
         c0, r0 = int(round((ox - self.xmin) / self.res)), int(round((oy - ymin) / self.res))
         np.testing.assert_array_equal(data, full[r0:r0 + n, c0:c0 + n])
+
+    def test_diagnostics_after_a_good_and_a_bad_goal(self):
+        """planning is OK after a good goal, WARN naming the reason after a bad one, OK again after a good
+        one; the goal status names where the last goal came from; the maps and the (static) pose are OK."""
+        OK, WARN = DiagnosticStatus.OK, DiagnosticStatus.WARN
+        self.assertGreater(len(self.make_plan(pose(-60.0, 0.0), pose(60.0, 0.0)).poses), 1)
+        status = self.wait_for_status("planning", lambda s: s.level == OK and s.message.startswith("last plan ok"))
+        self.assertIn("path of", status.message)
+        self.assertGreater(float({v.key: v.value for v in status.values}["last planning time (ms)"]), 0.0)
+        self.wait_for_status("goal", lambda s: s.level == OK and "from make_plan" in s.message)
+
+        pub = rospy.Publisher("move_base_simple/goal", PoseStamped, queue_size=1)
+        status = self.wait_for_status("planning", lambda s: s.level == WARN, lambda: pub.publish(pose(500.0, 0.0)))
+        self.assertTrue(status.message.startswith("last plan failed"), status.message)
+        self.assertIn("outside the cost map", status.message)
+        self.wait_for_status("goal", lambda s: s.level == OK and "from move_base_simple/goal" in s.message)
+
+        self.assertGreater(len(self.make_plan(pose(-60.0, 0.0), pose(60.0, 0.0)).poses), 1)
+        self.wait_for_status("planning", lambda s: s.level == OK and s.message.startswith("last plan ok"))
+        self.wait_for_status("robot pose", lambda s: s.level == OK and s.message == "static transform")
+        self.wait_for_status("global_costmap", lambda s: s.level == OK and s.message.startswith("published"))
+        self.wait_for_status("local_costmap", lambda s: s.level == OK and s.message.startswith("published"))
 
 
 if __name__ == "__main__":
