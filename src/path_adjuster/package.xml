@@ -16,6 +16,7 @@
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>terrain_local_planner</exec_depend>  <!-- LocalPlannerState, with use_local_path (fused) -->
+  <exec_depend>nav_geometry</exec_depend>   <!-- Polyline, wrap_angle, yaw of a quaternion -->
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

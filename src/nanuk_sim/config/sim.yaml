@@ -115,16 +115,12 @@ lidar:
   num_threads: 1            # rayTestBatch threads (0 = Bullet decides, 1 = single core: measured faster on 2 busy cores)
   backend: embree           # ray caster: embree (Embree 4 via embreex, one thread, ~4x less CPU per scan) | bullet (rayTestBatch);
                             # embree falls back to bullet, with a warning, when embreex is not importable
-vehicle:
-  wheel_radius_m: 0.165     # m
-  track_m: 0.555            # left-right wheel centre distance, m
+vehicle:                    # wheel radius, track and the wheel speed / torque limits: from the URDF (nanuk_description)
   track_factor: 1.3         # skid-steer slip/track factor chi (dimensionless, >= 1)
   max_v_mps: 1.0            # m/s
   max_omega_rps: 2.0        # rad/s
   max_accel_mps2: 1.5       # m/s^2
   max_alpha_rps2: 4.0       # rad/s^2
-  max_wheel_rate_rps: 6.06  # rad/s
-  wheel_torque_nm: 40.0     # per wheel, N m
   tyre_friction: 0.9        # tyre friction coefficient (dimensionless)
   lateral_friction_ratio: 0.5   # sideways / rolling-direction friction (dimensionless)
   ground_friction: 1.0      # terrain friction coefficient (dimensionless)

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from nanuk_description.dimensions import vehicle_footprint_m
 
-from nanuk_sim.metrics import MetricParams, Trajectory, distance_to_polyline, evaluate_trial, resample_by_distance
-from nanuk_sim.outcomes import vehicle_footprint_m
+from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial, resample_by_distance
 from nanuk_sim.terrain import Terrain
 
 RES = 0.1
@@ -133,12 +133,6 @@ def test_deviation_from_a_known_path():
     assert m.reference_length_m == pytest.approx(40.0)
     assert m.time_to_goal_s == pytest.approx(39.0)
     assert m.end == "goal" and m.route_covered_share == 1.0
-
-
-def test_deviation_uses_nearest_segment_at_a_corner():
-    path = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
-    pts = np.array([[5.0, 1.0], [11.0, 5.0], [12.0, -1.0], [9.0, 1.0]])
-    np.testing.assert_allclose(distance_to_polyline(pts, path), [1.0, 1.0, math.hypot(2, 1), 1.0])
 
 
 def test_standing_still_does_not_weigh_on_distance_sampled_metrics():

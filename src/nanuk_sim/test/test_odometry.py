@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from nav_geometry.angles import yaw_of_quaternion
 
 from nanuk_sim import procedural as P
 from nanuk_sim.odometry import (Gnss, GnssParams, Localiser, LocaliserParams, NavigationParams, Normals,
-                                SimulatedNavigation, WheelOdometry, WheelOdometryParams, rotate_quat_about_z,
-                                yaw_of_quat)
+                                SimulatedNavigation, WheelOdometry, WheelOdometryParams, rotate_quat_about_z)
 from nanuk_sim.vehicle import body_twist
 from nanuk_sim.world import SimParams, Simulation
 
@@ -153,7 +153,7 @@ def test_height_follows_the_truth_but_a_long_climb_measures_high():
 def test_rotate_quat_about_z_keeps_roll_and_pitch():
     q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
     r = rotate_quat_about_z(q, 0.5)
-    assert yaw_of_quat(r) == pytest.approx(yaw_of_quat(q) + 0.5)
+    assert yaw_of_quaternion(*r) == pytest.approx(yaw_of_quaternion(*q) + 0.5)
 
     def z_axis(q):
         x, y, z, w = q
@@ -221,7 +221,7 @@ def drive_real(nav_params, seed, sim):
         if i % 2 == 1:
             pos, q = sim.pose()
             lin, _ = sim.twist_body()
-            yaw = yaw_of_quat(q)
+            yaw = yaw_of_quaternion(*q)
             skid += 2 * sim.dt * lin[1] * np.array([-math.sin(yaw), math.cos(yaw)])
             nav.tick(sim.time, pos, q, lin, body_twist(*sim.rates, sim.p.vehicle)[0])
             mx, my, _ = nav.map_pose()

@@ -1,5 +1,5 @@
 """The one definition of outcomes (nanuk_sim.outcomes): the exact footprint against two independent
-oracles (polygon clipping, GDAL's all-touched rasteriser), the URDF footprint, the stuck rule, events."""
+oracles (polygon clipping, GDAL's all-touched rasteriser), the stuck rule, events."""
 from __future__ import annotations
 
 import math
@@ -10,7 +10,7 @@ from affine import Affine
 from rasterio import features
 
 from nanuk_sim.outcomes import (HAZARD_ENTERED, StuckRule, densify_poses, footprint_cells, outcome_from_events,
-                                stuck_check, vehicle_footprint_m)
+                                stuck_check)
 from nanuk_sim.terrain import Terrain
 
 RES = 0.1
@@ -121,30 +121,6 @@ def test_footprint_cells_per_pose_and_outside_the_grid():
     assert np.count_nonzero(i == 0) == 60
     # At (0.12, 0.12) only x 0..0.62 and y 0..0.42 is on the grid: 7 x 5 cells; none out of range.
     assert np.count_nonzero(i == 1) == 35 and r.max() < t.rows and c.min() >= 0
-
-
-def test_vehicle_footprint_from_the_urdf():
-    length, width = vehicle_footprint_m()
-    # Chassis box 0.98 m long; tyres 0.114 m wide centred at y = +-0.2775 m (the URDF's figures).
-    assert length == pytest.approx(0.98)
-    assert width == pytest.approx(2 * (0.2775 + 0.114 / 2), abs=1e-4)
-
-
-def test_vehicle_footprint_follows_rotations_and_joints(tmp_path):
-    urdf = tmp_path / "box.urdf"
-    urdf.write_text("""<robot name="t">
-  <link name="base"><visual><origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/>
-    <geometry><box size="0.4 1.0 0.2"/></geometry></visual></link>
-  <link name="arm"><visual><origin rpy="1.5707963267948966 0 0"/>
-    <geometry><cylinder radius="0.1" length="0.3"/></geometry></visual></link>
-  <joint name="j" type="fixed"><parent link="base"/><child link="arm"/><origin xyz="0 0.6 0"/></joint>
-</robot>""")
-    length, width = vehicle_footprint_m(str(urdf))
-    # The box turned 90 deg spans x 0.1 +- 0.5 -> |x| <= 0.6; the cylinder (axis along y) at y = 0.6
-    # spans y 0.6 +- 0.15 -> |y| <= 0.75; both mirrored about the origin.
-    assert (length, width) == pytest.approx((1.2, 1.5))
-    with pytest.raises(FileNotFoundError, match="not found"):
-        vehicle_footprint_m(str(tmp_path / "missing.urdf"))
 
 
 def test_densify_bounds_the_motion_of_every_footprint_point():

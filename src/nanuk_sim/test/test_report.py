@@ -178,7 +178,7 @@ def test_rescore_cli_scores_real_recordings_again(tmp_path, capsys):
     """A recording whose trajectory grazes a hazard by 5 cm on its left: the old row (version 1, sampled
     footprint) said nothing was entered; rescoring the real files says one was, and trials.jsonl stays."""
     from nanuk_sim.geotiff import write_terrain_tif
-    from nanuk_sim.outcomes import vehicle_footprint_m
+    from nanuk_description.dimensions import vehicle_footprint_m
     from nanuk_sim.terrain import Terrain
 
     t = Terrain(height=np.zeros((100, 500), np.float32), hazard=np.zeros((100, 500), bool), resolution=0.1,

@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from nav_geometry.angles import yaw_of_quaternion
 
 from nanuk_sim import procedural as P
-from nanuk_sim.vehicle import CommandLimiter, VehicleParams, body_twist, wheel_rates, yaw_of
+from nanuk_sim.vehicle import CommandLimiter, VehicleParams, body_twist, wheel_rates
 from nanuk_sim.world import GOAL_REACHED, HAZARD_ENTERED, RESET, STUCK, SimParams, Simulation
 
 
@@ -35,24 +36,24 @@ def test_straight_on_flat_goes_straight_and_far(flat_sim):
     pos, q = flat_sim.pose()
     # 10 s at 0.8 m/s minus the 0.53 s ramp-up at 1.5 m/s^2: 7.79 m; allow tyre slip.
     assert 7.0 < pos[0] - x0[0] < 8.0
-    assert abs(pos[1]) < 0.1 and abs(yaw_of(q)) < 0.02
+    assert abs(pos[1]) < 0.1 and abs(yaw_of_quaternion(*q)) < 0.02
     assert abs(pos[2] - 0.165) < 0.01
 
 
 def test_left_turn_yaws_positive(flat_sim):
     run(flat_sim, 0.0, 0.8, 2.0)
-    y1 = yaw_of(flat_sim.pose()[1])
+    y1 = yaw_of_quaternion(*flat_sim.pose()[1])
     assert y1 > 0.5
     run(flat_sim, 0.5, 0.5, 3.0)
     pos, q = flat_sim.pose()
-    assert yaw_of(q) > y1 + 0.8 and pos[1] > 0.3      # arc to the left: yaw grows, y becomes positive
+    assert yaw_of_quaternion(*q) > y1 + 0.8 and pos[1] > 0.3      # arc to the left: yaw grows, y becomes positive
     _, ang = flat_sim.twist_body()
     assert 0.35 < ang[2] < 0.65                        # yaw rate tracks the command (0.5 rad/s)
 
 
 def test_right_turn_yaws_negative(flat_sim):
     run(flat_sim, 0.4, -0.6, 2.0)
-    assert yaw_of(flat_sim.pose()[1]) < -0.5
+    assert yaw_of_quaternion(*flat_sim.pose()[1]) < -0.5
 
 
 def test_stale_command_stops_the_vehicle(flat_sim):

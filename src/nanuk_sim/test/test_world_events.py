@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from nanuk_description.dimensions import vehicle_footprint_m
+from nav_geometry.angles import yaw_of_quaternion
 
-from nanuk_sim.outcomes import hazards_touched, vehicle_footprint_m
+from nanuk_sim.outcomes import hazards_touched
 from nanuk_sim.terrain import Terrain
-from nanuk_sim.vehicle import yaw_of
 from nanuk_sim.world import HAZARD_ENTERED, SimParams, Simulation
 
 NEAR = 0.3   # |y| (m) of the hazard's edge nearest the vehicle: a cell boundary
@@ -40,6 +41,6 @@ def test_hazard_entered_for_a_5_cm_overlap_on_either_side(side, overlap):
         # The simulator's hazards now are exactly the offline rule's at its pose.
         labels, _ = t.hazard_labels()
         length, width = vehicle_footprint_m()
-        assert sim.hazards_under() == hazards_touched(t, labels, pos[0], pos[1], yaw_of(quat), length, width)
+        assert sim.hazards_under() == hazards_touched(t, labels, pos[0], pos[1], yaw_of_quaternion(*quat), length, width)
     finally:
         sim.close()

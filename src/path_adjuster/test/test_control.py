@@ -5,7 +5,7 @@ import pytest
 
 from path_adjuster.control import (ControllerParams, PathFollower, clamp, cross_track_omega,
                                    goal_speed)
-from path_adjuster.geometry import Polyline
+from nav_geometry.polyline import Polyline
 
 
 def follower(**overrides) -> PathFollower:

@@ -11,13 +11,15 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from nanuk_description.dimensions import vehicle_footprint_m
+from nav_geometry.polyline import Polyline
 from scipy import ndimage
 
-from nanuk_sim.outcomes import densify_poses, hazards_touched, outcome_from_events, vehicle_footprint_m
+from nanuk_sim.outcomes import densify_poses, hazards_touched, outcome_from_events
 from nanuk_sim.terrain import Terrain
 
 METRICS_VERSION = 2   # 1: sampled footprint, own stuck rule, on-route avoidance; 2: this file
-_LENGTH_M, _WIDTH_M = vehicle_footprint_m()   # the vehicle's, from urdf/nanuk.urdf
+_LENGTH_M, _WIDTH_M = vehicle_footprint_m()   # the vehicle's, from nanuk_description/urdf/nanuk.urdf
 
 
 @dataclass
@@ -94,40 +96,6 @@ class TrialMetrics:
         return d
 
 
-def polyline_length(path: np.ndarray) -> float:
-    """Sum of segment lengths of an [n, 2] polyline (m)."""
-    p = np.asarray(path, dtype=np.float64)
-    return float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
-
-
-def project_onto_polyline(points: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of each [k, 2] point to the nearest segment of an [n, 2] polyline (m), and the arc
-    length along the polyline of that nearest point (m from the first vertex)."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    p = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-    if len(p) == 1:
-        return np.hypot(*(pts - p[0]).T), np.zeros(len(pts))
-    a, b = p[:-1], p[1:]
-    ab = b - a
-    seg_len = np.hypot(*ab.T)
-    seg_start = np.concatenate([[0.0], np.cumsum(seg_len)[:-1]])
-    len2 = np.maximum(seg_len ** 2, 1e-18)
-    best = np.full(len(pts), np.inf)
-    arc = np.zeros(len(pts))
-    for i in range(len(a)):   # loop over segments (few), vectorised over points (many)
-        u = np.clip(((pts - a[i]) @ ab[i]) / len2[i], 0.0, 1.0)
-        d = np.hypot(*(pts - (a[i] + u[:, None] * ab[i])).T)
-        closer = d < best
-        best = np.where(closer, d, best)
-        arc = np.where(closer, seg_start[i] + u * seg_len[i], arc)
-    return best, arc
-
-
-def distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Euclidean distance of each [k, 2] point to the nearest segment of an [n, 2] polyline (m)."""
-    return project_onto_polyline(points, path)[0]
-
-
 def resample_by_distance(traj: Trajectory, step_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Poses every step_m of travel (x, y, yaw, cumulative distance): standing still adds no samples."""
     seg = np.hypot(np.diff(traj.x), np.diff(traj.y))
@@ -154,7 +122,7 @@ def footprint_points(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, p: MetricPar
     return np.stack([wx, wy], axis=2)
 
 
-def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: np.ndarray, half_width_m: float
+def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: Polyline, half_width_m: float
                      ) -> dict[int, float]:
     """Hazard regions with a cell within half_width_m of the path (the route's corridor), each with the
     arc length (m along the path) where the corridor first meets it."""
@@ -163,7 +131,7 @@ def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: np.ndarray, hal
         return {}
     xs, ys = terrain.cell_centres()
     # A cell counts when any part of it is in the corridor: allow half a cell diagonal.
-    d, arc = project_onto_polyline(np.stack([xs[c], ys[r]], axis=1), path)
+    d, arc = path.project_points(np.stack([xs[c], ys[r]], axis=1))
     near = d <= half_width_m + terrain.resolution * math.sqrt(0.5)
     first: dict[int, float] = {}
     for lab, s in zip(labels[r[near], c[near]].tolist(), arc[near].tolist()):
@@ -218,12 +186,12 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
     tipped are theirs alone; hazards entered = the events' plus those the recorded trajectory's footprint
     overlapped (the same rule, on denser poses than the simulator's 20 Hz checks)."""
     p = p or MetricParams()
-    reference = np.asarray(reference, dtype=np.float64).reshape(-1, 2)
+    route_line = Polyline(np.asarray(reference, dtype=np.float64).reshape(-1, 2))
     labels, _ = terrain.hazard_labels()
-    route = hazards_on_route(terrain, labels, reference, p.vehicle_width_m / 2)
+    route = hazards_on_route(terrain, labels, route_line, p.vehicle_width_m / 2)
     # A hazard on the route counts once the vehicle's front got that far along the route: hazards beyond
     # the point where a trial ended (stuck, tipped, time out) were never met, so they were not avoided.
-    progress = float(project_onto_polyline(np.stack([traj.x, traj.y], axis=1), reference)[1].max())
+    progress = float(route_line.project_points(np.stack([traj.x, traj.y], axis=1))[1].max())
     on_route = {lab for lab, s in route.items() if progress + p.vehicle_length_m / 2 >= s}
 
     o = outcome_from_events(events, float(traj.t[0]))
@@ -235,8 +203,8 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
 
     sx, sy, syaw, s = resample_by_distance(traj, p.sample_step_m)
     slopes = footprint_slope_deg(terrain, footprint_points(sx, sy, syaw, p))
-    dev = distance_to_polyline(np.stack([sx, sy], axis=1), reference)
-    ref_len = polyline_length(reference)
+    dev = route_line.distances(np.stack([sx, sy], axis=1))
+    ref_len = route_line.length
     clearance = 0.0 if entered else min_clearance_m(terrain, footprint_points(traj.x, traj.y, traj.yaw, p))
     return TrialMetrics(
         reached_goal=bool(reached),

@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from nav_geometry.angles import yaw_of_quaternion
 
 LOG = logging.getLogger(__name__)
 
@@ -141,11 +142,6 @@ def wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
 
-def yaw_of_quat(q) -> float:
-    x, y, z, w = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
 def rotate_quat_about_z(q, angle: float) -> tuple[float, float, float, float]:
     """Quaternion (x, y, z, w) of Rz(angle) * R(q): same roll and pitch w.r.t. gravity, yaw + angle."""
     x, y, z, w = q
@@ -170,7 +166,7 @@ class WheelOdometry:
         self.yaw_per_m = p.yaw_drift_std_deg_per_m * DEG * n()               # rad/m
         self.x, self.y, self.z = (float(v) for v in pos)
         self.true_z = self.z
-        self.true_yaw = yaw_of_quat(quat)
+        self.true_yaw = yaw_of_quaternion(*quat)
         self.offset = 0.0          # odometry heading - true heading, rad
         self.quat = tuple(float(v) for v in quat)
         self.v = self.omega = 0.0  # last measured forward speed (m/s) and yaw rate (rad/s)
@@ -185,7 +181,7 @@ class WheelOdometry:
             return
         dz, self.true_z = z - self.true_z, z
         p, n = self.p, self.n
-        yaw = yaw_of_quat(quat)
+        yaw = yaw_of_quaternion(*quat)
         dyaw = wrap(yaw - self.true_yaw)
         self.true_yaw = yaw
         ds = v_forward * dt

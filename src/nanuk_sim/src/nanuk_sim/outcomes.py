@@ -1,103 +1,25 @@
 """The one definition of what happened to the vehicle (ROS-free): its footprint on the terrain grid,
 hazard entry, stuck, tipped over and goal reached.
 
-The simulator (world.py) applies these rules online and publishes the events; the metrics (metrics.py)
-read the simulator's events for goal, stuck and tipped, and apply the same footprint rule to the recorded
-ground-truth trajectory for hazard entry (denser than the simulator's checks; both are unioned).
-The vehicle's footprint comes from the URDF (vehicle_footprint_m), nowhere else.
+The simulator (world.py) applies these rules online and publishes the events; the evaluation's metrics
+(nanuk_evaluation.metrics, a package above this one) read the simulator's events for goal, stuck and
+tipped, and apply the same footprint rule to the recorded ground-truth trajectory for hazard entry
+(denser than the simulator's checks; both are unioned). The vehicle's footprint comes from the URDF
+(nanuk_description.dimensions.vehicle_footprint_m), nowhere else.
 """
 from __future__ import annotations
 
-import logging
 import math
 import re
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
 from .terrain import Terrain
-from .vehicle import URDF_PATH
-
-LOG = logging.getLogger(__name__)
 
 HAZARD_ENTERED, HAZARD_EXITED = "HAZARD_ENTERED", "HAZARD_EXITED"
 TIPPED_OVER, STUCK, GOAL_REACHED, RESET = "TIPPED_OVER", "STUCK", "GOAL_REACHED", "RESET"
 _HAZARD_DETAIL = re.compile(r"hazard (\d+)")
-
-
-# ---- the vehicle's footprint ------------------------------------------------------------------
-def _rpy_matrix(rpy: tuple[float, float, float]) -> np.ndarray:
-    """URDF rpy (fixed-axis roll, pitch, yaw; rad) as a rotation matrix."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _origin(el: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
-    """Translation and rotation of a URDF <origin> (identity when absent)."""
-    if el is None:
-        return np.zeros(3), np.eye(3)
-    xyz = np.array([float(v) for v in el.get("xyz", "0 0 0").split()])
-    rpy = tuple(float(v) for v in el.get("rpy", "0 0 0").split())
-    return xyz, _rpy_matrix(rpy)
-
-
-def _geometry_corners(geom: ET.Element) -> np.ndarray | None:
-    """Corners [8, 3] of the bounding box of a URDF <geometry> in its own frame (None: unknown shape)."""
-    if (box := geom.find("box")) is not None:
-        half = np.array([float(v) for v in box.get("size").split()]) / 2
-    elif (cyl := geom.find("cylinder")) is not None:   # axis along the shape's z
-        r = float(cyl.get("radius"))
-        half = np.array([r, r, float(cyl.get("length")) / 2])
-    elif (sph := geom.find("sphere")) is not None:
-        half = np.full(3, float(sph.get("radius")))
-    else:
-        return None
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-    return signs * half
-
-
-@lru_cache(maxsize=8)
-def vehicle_footprint_m(urdf: str = str(URDF_PATH)) -> tuple[float, float]:
-    """Length (along base_link x) and width (along y) of the vehicle's footprint (m): the horizontal
-    extent of every link's VISUAL geometry (chassis box, tyre cylinders), mirrored about base_link so the
-    rectangle is centred on it. Visuals, not collisions: the wheels' collision spheres stick out 0.11 m
-    beyond the tyres (a Bullet contact work-around, see the URDF), the visual tyres are the real outline."""
-    path = Path(urdf)
-    if not path.is_file():
-        raise FileNotFoundError(f"vehicle URDF {path} not found; pass the path of nanuk_sim/urdf/nanuk.urdf")
-    robot = ET.parse(path).getroot()
-    parent_of = {j.find("child").get("link"): (j.find("parent").get("link"), _origin(j.find("origin")))
-                 for j in robot.findall("joint")}
-
-    def link_pose(name: str) -> tuple[np.ndarray, np.ndarray]:   # link frame in the root link's frame
-        if name not in parent_of:
-            return np.zeros(3), np.eye(3)
-        parent, (t, R) = parent_of[name]
-        pt, pR = link_pose(parent)
-        return pt + pR @ t, pR @ R
-
-    pts = []
-    for link in robot.findall("link"):
-        lt, lR = link_pose(link.get("name"))
-        for vis in link.findall("visual"):
-            corners = _geometry_corners(vis.find("geometry"))
-            if corners is None:
-                continue
-            vt, vR = _origin(vis.find("origin"))
-            pts.append((lt + lR @ vt) + (lR @ vR @ corners.T).T)
-    if not pts:
-        raise ValueError(f"vehicle URDF {path} has no box/cylinder/sphere visual: cannot tell its footprint")
-    xy = np.abs(np.concatenate(pts)[:, :2])
-    # to 0.1 mm: the URDF's rpy 1.5708 (not pi/2) would otherwise leave 1e-6 m of cylinder radius in y
-    length, width = round(2 * float(xy[:, 0].max()), 4), round(2 * float(xy[:, 1].max()), 4)
-    LOG.debug("vehicle footprint from %s: %.3f x %.3f m", path, length, width)
-    return length, width
 
 
 # ---- footprint cells --------------------------------------------------------------------------

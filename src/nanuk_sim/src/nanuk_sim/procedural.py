@@ -14,6 +14,8 @@ import logging
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from nanuk_description.dimensions import vehicle_footprint_m
+from nav_geometry.polyline import arc_lengths
 from scipy import ndimage
 
 from .terrain import HazardThresholds, Terrain, slope_deg
@@ -24,6 +26,7 @@ KINDS = ("flat", "pits", "slopes", "rugged", "mixed")
 # Fine roughness is clipped to this share of the pit depth threshold, so rough ground never looks like
 # a pit by itself (and a pit cell's depth below its surroundings is off by at most this much).
 ROUGHNESS_CLIP_SHARE = 0.4
+VEHICLE_WIDTH_M = vehicle_footprint_m()[1]   # the vehicle's footprint width, from its URDF (m)
 
 
 @dataclass
@@ -39,7 +42,7 @@ class CourseParams:
     clear_radius_m: float = 3.5        # no hazard within this distance (m) of the start and of the goal
     pit_depth_m: tuple[float, float] = (0.3, 1.0)   # pit depth range, metres (negative obstacles)
     pit_size_m: tuple[float, float] = (1.2, 3.5)    # pit extent (full length of its long axis), metres
-    vehicle_width_m: float = 0.67      # way-around check: hazards are grown by half this plus clearance
+    vehicle_width_m: float = VEHICLE_WIDTH_M   # way-around check: hazards grown by half this plus clearance (m)
     way_clearance_m: float = 0.15      # extra clearance (m) each side in the way-around check
     thresholds: HazardThresholds = field(default_factory=HazardThresholds)
 
@@ -81,10 +84,12 @@ def generate(kind: str, seed: int, params: CourseParams | None = None) -> Terrai
 
 
 def hazard_mask(base: np.ndarray, depth: np.ndarray, bump: np.ndarray, res: float,
-                thr: HazardThresholds) -> np.ndarray:
+                thresholds: HazardThresholds) -> np.ndarray:
     """Ground-truth mask from the layers (see module docstring)."""
-    sm = ndimage.gaussian_filter(base, thr.slope_smooth_m / res, mode="nearest") if thr.slope_smooth_m > 0 else base
-    return (depth >= thr.depth_m) | (bump >= thr.height_m) | (slope_deg(sm, res) > thr.slope_deg)
+    smooth_m = thresholds.slope_smooth_m
+    sm = ndimage.gaussian_filter(base, smooth_m / res, mode="nearest") if smooth_m > 0 else base
+    return ((depth >= thresholds.depth_m) | (bump >= thresholds.height_m)
+            | (slope_deg(sm, res) > thresholds.slope_deg))
 
 
 class _Grid:
@@ -206,7 +211,7 @@ def place_hazards(g: _Grid, rng: np.random.Generator, p: CourseParams, base: np.
     close the vehicle-wide way around from start to goal is dropped."""
     specs: list[dict] = []
     seg = np.diff(line, axis=0)
-    along = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+    along = arc_lengths(line)
     total = along[-1]
     start, goal = line[0], line[-1]
     edges = np.linspace(p.clear_radius_m + 1.0, total - p.clear_radius_m - 1.0, on_line + 1)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from nav_geometry.polyline import arc_lengths, drop_repeated_points
 from scipy import ndimage
 
 from . import procedural
@@ -63,8 +64,7 @@ def read_path_csv(path: str | Path) -> np.ndarray:
     else:
         raise TerrainFileError(f"{path}: header {rows[0]} has no x_m,y_m (or x,y) columns (map metres)")
     xy = np.array([[float(r[ix]), float(r[iy])] for r in rows[1:] if r], dtype=np.float64)
-    keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])
-    return xy[keep]
+    return drop_repeated_points(xy)
 
 
 def _load_bundle(directory: Path):
@@ -101,8 +101,7 @@ def _find_path(directory: Path, crop: BundleCropParams) -> np.ndarray | None:
 
 def _cut(line: np.ndarray, s0: float, s1: float) -> np.ndarray:
     """The piece of polyline `line` between arc lengths s0 and s1 (metres)."""
-    seg = np.hypot(*np.diff(line, axis=0).T)
-    along = np.concatenate([[0.0], np.cumsum(seg)])
+    along = arc_lengths(line)
     s1 = min(s1, along[-1])
     inner = line[(along > s0) & (along < s1)]
     ends = [np.array([np.interp(s, along, line[:, 0]), np.interp(s, along, line[:, 1])]) for s in (s0, s1)]
@@ -141,12 +140,12 @@ def crop_bundle(directory: str, seed: int, course: CourseParams, crop: BundleCro
         fine = ndimage.gaussian_filter(rng.standard_normal(g.shape), 0.3 / res, mode="wrap")
         base += fine * (crop.roughness_m / max(fine.std(), 1e-12))
     depth, bump = np.zeros(g.shape), np.zeros(g.shape)
-    thr = course.thresholds
+    thresholds = course.thresholds
     base_for_slope = base if crop.dem_slope_hazard else np.zeros_like(base)
     specs = procedural.place_hazards(g, rng, course, base, depth, bump, course.on_line_hazards,
                                      procedural._any_hazard, piece)
-    hazard = procedural.hazard_mask(base_for_slope, depth, bump, res, thr) if crop.dem_slope_hazard else \
-        (depth >= thr.depth_m) | (bump >= thr.height_m)
+    hazard = procedural.hazard_mask(base_for_slope, depth, bump, res, thresholds) if crop.dem_slope_hazard else \
+        (depth >= thresholds.depth_m) | (bump >= thresholds.height_m)
     height = base - depth + bump
     heading = float(np.arctan2(piece[1, 1] - piece[0, 1], piece[1, 0] - piece[0, 0]))
     return Terrain(height.astype(np.float32), hazard, res, float(xw), float(yn),

@@ -134,10 +134,10 @@ class HazardThresholds:
     slope_smooth_m: float = 0.2    # Gaussian sigma (m) before the slope, so cell noise is not slope
 
 
-def derive_hazards(height: np.ndarray, resolution: float, thr: HazardThresholds) -> np.ndarray:
+def derive_hazards(height: np.ndarray, resolution: float, thresholds: HazardThresholds) -> np.ndarray:
     """Hazard mask from heights alone: depth below / height above a median-smoothed surface, or slope."""
     h = np.asarray(height, dtype=np.float64)
-    win = max(3, int(round(thr.smooth_window_m / resolution)) | 1)
+    win = max(3, int(round(thresholds.smooth_window_m / resolution)) | 1)
     # Median of a coarse copy keeps this cheap on big grids; the median ignores the pit itself.
     step = max(1, win // 9)
     coarse = h[::step, ::step]
@@ -145,6 +145,7 @@ def derive_hazards(height: np.ndarray, resolution: float, thr: HazardThresholds)
     ground = ndimage.zoom(ground, (h.shape[0] / coarse.shape[0], h.shape[1] / coarse.shape[1]), order=1)
     ground = ground[: h.shape[0], : h.shape[1]]
     rel = h - ground
-    sm = ndimage.gaussian_filter(h, thr.slope_smooth_m / resolution, mode="nearest") if thr.slope_smooth_m > 0 else h
-    steep = slope_deg(sm, resolution) > thr.slope_deg
-    return (rel <= -thr.depth_m) | (rel >= thr.height_m) | steep
+    smooth_m = thresholds.slope_smooth_m
+    sm = ndimage.gaussian_filter(h, smooth_m / resolution, mode="nearest") if smooth_m > 0 else h
+    steep = slope_deg(sm, resolution) > thresholds.slope_deg
+    return (rel <= -thresholds.depth_m) | (rel >= thresholds.height_m) | steep

@@ -13,29 +13,26 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from nanuk_description.dimensions import URDF_PATH, VehicleDimensions, vehicle_dimensions
 
 LOG = logging.getLogger(__name__)
 
-URDF_PATH = Path(__file__).resolve().parents[2] / "urdf" / "nanuk.urdf"
 WHEELS_LEFT = ("front_left_wheel_joint", "rear_left_wheel_joint")
 WHEELS_RIGHT = ("front_right_wheel_joint", "rear_right_wheel_joint")
 
 
 @dataclass
 class VehicleParams:
-    """Vehicle figures (the URDF holds geometry and mass; these are the control side)."""
+    """Vehicle figures: the URDF holds geometry, mass and the wheel joints' limits (the properties below
+    read them), these fields the control side and the contact model."""
 
-    urdf: str = str(URDF_PATH)        # URDF file of the vehicle
-    wheel_radius_m: float = 0.165     # tyre radius, metres
-    track_m: float = 0.555            # distance between left and right wheel centres, metres
+    urdf: str = str(URDF_PATH)        # URDF file of the vehicle (nanuk_description/urdf/nanuk.urdf)
     track_factor: float = 1.5         # skid-steer slip/track factor chi (>= 1), dimensionless (Husky-class
                                       # skid-steer: 1.5-2); the wheels spin faster than a diff drive's
     max_v_mps: float = 1.0            # linear speed limit, m/s
     max_omega_rps: float = 2.0        # yaw rate limit, rad/s
     max_accel_mps2: float = 1.5       # linear acceleration limit, m/s^2
     max_alpha_rps2: float = 4.0       # yaw acceleration limit, rad/s^2
-    max_wheel_rate_rps: float = 6.06  # wheel speed limit, rad/s (1.0 m/s at 0.165 m)
-    wheel_torque_nm: float = 40.0     # motor torque limit per wheel, N m
     tyre_friction: float = 0.9        # tyre friction coefficient (Bullet multiplies it by the ground's)
     lateral_friction_ratio: float = 1.0  # sideways (along the axle) / rolling-direction friction (anisotropic)
     ground_friction: float = 1.0      # terrain friction coefficient
@@ -45,6 +42,30 @@ class VehicleParams:
     yaw_assist_gain: float = 30.0     # yaw torque assist, proportional: Izz * gain * error, 1/s
     yaw_assist_integral: float = 300.0  # yaw torque assist, integral: Izz * this * integral of error, 1/s^2
     yaw_assist_max_nm: float = 200.0  # limit of the yaw torque assist, N m (0 disables it)
+
+    @property
+    def dimensions(self) -> VehicleDimensions:
+        return vehicle_dimensions(self.urdf)
+
+    @property
+    def wheel_radius_m(self) -> float:
+        """Tyre radius (m), from the URDF."""
+        return self.dimensions.wheel_radius_m
+
+    @property
+    def track_m(self) -> float:
+        """Distance between the left and right wheel centres (m), from the URDF."""
+        return self.dimensions.track_m
+
+    @property
+    def max_wheel_rate_rps(self) -> float:
+        """Wheel speed limit (rad/s): the URDF's wheel joint velocity limit (6.06: 1.0 m/s at 0.165 m)."""
+        return self.dimensions.wheel_rate_limit_rps
+
+    @property
+    def wheel_torque_nm(self) -> float:
+        """Motor torque limit per wheel (N m): the URDF's wheel joint effort limit."""
+        return self.dimensions.wheel_effort_limit_nm
 
 
 def wheel_rates(v: float, omega: float, p: VehicleParams) -> tuple[float, float]:
@@ -103,7 +124,7 @@ class BulletVehicle:
         self.pb, self.client, self.p = pb, client, p
         urdf = Path(p.urdf)
         if not urdf.is_file():
-            raise FileNotFoundError(f"vehicle URDF {urdf} not found; set ~vehicle/urdf to nanuk_sim/urdf/nanuk.urdf")
+            raise FileNotFoundError(f"vehicle URDF {urdf} not found; set ~vehicle/urdf to nanuk_description/urdf/nanuk.urdf")
         self.body = pb.loadURDF(str(urdf), [0, 0, 1], useFixedBase=False, physicsClientId=client)
         names = {pb.getJointInfo(self.body, j, physicsClientId=client)[1].decode(): j
                  for j in range(pb.getNumJoints(self.body, physicsClientId=client))}
@@ -186,13 +207,3 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
-
-def yaw_of(q: np.ndarray) -> float:
-    """Yaw (rad) of a quaternion (x, y, z, w)."""
-    x, y, z, w = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
-def tilt_of(q: np.ndarray) -> float:
-    """Angle (rad) between the body z axis and the world z axis."""
-    return math.acos(min(1.0, max(-1.0, quat_to_matrix(q)[2, 2])))

@@ -15,13 +15,15 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from nanuk_description.dimensions import vehicle_footprint_m
+from nav_geometry.angles import tilt_of_quaternion, yaw_of_quaternion
 
 from .lidar import Lidar, LidarParams, make_caster
 from . import outcomes
 from .outcomes import GOAL_REACHED, HAZARD_ENTERED, HAZARD_EXITED, RESET, STUCK, TIPPED_OVER  # noqa: F401
 from .scan_worker import ScanWorker
 from .terrain import Terrain
-from .vehicle import BulletVehicle, CommandLimiter, VehicleParams, quat_to_matrix, tilt_of, wheel_rates, yaw_of
+from .vehicle import BulletVehicle, CommandLimiter, VehicleParams, quat_to_matrix, wheel_rates
 
 LOG = logging.getLogger(__name__)
 
@@ -42,7 +44,7 @@ class SimParams:
     moving_cmd_mps: float = 0.05       # a command counts as "move" above this speed (m/s) or yaw rate (rad/s)
     event_rate_hz: float = 20.0        # hazard / stuck / goal checks per sim second, Hz
     # The footprint checked against the hazard mask is the vehicle's, from vehicle.urdf
-    # (outcomes.vehicle_footprint_m): no parameter of its own, so simulator and metrics cannot disagree.
+    # (nanuk_description.dimensions): no parameter of its own, so simulator and metrics cannot disagree.
     seed: int = 0                      # seed of the LiDAR noise
     lidar_worker: bool = False         # cast scans in a worker process (scan_submit / scan_collect overlap physics)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
@@ -227,7 +229,7 @@ class Simulation:
     # ---- events -------------------------------------------------------------------------------
     def _footprint_cells(self, xy: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows, columns of every terrain cell the vehicle's footprint (from its URDF) overlaps."""
-        length, width = outcomes.vehicle_footprint_m(self.p.vehicle.urdf)
+        length, width = vehicle_footprint_m(self.p.vehicle.urdf)
         _, r, c = outcomes.footprint_cells(self.terrain, xy[0], xy[1], yaw, length, width)
         return r, c
 
@@ -240,7 +242,7 @@ class Simulation:
     def hazards_under(self) -> set[int]:
         """Labels of the hazard regions the vehicle footprint overlaps now."""
         pos, quat, _, _ = self.vehicle.state()
-        r, c = self._footprint_cells(pos[:2], yaw_of(quat))
+        r, c = self._footprint_cells(pos[:2], yaw_of_quaternion(*quat))
         ids = self.labels[r, c]
         return set(int(i) for i in np.unique(ids[ids > 0]))
 
@@ -253,7 +255,7 @@ class Simulation:
         for i in sorted(self.inside - now):
             self.events.append(Event(self.time, HAZARD_EXITED, f"hazard {i}", here))
         self.inside = now
-        tilt = tilt_of(quat)
+        tilt = tilt_of_quaternion(*quat)
         if not self.tipped and outcomes.is_tipped(tilt, self.p.tip_over_deg):
             self.tipped = True
             self.events.append(Event(self.time, TIPPED_OVER, f"tilt {math.degrees(tilt):.0f} deg", here))
@@ -261,7 +263,7 @@ class Simulation:
             self.goal_reached = True
             d_goal = math.hypot(pos[0] - self.goal[0], pos[1] - self.goal[1])
             self.events.append(Event(self.time, GOAL_REACHED, f"{d_goal:.2f} m from the goal", here))
-        self._check_stuck(pos, yaw_of(quat), v_cmd, w_cmd, here)
+        self._check_stuck(pos, yaw_of_quaternion(*quat), v_cmd, w_cmd, here)
 
     def _check_stuck(self, pos: np.ndarray, yaw: float, v_cmd: float, w_cmd: float, here) -> None:
         p = self.p

@@ -19,7 +19,8 @@ import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
-from path_adjuster.geometry import Polyline, Projection, wrap_angle
+from nav_geometry.angles import wrap_angle
+from nav_geometry.polyline import Polyline, Projection
 
 
 @dataclass

@@ -9,9 +9,9 @@ import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
+from nav_geometry.polyline import Polyline
 from path_adjuster.control import (STOP, Command, ControllerParams, PathFollower, TrackingState,
                                    goal_speed)
-from path_adjuster.geometry import Polyline
 from path_adjuster.mux import Mode, MuxInput, Watchdog, describe_stale, sanitize, select
 
 log = logging.getLogger(__name__)

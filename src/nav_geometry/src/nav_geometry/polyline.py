@@ -1,4 +1,7 @@
-"""Planar polyline geometry: projection of a point onto a path, signed cross-track error, look-ahead.
+"""Planar polylines (ROS-free): arc lengths, projection of points onto a path, signed cross-track error.
+
+The one implementation of path geometry for the controller (path_adjuster), the simulator's terrain
+sources (nanuk_sim) and the evaluation's metrics (nanuk_evaluation).
 
 Conventions (REP-103): x forward / east, y left / north, angles in radians, counter-clockwise positive.
 The signed cross-track error e_y is positive when the path lies to the LEFT of the robot (measured
@@ -13,10 +16,24 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+REPEAT_TOLERANCE_M = 1e-9   # consecutive points closer than this (m) are one point
 
-def wrap_angle(angle: float) -> float:
-    """Angle wrapped to [-pi, pi) (rad)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+def segment_lengths(points: np.ndarray) -> np.ndarray:
+    """Lengths (m) of the n - 1 segments of an [n, 2] polyline."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return np.hypot(*np.diff(p, axis=0).T)
+
+
+def arc_lengths(points: np.ndarray) -> np.ndarray:
+    """Arc length (m) of each vertex of an [n, 2] polyline from its first vertex (0 first)."""
+    return np.concatenate([[0.0], np.cumsum(segment_lengths(points))])
+
+
+def drop_repeated_points(points: np.ndarray) -> np.ndarray:
+    """The [n, 2] polyline without consecutive points closer than REPEAT_TOLERANCE_M (the first is kept)."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return p[np.concatenate([[True], segment_lengths(p) > REPEAT_TOLERANCE_M])] if len(p) else p
 
 
 @dataclass(frozen=True)
@@ -40,18 +57,18 @@ class Polyline:
             raise ValueError("Polyline needs at least one point; got an empty path")
         if not np.all(np.isfinite(pts)):
             raise ValueError("Polyline points must be finite; the path holds NaN or inf coordinates")
-        keep = np.ones(len(pts), dtype=bool)
-        keep[1:] = np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9
-        self.points = pts[keep]
-        seg = np.diff(self.points, axis=0)
-        self._seg = seg
-        self._seg_len = np.linalg.norm(seg, axis=1)
+        self.points = drop_repeated_points(pts)
+        self._seg = np.diff(self.points, axis=0)
+        self._seg_len = segment_lengths(self.points)
         self._cum = np.concatenate([[0.0], np.cumsum(self._seg_len)])
+        # summed over the points as given, repeated ones included: numpy's pairwise sum groups the terms
+        # by position, so this is the same float as the length of the raw path (the metrics' figure)
+        self._length = float(np.sum(segment_lengths(pts)))
 
     @property
     def length(self) -> float:
-        """Total arc length (m)."""
-        return float(self._cum[-1])
+        """Total arc length (m): the sum of the segment lengths."""
+        return self._length
 
     @property
     def end(self) -> Tuple[float, float]:
@@ -94,6 +111,28 @@ class Polyline:
         candidates = self._window(s_min, s_max)
         i = int(candidates[np.argmin(dist[candidates])])
         return self._make_projection(p, i, float(t[i]), nearest[i], float(dist[i]))
+
+    def project_points(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Many points at once: the distance (m) of each [k, 2] point to the nearest segment, and the arc
+        length (m from the first vertex) of that nearest point; the first nearest segment wins a tie."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if self.segment_count == 0:
+            return np.hypot(*(pts - self.points[0]).T), np.zeros(len(pts))
+        len2 = np.maximum(self._seg_len ** 2, 1e-18)
+        best = np.full(len(pts), np.inf)
+        arc = np.zeros(len(pts))
+        for i in range(self.segment_count):   # loop over segments (few), vectorised over points (many)
+            a, ab = self.points[i], self._seg[i]
+            u = np.clip(((pts - a) @ ab) / len2[i], 0.0, 1.0)
+            d = np.hypot(*(pts - (a + u[:, None] * ab)).T)
+            closer = d < best
+            best = np.where(closer, d, best)
+            arc = np.where(closer, self._cum[i] + u * self._seg_len[i], arc)
+        return best, arc
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Distance (m) of each [k, 2] point to the nearest segment."""
+        return self.project_points(points)[0]
 
     def _window(self, s_min: Optional[float], s_max: Optional[float]) -> np.ndarray:
         lo = -math.inf if s_min is None else s_min

@@ -1,9 +1,11 @@
-"""Cross-track error, progress and look-ahead against hand-computed cases (straight, corners, both sides)."""
+"""Polyline: cross-track error, progress and look-ahead against hand-computed cases (straight, corners,
+both sides); the batch projection against the one-point projection and against brute force."""
 import math
 
+import numpy as np
 import pytest
 
-from path_adjuster.geometry import Polyline, wrap_angle
+from nav_geometry.polyline import Polyline, arc_lengths, drop_repeated_points
 
 STRAIGHT = Polyline([(0, 0), (10, 0)])
 LEFT_CORNER = Polyline([(0, 0), (10, 0), (10, 10)])     # east, then north
@@ -115,19 +117,37 @@ def test_bad_paths_rejected_with_a_reason():
         Polyline([(0, 0), (float("nan"), 1)])
 
 
-@pytest.mark.parametrize("angle, wrapped", [(0.0, 0.0), (3 * math.pi / 2, -math.pi / 2),
-                                             (-3 * math.pi / 2, math.pi / 2), (2 * math.pi, 0.0)])
-def test_wrap_angle(angle, wrapped):
-    assert wrap_angle(angle) == pytest.approx(wrapped)
+def test_batch_projection_equals_the_one_point_projection():
+    rng = np.random.default_rng(7)
+    for path in (STRAIGHT, LEFT_CORNER, HAIRPIN, U_PATH):
+        pts = rng.uniform(-3.0, 13.0, size=(200, 2))
+        dist, arc = path.project_points(pts)
+        one = [path.project(x, y) for x, y in pts]
+        assert dist == pytest.approx([q.distance for q in one], abs=1e-12)
+        assert arc == pytest.approx([q.progress for q in one], abs=1e-9)
+        assert np.array_equal(path.distances(pts), dist)
 
 
-def test_straight_path_spacing_and_ends():
-    from path_adjuster.straight import straight_path
-    pts = straight_path((0, 0), (10, 0), 3.0)
-    assert pts[0] == (0.0, 0.0) and pts[-1] == (10.0, 0.0)
-    assert len(pts) == 5                          # ceil(10 / 3) = 4 steps of 2.5 m
-    assert pts[1] == pytest.approx((2.5, 0.0))
-    diag = straight_path((1, 1), (4, 5), 1.0)     # 5 m long
-    assert len(diag) == 6 and diag[3] == pytest.approx((2.8, 3.4))
-    with pytest.raises(ValueError, match="spacing"):
-        straight_path((0, 0), (1, 0), 0.0)
+def test_batch_projection_against_dense_samples_of_the_path():
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-3.0, 13.0, size=(100, 2))
+    dense = np.array([U_PATH.point_at(s) for s in np.linspace(0.0, U_PATH.length, 22001)])   # every 1 mm
+    brute = np.min(np.hypot(pts[:, None, 0] - dense[None, :, 0], pts[:, None, 1] - dense[None, :, 1]), axis=1)
+    assert U_PATH.distances(pts) == pytest.approx(brute, abs=1e-3)
+
+
+def test_one_point_path_batch_projection():
+    dist, arc = Polyline([(2, 3)]).project_points(np.array([[5.0, 7.0], [2.0, 3.0]]))
+    assert dist == pytest.approx([5.0, 0.0]) and np.all(arc == 0.0)
+
+
+def test_arc_lengths_and_repeated_points():
+    pts = np.array([[0, 0], [3, 4], [3, 4], [3, 4 + 1e-12], [6, 8]], dtype=float)
+    assert arc_lengths(pts) == pytest.approx([0.0, 5.0, 5.0, 5.0, 10.0])
+    assert drop_repeated_points(pts).tolist() == [[0, 0], [3, 4], [6, 8]]
+    assert arc_lengths(np.zeros((1, 2))).tolist() == [0.0]
+
+
+def test_batch_distance_uses_the_nearest_segment_at_a_corner():
+    pts = np.array([[5.0, 1.0], [11.0, 5.0], [12.0, -1.0], [9.0, 1.0]])
+    np.testing.assert_allclose(LEFT_CORNER.distances(pts), [1.0, 1.0, math.hypot(2, 1), 1.0])
