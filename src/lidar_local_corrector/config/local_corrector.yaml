@@ -5,6 +5,8 @@
 #   sim_tuned  the values tuned in closed loop on nanuk_sim's terrains (sim_stack.launch; never on a robot)
 # Private parameters of the LocalCorrector nodelet / node (SlopeMonitorParams, ObstacleSteeringParams
 # and the wrapper). The reconfigurable ones are in cfg/LocalCorrector.cfg (rqt_reconfigure / dynparam).
+# Every value here and in sets/paper/ is the struct default; README_core.md tabulates the three sets, and
+# test/test_lidar_corrector_params.py checks that all these places agree.
 
 # --- Wrapper ---
 frame_id: base_link          # frame of the obstacle cloud (must equal GroundSegmentation's target_frame) (frame id)

@@ -1,23 +1,22 @@
-// Obstacle avoidance and adaptive steering (paper section III.B.3): pits and bumps in the corridor ahead
-// are described by their width W, distance D and the skewness S of their heights; the side and the turn
-// rate follow the paper's rules; escape below D_escape; emergency manoeuvre on a CRITICAL slope. ROS-free.
+// Obstacle avoidance and adaptive steering (paper section III.B.3, eq. 7-12): pits and bumps in the
+// corridor ahead are described by their width W, distance D and the skewness S of their heights; the side
+// and the turn rate follow the paper's rules; escape below D_escape; emergency manoeuvre on a CRITICAL
+// slope (Algorithm 1). The paper's rule is src/core/obstacle_steering.cpp; three extensions for closed
+// loop (side memory, flank hold, clearance width; off by default) are src/core/steering_extensions.cpp.
+// ROS-free.
 #pragma once
 
+#include "lidar_local_corrector/obstacle_point.h"
 #include "lidar_local_corrector/slope_monitor.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace lidar_local_corrector {
 
-// A non-ground point in base_link (x forward, y left) with its height above the ground plane.
-struct ObstaclePoint {
-  float x = 0.0f;  // forward [m]
-  float y = 0.0f;  // left [m]
-  float h = 0.0f;  // signed height above the ground plane [m] (positive bump, negative pit)
-};
-
 struct ObstacleSteeringParams {
+  // --- The paper's rule (eq. 7-12, Algorithm 1) ---
   double lookahead_distance = 4.0;   // corridor ahead: 0 <= x <= this [m] (the paper's "ahead" is vague)
   double corridor_half_width = 0.75; // corridor: |y| <= this [m] (half the vehicle width plus margin)
   double min_obstacle_height = 0.15; // |h| below this is not an obstacle [m] (a traversable bump)
@@ -37,8 +36,8 @@ struct ObstacleSteeringParams {
   double halt_duration = 1.0;        // seconds of standstill [s]
   double backup_duration = 2.0;      // seconds of reversing after the halt [s]
   double backup_speed = 0.3;         // reversing speed (v = -this) [m/s]
-  // Decision stability and persistence (not in the paper, whose rules are per cloud: its side can flip
-  // between clouds as S changes sign). The defaults (0) are the paper's per-cloud behaviour.
+  // --- Extensions (not in the paper, whose rules are per cloud: its side can flip between clouds as S
+  // changes sign). The defaults (0, false) are the paper's per-cloud behaviour. ---
   double side_reset_time = 0.0;      // the side chosen for an obstacle is kept until the corridor has been
                                      // clear for this long [s]; 0 = choose afresh every cloud (the paper)
   double avoid_corridor_margin = 0.0;// while a side is kept, obstacle points up to this beyond the corridor
@@ -48,51 +47,6 @@ struct ObstacleSteeringParams {
                                      // side (y_max + corridor_half_width turning left, corridor_half_width -
                                      // y_min turning right) instead of y_max - y_min: a sliver of pit dead
                                      // ahead then still gives a strong turn (false = the paper's W)
-};
-
-// Vehicle pose in a fixed frame (odom): the obstacle memory's reference.
-struct Pose2D {
-  double x = 0.0;    // [m]
-  double y = 0.0;    // [m]
-  double yaw = 0.0;  // [rad], counter-clockwise from the fixed frame's x axis
-};
-
-// Short-term memory of obstacle points (not in the paper): a LiDAR sees nothing near the vehicle (a
-// VLP-16 0.5 m up first hits flat ground about 1.9 m ahead), so a pit beside or just ahead of the vehicle
-// vanishes from the cloud while it is passed; the memory keeps it in the corridor test.
-struct ObstacleMemoryParams {
-  double duration = 0.0;     // remembered points are dropped after this long [s]; 0 disables the memory
-  double radius = 8.0;       // only points within this horizontal distance of the vehicle are kept [m]
-  double resolution = 0.1;   // the memory is a grid of cells this wide (one point per cell, the latest) [m]
-  double min_height = 0.15;  // only points with |h| >= this are kept (set to min_obstacle_height) [m]
-};
-std::string validate(const ObstacleMemoryParams& params);
-
-// A rolling (toroidal) grid around the vehicle in a fixed frame: fixed size, no allocation per cloud.
-class ObstacleMemory {
- public:
-  explicit ObstacleMemory(const ObstacleMemoryParams& params = ObstacleMemoryParams());
-  void setParams(const ObstacleMemoryParams& params);  // throws std::invalid_argument; clears the memory
-  const ObstacleMemoryParams& params() const { return params_; }
-  // Remembers the current points (base_link, vehicle at `pose` in the fixed frame at time `now`), then
-  // merged = current points + the cells not refreshed by them, moved into the current base_link.
-  // Non-finite pose or time, or time going backwards: the memory is cleared first.
-  void update(const std::vector<ObstaclePoint>& current, const Pose2D& pose, double now,
-              std::vector<ObstaclePoint>& merged);
-  void clear();
-  std::size_t size(double now) const;  // cells holding a point younger than duration
-
- private:
-  struct Cell {
-    int kx = 0, ky = 0;  // global cell index (detects a wrapped-around stale cell)
-    float h = 0.0f;      // height above the ground plane it was seen on [m]
-    double t = -1.0;     // time seen [s]; < 0: empty
-  };
-  ObstacleMemoryParams params_;
-  int side_ = 0;              // cells per grid side
-  std::vector<Cell> cells_;   // side_ x side_, indexed by global index modulo side_
-  double last_time_ = -1.0;
-  bool stored_ = false;       // a cell was written since the last clear (else clear() has nothing to do)
 };
 
 struct SteeringDecision {
@@ -126,29 +80,23 @@ std::string toString(SteeringDecision::Action action);
 class ObstacleSteering {
  public:
   explicit ObstacleSteering(const ObstacleSteeringParams& params = ObstacleSteeringParams());
+  ~ObstacleSteering();
+  ObstacleSteering(ObstacleSteering&&) noexcept;
+  ObstacleSteering& operator=(ObstacleSteering&&) noexcept;
+
   void setParams(const ObstacleSteeringParams& params);  // throws std::invalid_argument (names the field)
-  const ObstacleSteeringParams& params() const { return params_; }
+  const ObstacleSteeringParams& params() const;
 
   // points: non-ground points in base_link with heights above the ground plane (any extent; the
-  // corridor is selected here). now: a monotonic time [s] driving the emergency halt / back-up timers.
-  // Never returns NaN: degenerate inputs (no points, std = 0, D <= 0, NaN points) give defined values.
+  // corridor is selected here). now: a monotonic time [s] driving the emergency halt / back-up timers
+  // and the side memory. Never returns NaN: degenerate inputs (no points, std = 0, D <= 0, NaN points)
+  // give defined values.
   SteeringDecision decide(const std::vector<ObstaclePoint>& points, const SlopeReading& slope, double now);
   void reset();  // leaves any emergency sequence and forgets the kept side
 
  private:
-  void describe(const std::vector<ObstaclePoint>& points, double half_width, SteeringDecision& d);
-  void keepSide(double now, SteeringDecision& d);
-  void chooseSide(SteeringDecision& d) const;
-  bool emergency(const SlopeReading& slope, double now, SteeringDecision& d);
-
-  ObstacleSteeringParams params_;
-  std::vector<float> heights_;       // reused buffers
-  std::vector<float> side_heights_;
-  std::vector<ObstaclePoint> corridor_;
-  int kept_side_ = 0;                // side kept for the current obstacle (0: none)
-  double last_obstacle_time_ = 0.0;  // when the corridor last held an obstacle [s]
-  bool in_emergency_ = false;
-  double emergency_start_ = 0.0;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 std::string validate(const ObstacleSteeringParams& params);

@@ -4,9 +4,8 @@
 
 #include <Eigen/Core>
 
-#include <cstddef>
+#include <memory>
 #include <string>
-#include <vector>
 
 namespace lidar_local_corrector {
 
@@ -41,9 +40,13 @@ struct SlopeReading {
 class SlopeMonitor {
  public:
   explicit SlopeMonitor(const SlopeMonitorParams& params = SlopeMonitorParams());
+  ~SlopeMonitor();
+  SlopeMonitor(SlopeMonitor&&) noexcept;
+  SlopeMonitor& operator=(SlopeMonitor&&) noexcept;
+
   // Throws std::invalid_argument naming the bad field. Clears the window when its size changes.
   void setParams(const SlopeMonitorParams& params);
-  const SlopeMonitorParams& params() const { return params_; }
+  const SlopeMonitorParams& params() const;
 
   // theta = arccos(n.z / |n|) (eq. 4); the sign of n does not matter (a downward normal is flipped).
   static double slopeOf(const Eigen::Vector3f& normal);
@@ -51,14 +54,11 @@ class SlopeMonitor {
   // Adds the slope of this normal to the window and classifies it.
   SlopeReading update(const Eigen::Vector3f& normal);
   void reset();
-  const SlopeReading& last() const { return last_; }
+  const SlopeReading& last() const;
 
  private:
-  SlopeMonitorParams params_;
-  std::vector<double> window_;  // ring buffer of size window_size
-  std::size_t head_ = 0;        // next slot to write
-  std::size_t count_ = 0;       // filled slots
-  SlopeReading last_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 std::string validate(const SlopeMonitorParams& params);

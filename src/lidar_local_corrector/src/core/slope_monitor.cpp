@@ -4,8 +4,17 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace lidar_local_corrector {
+
+struct SlopeMonitor::Impl {
+  SlopeMonitorParams params;
+  std::vector<double> window;  // ring buffer of size window_size
+  std::size_t head = 0;        // next slot to write
+  std::size_t count = 0;       // filled slots
+  SlopeReading last;
+};
 
 std::string toString(SlopeState state) {
   switch (state) {
@@ -30,24 +39,33 @@ std::string validate(const SlopeMonitorParams& p) {
   return err.str();
 }
 
-SlopeMonitor::SlopeMonitor(const SlopeMonitorParams& params) { setParams(params); }
+SlopeMonitor::SlopeMonitor(const SlopeMonitorParams& params) : impl_(std::make_unique<Impl>()) {
+  setParams(params);
+}
+SlopeMonitor::~SlopeMonitor() = default;
+SlopeMonitor::SlopeMonitor(SlopeMonitor&&) noexcept = default;
+SlopeMonitor& SlopeMonitor::operator=(SlopeMonitor&&) noexcept = default;
+
+const SlopeMonitorParams& SlopeMonitor::params() const { return impl_->params; }
+const SlopeReading& SlopeMonitor::last() const { return impl_->last; }
 
 void SlopeMonitor::setParams(const SlopeMonitorParams& params) {
   const std::string err = validate(params);
   if (!err.empty()) throw std::invalid_argument("SlopeMonitorParams: " + err);
-  const bool resize = static_cast<int>(window_.size()) != params.window_size;
-  params_ = params;
+  Impl& m = *impl_;
+  const bool resize = static_cast<int>(m.window.size()) != params.window_size;
+  m.params = params;
   if (resize) {
-    window_.assign(static_cast<std::size_t>(params.window_size), 0.0);
-    head_ = 0;
-    count_ = 0;
+    m.window.assign(static_cast<std::size_t>(params.window_size), 0.0);
+    m.head = 0;
+    m.count = 0;
   }
 }
 
 void SlopeMonitor::reset() {
-  head_ = 0;
-  count_ = 0;
-  last_ = SlopeReading();
+  impl_->head = 0;
+  impl_->count = 0;
+  impl_->last = SlopeReading();
 }
 
 double SlopeMonitor::slopeOf(const Eigen::Vector3f& normal) {
@@ -58,32 +76,34 @@ double SlopeMonitor::slopeOf(const Eigen::Vector3f& normal) {
 }
 
 SlopeReading SlopeMonitor::update(const Eigen::Vector3f& normal) {
+  Impl& m = *impl_;
+  const SlopeMonitorParams& p = m.params;
   SlopeReading r;
   const double norm = normal.cast<double>().norm();
   r.valid = std::isfinite(norm) && norm > 0.0;
   if (r.valid) {
     r.theta = slopeOf(normal);
-    window_[head_] = r.theta;
-    head_ = (head_ + 1) % window_.size();
-    count_ = std::min(count_ + 1, window_.size());
+    m.window[m.head] = r.theta;
+    m.head = (m.head + 1) % m.window.size();
+    m.count = std::min(m.count + 1, m.window.size());
   }
   double sum = 0.0;
-  for (std::size_t i = 0; i < count_; ++i) sum += window_[i];
-  r.window_size = static_cast<int>(count_);
-  r.mean = count_ ? sum / static_cast<double>(count_) : 0.0;  // mu_theta (eq. 5)
+  for (std::size_t i = 0; i < m.count; ++i) sum += m.window[i];
+  r.window_size = static_cast<int>(m.count);
+  r.mean = m.count ? sum / static_cast<double>(m.count) : 0.0;  // mu_theta (eq. 5)
   double var = 0.0;
-  for (std::size_t i = 0; i < count_; ++i) var += (window_[i] - r.mean) * (window_[i] - r.mean);
-  r.std = count_ ? std::sqrt(var / static_cast<double>(count_)) : 0.0;  // sigma_theta (eq. 5)
-  r.tau_warn = r.mean + std::max(params_.k_warn * r.std, params_.min_warn_margin);  // eq. 6
-  r.tau_crit = r.mean + std::max(params_.k_crit * r.std, params_.min_crit_margin);  // eq. 6
+  for (std::size_t i = 0; i < m.count; ++i) var += (m.window[i] - r.mean) * (m.window[i] - r.mean);
+  r.std = m.count ? std::sqrt(var / static_cast<double>(m.count)) : 0.0;  // sigma_theta (eq. 5)
+  r.tau_warn = r.mean + std::max(p.k_warn * r.std, p.min_warn_margin);  // eq. 6
+  r.tau_crit = r.mean + std::max(p.k_crit * r.std, p.min_crit_margin);  // eq. 6
   if (!r.valid) {
-    r.state = last_.state;  // keep the last classification; the caller reports the bad normal
-    last_ = r;
+    r.state = m.last.state;  // keep the last classification; the caller reports the bad normal
+    m.last = r;
     return r;
   }
-  if (params_.max_slope > 0.0 && r.theta > params_.max_slope) {
+  if (p.max_slope > 0.0 && r.theta > p.max_slope) {
     r.state = SlopeState::CRITICAL;
-  } else if (r.window_size < params_.min_samples) {
+  } else if (r.window_size < p.min_samples) {
     r.state = SlopeState::NOMINAL;
   } else if (r.theta > r.tau_crit) {
     r.state = SlopeState::CRITICAL;
@@ -92,7 +112,7 @@ SlopeReading SlopeMonitor::update(const Eigen::Vector3f& normal) {
   } else {
     r.state = SlopeState::NOMINAL;
   }
-  last_ = r;
+  m.last = r;
   return r;
 }
 

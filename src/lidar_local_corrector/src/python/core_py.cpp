@@ -2,6 +2,8 @@
 // steering) for offline tools, benchmarks and tests. Parameters are keyword arguments named as the
 // fields of the C++ params structs; an unknown name raises TypeError listing the accepted ones.
 #include "lidar_local_corrector/ground_segmenter.h"
+#include "lidar_local_corrector/local_corrector.h"
+#include "lidar_local_corrector/obstacle_memory.h"
 #include "lidar_local_corrector/obstacle_steering.h"
 #include "lidar_local_corrector/slope_monitor.h"
 
@@ -60,6 +62,71 @@ const FieldTable<ObstacleMemoryParams>& memoryFields() {
   return table;
 }
 #undef FIELD
+
+// LocalCorrector's keyword parameters: the names of the nodelet's ROS parameters (cfg/LocalCorrector.cfg,
+// config/*.yaml), each with the core field it sets and reads.
+struct CorrectorField {
+  std::function<void(LocalCorrectorParams&, py::handle)> set;
+  std::function<py::object(const LocalCorrectorParams&)> get;
+};
+#define CORRECTOR_FIELD(name, member)                                                              \
+  {name, {[](LocalCorrectorParams& p, py::handle v) { p.member = v.cast<decltype(p.member)>(); }, \
+          [](const LocalCorrectorParams& p) { return py::cast(p.member); }}}
+
+const std::map<std::string, CorrectorField>& correctorFields() {
+  static const std::map<std::string, CorrectorField> table = {
+      CORRECTOR_FIELD("window_size", slope.window_size), CORRECTOR_FIELD("k_warn", slope.k_warn),
+      CORRECTOR_FIELD("k_crit", slope.k_crit), CORRECTOR_FIELD("min_warn_margin", slope.min_warn_margin),
+      CORRECTOR_FIELD("min_crit_margin", slope.min_crit_margin), CORRECTOR_FIELD("min_samples", slope.min_samples),
+      CORRECTOR_FIELD("max_slope", slope.max_slope),
+      CORRECTOR_FIELD("lookahead_distance", steering.lookahead_distance),
+      CORRECTOR_FIELD("corridor_half_width", steering.corridor_half_width),
+      CORRECTOR_FIELD("min_obstacle_height", steering.min_obstacle_height),
+      CORRECTOR_FIELD("min_obstacle_points", steering.min_obstacle_points),
+      CORRECTOR_FIELD("tau_skew", steering.tau_skew), CORRECTOR_FIELD("omega_base", steering.omega_base),
+      CORRECTOR_FIELD("omega_max", steering.omega_max), CORRECTOR_FIELD("v_nominal", steering.v_nominal),
+      CORRECTOR_FIELD("v_avoid", steering.v_avoid), CORRECTOR_FIELD("v_max", steering.v_max),
+      CORRECTOR_FIELD("escape_distance", steering.escape_distance),
+      CORRECTOR_FIELD("escape_omega_gain", steering.escape_omega_gain),
+      CORRECTOR_FIELD("tie_side", steering.tie_side), CORRECTOR_FIELD("avoid_only_on_warn", steering.avoid_only_on_warn),
+      CORRECTOR_FIELD("halt_duration", steering.halt_duration),
+      CORRECTOR_FIELD("backup_duration", steering.backup_duration),
+      CORRECTOR_FIELD("backup_speed", steering.backup_speed),
+      CORRECTOR_FIELD("side_reset_time", steering.side_reset_time),
+      CORRECTOR_FIELD("avoid_corridor_margin", steering.avoid_corridor_margin),
+      CORRECTOR_FIELD("clearance_width", steering.clearance_width),
+      CORRECTOR_FIELD("memory_duration_s", memory.duration), CORRECTOR_FIELD("memory_radius_m", memory.radius),
+      CORRECTOR_FIELD("memory_resolution_m", memory.resolution)};
+  return table;
+}
+#undef CORRECTOR_FIELD
+
+const FieldTable<LocalCorrectorParams>& correctorSetters() {
+  static const FieldTable<LocalCorrectorParams> table = [] {
+    FieldTable<LocalCorrectorParams> t;
+    for (const auto& f : correctorFields()) t[f.first] = f.second.set;
+    return t;
+  }();
+  return table;
+}
+
+py::dict correctorParamsDict(const LocalCorrectorParams& p) {
+  py::dict d;
+  for (const auto& f : correctorFields()) d[py::str(f.first)] = f.second.get(p);
+  return d;
+}
+
+// The plane dict of segment() (normal, offset; valid and reason when present) -> the core's plane.
+CorrectorPlane correctorPlane(const py::dict& plane) {
+  if (!plane.contains("normal") || !plane.contains("offset"))
+    throw py::value_error("plane must be a dict with 'normal' (3 numbers) and 'offset' [m], as segment() returns");
+  CorrectorPlane out;
+  out.normal = plane["normal"].cast<Eigen::Vector3f>();
+  out.offset = plane["offset"].cast<double>();
+  if (plane.contains("valid")) out.valid = plane["valid"].cast<bool>();
+  if (plane.contains("reason")) out.reason = plane["reason"].cast<std::string>();
+  return out;
+}
 
 template <typename Params>
 Params fromKwargs(Params p, const FieldTable<Params>& table, const py::kwargs& kwargs, const char* what) {
@@ -315,4 +382,50 @@ PYBIND11_MODULE(core, m) {
            "them to ObstacleSteering.decide like the nodelet does")
       .def("clear", &ObstacleMemory::clear)
       .def("size", &ObstacleMemory::size, py::arg("now"), "cells holding a point younger than duration");
+
+  py::enum_<CorrectorDecision::Status>(m, "CorrectorStatus")
+      .value("DECIDED", CorrectorDecision::DECIDED)
+      .value("NO_PLANE", CorrectorDecision::NO_PLANE)
+      .value("BAD_PLANE", CorrectorDecision::BAD_PLANE)
+      .value("BAD_NORMAL", CorrectorDecision::BAD_NORMAL)
+      .value("NON_FINITE_COMMAND", CorrectorDecision::NON_FINITE_COMMAND);
+
+  py::class_<CorrectorDecision>(m, "CorrectorDecision", "One cloud's decision of the LocalCorrector pipeline")
+      .def_readonly("status", &CorrectorDecision::status)
+      .def_property_readonly("blind", &CorrectorDecision::blind, "the corrector cannot decide: stop (BLIND)")
+      .def_readonly("blind_reason", &CorrectorDecision::blind_reason)
+      .def_readonly("slope", &CorrectorDecision::slope)
+      .def_readonly("steering", &CorrectorDecision::steering);
+
+  py::class_<LocalCorrector>(m, "LocalCorrector",
+                             "The LocalCorrector nodelet's pipeline (heights above the plane, slope monitor, "
+                             "obstacle memory, steering, output checks); keyword args = the nodelet's ROS "
+                             "parameters (cfg/LocalCorrector.cfg, memory_resolution_m)")
+      .def(py::init([](const py::kwargs& kw) {
+        return makeCore<LocalCorrector>(correctorSetters(), kw, "LocalCorrector");
+      }))
+      .def("decide",
+           [](LocalCorrector& c, const py::array& points, const py::dict& plane, const py::object& pose,
+              double stamp, const py::object& now) {
+             auto pts = asPoints(points);
+             CorrectorInput in;
+             in.points = CloudView::fromXyzArray(pts.data(), static_cast<std::size_t>(pts.shape(0)),
+                                                 static_cast<std::size_t>(pts.shape(1)));
+             in.plane = correctorPlane(plane);
+             if (!pose.is_none()) in.pose = pose.cast<Pose2D>();
+             in.stamp = stamp;
+             in.now = now.is_none() ? stamp : now.cast<double>();
+             return c.decide(in);  // a copy: the core reuses its decision
+           },
+           py::arg("points"), py::arg("plane"), py::arg("pose") = py::none(), py::arg("stamp") = 0.0,
+           py::arg("now") = py::none(),
+           "points [n, k>=3]: the obstacle points' x, y, z in base_link [m]; plane: segment()'s dict "
+           "(normal, offset, valid, reason); pose: Pose2D in the memory's fixed frame or None (no memory "
+           "for this cloud); stamp: the cloud's time [s]; now: the decision clock [s] (default stamp)")
+      .def("points", [](const LocalCorrector& c) { return obstacleArray(c.points()); },
+           "the last decision's points [m, 3] (x, y, h): the cloud's finite ones + the remembered")
+      .def_property_readonly("last_slope", &LocalCorrector::lastSlope)
+      .def("params", [](const LocalCorrector& c) { return correctorParamsDict(c.params()); },
+           "the parameters in force, by ROS name")
+      .def("reset", &LocalCorrector::reset);
 }

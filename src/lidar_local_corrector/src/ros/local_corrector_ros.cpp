@@ -6,6 +6,8 @@
 #include <boost/make_shared.hpp>
 #include <geometry_msgs/Twist.h>
 #include <std_msgs/Bool.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2/utils.h>  // getYaw
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
@@ -15,38 +17,38 @@
 namespace lidar_local_corrector {
 namespace {
 
-void applyConfig(const LocalCorrectorConfig& c, SlopeMonitorParams& s, ObstacleSteeringParams& o,
-                 ObstacleMemoryParams& m, LocalCorrectorRosParams& r) {
-  s.window_size = c.window_size;
-  s.k_warn = c.k_warn;
-  s.k_crit = c.k_crit;
-  s.min_warn_margin = c.min_warn_margin;
-  s.min_crit_margin = c.min_crit_margin;
-  s.min_samples = c.min_samples;
-  s.max_slope = c.max_slope;
-  o.lookahead_distance = c.lookahead_distance;
-  o.corridor_half_width = c.corridor_half_width;
-  o.min_obstacle_height = c.min_obstacle_height;
-  o.min_obstacle_points = c.min_obstacle_points;
-  o.tau_skew = c.tau_skew;
-  o.omega_base = c.omega_base;
-  o.omega_max = c.omega_max;
-  o.v_nominal = c.v_nominal;
-  o.v_avoid = c.v_avoid;
-  o.v_max = c.v_max;
-  o.escape_distance = c.escape_distance;
-  o.escape_omega_gain = c.escape_omega_gain;
-  o.tie_side = c.tie_side;
-  o.avoid_only_on_warn = c.avoid_only_on_warn;
-  o.halt_duration = c.halt_duration;
-  o.backup_duration = c.backup_duration;
-  o.backup_speed = c.backup_speed;
-  o.side_reset_time = c.side_reset_time;
-  o.avoid_corridor_margin = c.avoid_corridor_margin;
-  o.clearance_width = c.clearance_width;
-  m.duration = c.memory_duration_s;
-  m.radius = c.memory_radius_m;
-  m.min_height = c.min_obstacle_height;  // remember exactly what the corridor test counts
+// Every reconfigurable parameter, by the name it has in cfg/LocalCorrector.cfg and config/*.yaml: the
+// core's field of the same name (the memory's carry their unit in the ROS name).
+void applyConfig(const LocalCorrectorConfig& c, LocalCorrectorParams& p, LocalCorrectorRosParams& r) {
+  p.slope.window_size = c.window_size;
+  p.slope.k_warn = c.k_warn;
+  p.slope.k_crit = c.k_crit;
+  p.slope.min_warn_margin = c.min_warn_margin;
+  p.slope.min_crit_margin = c.min_crit_margin;
+  p.slope.min_samples = c.min_samples;
+  p.slope.max_slope = c.max_slope;
+  p.steering.lookahead_distance = c.lookahead_distance;
+  p.steering.corridor_half_width = c.corridor_half_width;
+  p.steering.min_obstacle_height = c.min_obstacle_height;
+  p.steering.min_obstacle_points = c.min_obstacle_points;
+  p.steering.tau_skew = c.tau_skew;
+  p.steering.omega_base = c.omega_base;
+  p.steering.omega_max = c.omega_max;
+  p.steering.v_nominal = c.v_nominal;
+  p.steering.v_avoid = c.v_avoid;
+  p.steering.v_max = c.v_max;
+  p.steering.escape_distance = c.escape_distance;
+  p.steering.escape_omega_gain = c.escape_omega_gain;
+  p.steering.tie_side = c.tie_side;
+  p.steering.avoid_only_on_warn = c.avoid_only_on_warn;
+  p.steering.halt_duration = c.halt_duration;
+  p.steering.backup_duration = c.backup_duration;
+  p.steering.backup_speed = c.backup_speed;
+  p.steering.side_reset_time = c.side_reset_time;
+  p.steering.avoid_corridor_margin = c.avoid_corridor_margin;
+  p.steering.clearance_width = c.clearance_width;
+  p.memory.duration = c.memory_duration_s;
+  p.memory.radius = c.memory_radius_m;
   r.stale_timeout_s = c.stale_timeout_s;
   r.stop_when_blind = c.stop_when_blind;
 }
@@ -85,7 +87,7 @@ LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
   pnh_.param("memory_frame", ros_params_.memory_frame, ros_params_.memory_frame);
   pnh_.param("memory_tf_timeout_s", ros_params_.memory_tf_timeout_s, ros_params_.memory_tf_timeout_s);
-  pnh_.param("memory_resolution_m", memory_params_.resolution, memory_params_.resolution);
+  pnh_.param("memory_resolution_m", core_params_.memory.resolution, core_params_.memory.resolution);
   if (!ros_params_.memory_frame.empty()) {
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
@@ -119,16 +121,12 @@ LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
 
 void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
   std::lock_guard<std::mutex> lock(mutex_);
-  SlopeMonitorParams slope = slope_params_;
-  ObstacleSteeringParams steering = steering_params_;
-  ObstacleMemoryParams memory = memory_params_;
+  LocalCorrectorParams params = core_params_;
   LocalCorrectorRosParams ros_params = ros_params_;
-  applyConfig(config, slope, steering, memory, ros_params);
-  std::string error = validate(slope);
-  if (error.empty()) error = validate(steering);
-  if (error.empty()) error = validate(memory);
+  applyConfig(config, params, ros_params);
+  std::string error = validate(params);
   if (!error.empty()) {
-    if (!slope_) {  // no valid parameters yet: BLIND until a valid reconfiguration
+    if (!corrector_) {  // no valid parameters yet: BLIND until a valid reconfiguration
       while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
       config_error_ = "invalid parameters (" + error + "); fix the YAML config (private parameters of " +
                       pnh_.getNamespace() + ") or reconfigure";
@@ -140,20 +138,14 @@ void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
     config = config_;  // the server publishes the parameters in force
     return;
   }
-  slope_params_ = slope;
-  steering_params_ = steering;
-  memory_params_ = memory;
+  core_params_ = params;
   ros_params_ = ros_params;
   config_ = config;
   config_error_.clear();
-  if (!slope_) {
-    slope_ = std::make_unique<SlopeMonitor>(slope_params_);
-    steering_ = std::make_unique<ObstacleSteering>(steering_params_);
-    memory_ = std::make_unique<ObstacleMemory>(memory_params_);
+  if (!corrector_) {
+    corrector_ = std::make_unique<LocalCorrector>(core_params_);
   } else {
-    slope_->setParams(slope_params_);
-    steering_->setParams(steering_params_);
-    memory_->setParams(memory_params_);
+    corrector_->setParams(core_params_);
   }
 }
 
@@ -163,110 +155,106 @@ void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
   last_input_ = ros::Time::now();
   ++inputs_;
   std_msgs::Header header = plane->header;
-  if (!slope_) {
+  if (!corrector_) {
     publishBlind(header, config_error_);
     return;
   }
-  if (!plane->valid) {
-    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: no ground plane in the cloud: %s",
-                      plane->reason.c_str());
-    publishBlind(header, "no ground plane: " + plane->reason);
-    return;
+  CorrectorInput input;
+  input.plane.normal = Eigen::Vector3f(plane->normal.x, plane->normal.y, plane->normal.z);
+  input.plane.offset = plane->offset;
+  input.plane.valid = plane->valid;
+  input.plane.reason = plane->reason;
+  if (plane->valid) {  // the message checks (an invalid plane is BLIND whatever the cloud: the core says so)
+    std::string error;
+    if (!readCloud(*cloud, input, error)) {
+      publishBlind(header, error);
+      return;
+    }
+    input.pose = memoryPose(cloud->header);
   }
-  if (cloud->header.frame_id != ros_params_.frame_id) {
-    const std::string reason = "obstacle cloud in frame '" + cloud->header.frame_id + "', expected '" +
-                               ros_params_.frame_id + "'; set GroundSegmentation's target_frame and "
-                               "LocalCorrector's frame_id to the same frame";
-    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", reason.c_str());
-    publishBlind(header, reason);
-    return;
-  }
-  if (!toObstaclePoints(*cloud, *plane)) {
-    publishBlind(header, "unusable obstacle cloud (no x/y/z fields)");
-    return;
-  }
-  remember(cloud->header);
+  input.stamp = cloud->header.stamp.toSec();
+  input.now = ros::Time::now().toSec();
   try {
-    decide(header, *plane, plane->received_wall_time);
+    publishDecision(header, *plane, corrector_->decide(input));
   } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: decision failed: %s", e.what());
     publishBlind(header, std::string("decision failed: ") + e.what());
   }
 }
 
-// Non-ground points with their signed height above the plane (dropping non-finite ones).
-bool LocalCorrectorRos::toObstaclePoints(const sensor_msgs::PointCloud2& cloud,
-                                         const GroundPlaneStamped& plane) {
-  points_.clear();
-  if (static_cast<size_t>(cloud.width) * cloud.height == 0) return true;
+// The obstacle cloud as the core's view (in place, or converted into cloud_); false with the reason when
+// it is in another frame or has no usable x/y/z.
+bool LocalCorrectorRos::readCloud(const sensor_msgs::PointCloud2& cloud, CorrectorInput& input,
+                                  std::string& error) {
+  if (cloud.header.frame_id != ros_params_.frame_id) {
+    error = "obstacle cloud in frame '" + cloud.header.frame_id + "', expected '" + ros_params_.frame_id +
+            "'; set GroundSegmentation's target_frame and LocalCorrector's frame_id to the same frame";
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", error.c_str());
+    return false;
+  }
+  if (static_cast<size_t>(cloud.width) * cloud.height == 0) return true;  // no obstacle: an empty view
   const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(cloud);
   if (!layout.valid) {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", layout.error.c_str());
+    error = "unusable obstacle cloud (no x/y/z fields)";
     return false;
   }
-  const Eigen::Vector3f normal(plane.normal.x, plane.normal.y, plane.normal.z);
-  const float norm = normal.norm();
-  if (!(norm > 0.0f) || !std::isfinite(norm)) return false;
-  const Eigen::Vector3f unit = normal / norm;
-  const float offset = static_cast<float>(plane.offset) / norm;
-  const CloudView view = ros_wrap::viewOrConvert(cloud, layout, cloud_);  // GroundSegmentation's: in place
-  points_.reserve(view.size);
-  for (std::size_t i = 0; i < view.size; ++i) {
-    const Eigen::Vector3f p = view.point(i);
-    const ObstaclePoint o{p.x(), p.y(), unit.dot(p) + offset};  // signed height above n.x + d = 0 (eq. 3)
-    if (std::isfinite(o.x) && std::isfinite(o.y) && std::isfinite(o.h)) points_.push_back(o);
-  }
+  input.points = ros_wrap::viewOrConvert(cloud, layout, cloud_);  // GroundSegmentation's: in place
   return true;
 }
 
-// The vehicle pose in memory_frame at the cloud's stamp feeds the obstacle memory; without it (no TF,
-// memory off) only the current cloud counts.
-void LocalCorrectorRos::remember(const std_msgs::Header& header) {
+// The vehicle pose in memory_frame at the cloud's stamp for the obstacle memory; without it (no TF,
+// memory off) NaN, and only the current cloud counts.
+Pose2D LocalCorrectorRos::memoryPose(const std_msgs::Header& header) {
   Pose2D pose;
-  pose.x = std::numeric_limits<double>::quiet_NaN();  // no pose: the memory clears itself
-  if (tf_buffer_ && memory_params_.duration > 0.0) {
-    try {
-      // The pose at the cloud's stamp when it is there (waiting at most memory_tf_timeout_s), else the latest
-      // one: odometry a few ms older than the cloud moves the memory by millimetres, while waiting for it
-      // would add that delay to every command.
-      const ros::Duration wait(ros_params_.memory_tf_timeout_s);
-      const bool exact = tf_buffer_->canTransform(ros_params_.memory_frame, header.frame_id, header.stamp, wait);
-      const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
-          ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
-      const auto& q = t.transform.rotation;
-      pose.x = t.transform.translation.x;
-      pose.y = t.transform.translation.y;
-      pose.yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-    } catch (const tf2::TransformException& e) {
-      ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: obstacle memory off for this cloud, no "
-                        "transform %s -> %s (%s); check the odometry TF or set memory_frame to \"\"",
-                        ros_params_.memory_frame.c_str(), header.frame_id.c_str(), e.what());
-    }
+  pose.x = std::numeric_limits<double>::quiet_NaN();
+  if (!tf_buffer_ || !(core_params_.memory.duration > 0.0)) return pose;
+  try {
+    // The pose at the cloud's stamp when it is there (waiting at most memory_tf_timeout_s), else the latest
+    // one: odometry a few ms older than the cloud moves the memory by millimetres, while waiting for it
+    // would add that delay to every command.
+    const ros::Duration wait(ros_params_.memory_tf_timeout_s);
+    const bool exact = tf_buffer_->canTransform(ros_params_.memory_frame, header.frame_id, header.stamp, wait);
+    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
+        ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
+    const auto& q = t.transform.rotation;
+    pose.x = t.transform.translation.x;
+    pose.y = t.transform.translation.y;
+    pose.yaw = tf2::getYaw(tf2::Quaternion(q.x, q.y, q.z, q.w));
+  } catch (const tf2::TransformException& e) {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: obstacle memory off for this cloud, no "
+                      "transform %s -> %s (%s); check the odometry TF or set memory_frame to \"\"",
+                      ros_params_.memory_frame.c_str(), header.frame_id.c_str(), e.what());
   }
-  memory_->update(points_, pose, header.stamp.toSec(), merged_);
+  return pose;
 }
 
-void LocalCorrectorRos::decide(const std_msgs::Header& header, const GroundPlaneStamped& plane,
-                               double received) {
-  const SlopeReading slope = slope_->update(Eigen::Vector3f(plane.normal.x, plane.normal.y, plane.normal.z));
-  if (!slope.valid) {
-    publishBlind(header, "ground plane normal is zero or not finite");
-    return;
-  }
-  const SteeringDecision decision = steering_->decide(merged_, slope, ros::Time::now().toSec());
-  if (!std::isfinite(decision.v) || !std::isfinite(decision.omega)) {
-    ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: the core returned a non-finite command "
-                       "(v %f, omega %f): this is a bug in ObstacleSteering; stopping",
-                       decision.v, decision.omega);
-    publishBlind(header, "non-finite command from ObstacleSteering");
-    return;
+void LocalCorrectorRos::publishDecision(const std_msgs::Header& header, const GroundPlaneStamped& plane,
+                                        const CorrectorDecision& decision) {
+  switch (decision.status) {
+    case CorrectorDecision::DECIDED: break;
+    case CorrectorDecision::NO_PLANE:
+      ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: no ground plane in the cloud: %s",
+                        plane.reason.c_str());
+      publishBlind(header, decision.blind_reason);
+      return;
+    case CorrectorDecision::NON_FINITE_COMMAND:
+      ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: the core returned a non-finite command "
+                         "(v %f, omega %f): this is a bug in ObstacleSteering; stopping",
+                         decision.steering.v, decision.steering.omega);
+      publishBlind(header, decision.blind_reason);
+      return;
+    default:
+      publishBlind(header, decision.blind_reason);
+      return;
   }
   auto state = boost::make_shared<StateMsg>();
   state->header = header;
-  fillState(slope, decision, *state);
+  fillState(decision.slope, decision.steering, *state);
   state->ground_points = plane.ground_points;
   state->obstacle_points = plane.obstacle_points;
   state->segmentation_time = plane.processing_time;
+  const double received = plane.received_wall_time;
   state->latency = received > 0.0 ? ros::WallTime::now().toSec() - received : 0.0;
   publish(state);
 }
@@ -317,7 +305,7 @@ void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::
   auto state = boost::make_shared<StateMsg>();
   state->header = header;
   state->header.frame_id = ros_params_.frame_id;
-  fillSlope(slope_ ? slope_->last() : SlopeReading(), *state);
+  fillSlope(corrector_ ? corrector_->lastSlope() : SlopeReading(), *state);
   state->action = StateMsg::BLIND;
   state->override = ros_params_.stop_when_blind;
   state->linear_velocity = 0.0;
@@ -343,10 +331,11 @@ void LocalCorrectorRos::publish(const boost::shared_ptr<StateMsg>& state) {
 void LocalCorrectorRos::publishMarkers(const StateMsg& state) {
   auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
   CorridorGeometry corridor;
-  corridor.lookahead = steering_params_.lookahead_distance;
-  corridor.half_width = steering_params_.corridor_half_width;
-  corridor.min_height = steering_params_.min_obstacle_height;
-  fillCorrectorMarkers(state, corridor, merged_, *markers);
+  corridor.lookahead = core_params_.steering.lookahead_distance;
+  corridor.half_width = core_params_.steering.corridor_half_width;
+  corridor.min_height = core_params_.steering.min_obstacle_height;
+  static const std::vector<ObstaclePoint> none;
+  fillCorrectorMarkers(state, corridor, corrector_ ? corrector_->points() : none, *markers);
   marker_pub_.publish(markers);
 }
 

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "lidar_local_corrector/CorrectorState.h"
-#include "lidar_local_corrector/obstacle_steering.h"
+#include "lidar_local_corrector/obstacle_point.h"
 
 #include <visualization_msgs/MarkerArray.h>
 

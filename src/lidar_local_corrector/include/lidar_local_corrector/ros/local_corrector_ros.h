@@ -1,14 +1,14 @@
-// ROS wrapper of SlopeMonitor + ObstacleSteering: obstacle cloud + ground plane (exact-time pairs) ->
-// corrector/cmd_vel, corrector/override, corrector/state, corrector/markers and diagnostics.
-// Used by the nodelet and the standalone node.
+// ROS wrapper of the LocalCorrector core: obstacle cloud + ground plane (exact-time pairs) and the
+// vehicle's pose from TF -> corrector/cmd_vel, corrector/override, corrector/state, corrector/markers and
+// diagnostics. It converts messages and TF, calls the core, publishes. Used by the nodelet and the
+// standalone node.
 #pragma once
 
 #include "lidar_local_corrector/CorrectorState.h"
 #include "lidar_local_corrector/GroundPlaneStamped.h"
 #include "lidar_local_corrector/LocalCorrectorConfig.h"
-#include "lidar_local_corrector/obstacle_steering.h"
+#include "lidar_local_corrector/local_corrector.h"
 #include "lidar_local_corrector/ros/cloud_conversion.h"
-#include "lidar_local_corrector/slope_monitor.h"
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
@@ -54,9 +54,10 @@ class LocalCorrectorRos {
   void onCheck(const ros::TimerEvent& event);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
-  bool toObstaclePoints(const sensor_msgs::PointCloud2& cloud, const GroundPlaneStamped& plane);
-  void remember(const std_msgs::Header& header);  // points_ + remembered points -> merged_
-  void decide(const std_msgs::Header& header, const GroundPlaneStamped& plane, double received);
+  bool readCloud(const sensor_msgs::PointCloud2& cloud, CorrectorInput& input, std::string& error);
+  Pose2D memoryPose(const std_msgs::Header& header);  // NaN x: no pose
+  void publishDecision(const std_msgs::Header& header, const GroundPlaneStamped& plane,
+                       const CorrectorDecision& decision);
   void fillState(const SlopeReading& slope, const SteeringDecision& decision, StateMsg& state) const;
   void publishBlind(const std_msgs::Header& header, const std::string& reason);
   void publish(const boost::shared_ptr<StateMsg>& state);
@@ -64,17 +65,11 @@ class LocalCorrectorRos {
 
   ros::NodeHandle nh_, pnh_;
   LocalCorrectorRosParams ros_params_;
-  SlopeMonitorParams slope_params_;
-  ObstacleSteeringParams steering_params_;
-  std::unique_ptr<SlopeMonitor> slope_;  // null (with steering_) until a valid configuration arrives
-  std::unique_ptr<ObstacleSteering> steering_;
+  LocalCorrectorParams core_params_;
+  std::unique_ptr<LocalCorrector> corrector_;  // null until a valid configuration arrives
   std::mutex mutex_;  // everything below (input callback vs timer vs reconfigure)
 
   pcl::PointCloud<pcl::PointXYZ> cloud_;     // reused conversion buffer
-  std::vector<ObstaclePoint> points_;        // reused: obstacle points with heights
-  ObstacleMemoryParams memory_params_;
-  std::unique_ptr<ObstacleMemory> memory_;   // null until a valid configuration arrives
-  std::vector<ObstaclePoint> merged_;        // reused: points_ plus the remembered points
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;            // null when memory_frame is ""
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Time last_input_;                     // ROS time of the last input pair (start-up time before one)
