@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -318,7 +319,8 @@ TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud) {
     GroundSegmenterParams p = paramsFor(mode);
     p.num_threads = 2;
     GroundSegmenter a(p), b(p);
-    const Segmentation& expected = a.segment(base);
+    // The sensor sits at the transform's translation in base_link: the same origin for both calls.
+    const Segmentation& expected = a.segment(base, to_base.translation().head<2>().eval());
     const Segmentation& r = b.segment(CloudView::fromPcl(sensor), to_base);
     ASSERT_TRUE(r.ok) << r.reason;
     EXPECT_EQ(r.ground, expected.ground) << toString(mode);
@@ -335,4 +337,36 @@ TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud) {
     }
     EXPECT_EQ(flagged, r.ground);
   }
+}
+
+TEST(GroundSegmenter, TheSensorOriginIsAnInputOfEachCall) {
+  // One scan taken by a sensor at (30, -20): the zones must be centred there, call by call, with the
+  // same segmenter (no origin kept from the call before).
+  Scene s = tiltedPlane(0.0, 0.0, 0.0f, 40.0f);
+  addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, 0.0f);
+  const std::size_t vehicle = s.cloud.size();  // a ring of ground 1.5 m around the sensor: within min_range
+  for (int k = 0; k < 360; ++k) s.add(1.5f * std::cos(k * kDeg), 1.5f * std::sin(k * kDeg), 0.0f, 0);
+  pcl::PointCloud<pcl::PointXYZ> moved = s.cloud;
+  for (auto& q : moved.points) {
+    q.x += 30.0f;
+    q.y -= 20.0f;
+  }
+  GroundSegmenterParams p = paramsFor(SegmentationMode::ROBUST);
+  p.auto_origin = false;
+  GroundSegmenter seg(p);
+  const Eigen::Vector2f sensor(30.0f, -20.0f);
+  const std::vector<int> at_sensor = seg.segment(moved, sensor).ground;
+  EXPECT_EQ(seg.segment(moved, sensor).origin_x, 30.0f);
+  EXPECT_EQ(seg.segment(moved, sensor).origin_y, -20.0f);
+  EXPECT_GT(recallOf(s, seg.segment(moved, sensor)), 0.99);
+  EXPECT_EQ(falseGround(s, seg.segment(moved, sensor)), 0);
+  // Another origin in between (the frame's, 36 m off the sensor) is used as given: the ring under the
+  // vehicle is ground there; back at the sensor, the first labels again.
+  const Segmentation& other = seg.segment(moved);
+  EXPECT_EQ(other.origin_x, 0.0f);
+  EXPECT_EQ(other.origin_y, 0.0f);
+  EXPECT_EQ(std::count_if(other.ground.begin(), other.ground.end(), [&](int i) { return i >= static_cast<int>(vehicle); }), 360);
+  EXPECT_EQ(seg.segment(moved, sensor).ground, at_sensor);
+  GroundSegmenter fresh(p);
+  EXPECT_EQ(fresh.segment(moved, sensor).ground, at_sensor);
 }

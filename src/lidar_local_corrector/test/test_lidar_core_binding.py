@@ -76,6 +76,28 @@ def test_params_reach_the_core():
     assert tight.mean() < 0.4 < 0.99 < loose.mean()
 
 
+def test_the_sensor_origin_is_an_argument_of_each_call():
+    """A scan of a sensor at (25, -10): robust centres its zones where segment() is told the sensor was,
+    call by call on one segmenter; it is no parameter any more."""
+    pts = plane_scan(0.0, 0.0, 0.0)
+    blocks = np.c_[np.random.default_rng(3).uniform(5, 8, (2000, 2)), np.random.default_rng(4).uniform(0.5, 2, 2000)]
+    t = np.linspace(0, 2 * np.pi, 500, endpoint=False)
+    body = np.c_[1.5 * np.cos(t), 1.5 * np.sin(t), np.zeros(500)]  # ground under the vehicle: within min_range
+    cloud = np.vstack([pts, blocks, body]).astype(np.float32)
+    moved = cloud + np.array([25.0, -10.0, 0.0], np.float32)
+    seg = core.GroundSegmenter("robust", auto_origin=False)
+    mask, plane = seg.segment(moved, sensor_origin=(25.0, -10.0))
+    assert plane["ok"] and plane["origin"] == pytest.approx((25.0, -10.0))
+    assert mask[:len(pts)].mean() > 0.98 and not mask[len(pts):].any()
+    other_mask, other = seg.segment(moved)  # default: the sensor at the frame's origin, 27 m away
+    assert other["origin"] == (0.0, 0.0) and other_mask[-500:].all()  # the vehicle's ring is ground there
+    np.testing.assert_array_equal(seg.segment(moved, sensor_origin=np.array([25.0, -10.0]))[0], mask)
+    np.testing.assert_array_equal(core.segment(moved, mode="robust", sensor_origin=(25.0, -10.0),
+                                               auto_origin=False)[0], mask)
+    with pytest.raises(TypeError, match="unknown parameter 'origin_x'"):
+        core.GroundSegmenter("robust", origin_x=25.0)
+
+
 def test_slope_monitor_binding():
     mon = core.SlopeMonitor(window_size=4, min_samples=1, min_warn_margin=0.0, min_crit_margin=0.0, max_slope=0.0)
     for theta in (0.1, 0.2, 0.3, 0.4, 0.5):

@@ -77,6 +77,24 @@ def test_synthetic_pcd_and_params(tmp_path):
     np.testing.assert_array_equal(np.load(tmp_path / "l.npy"), (z < -1.0).astype(np.uint8))
 
 
+def test_sensor_origin_reaches_the_core(tmp_path):
+    """--sensor-origin X Y: the labels of a cloud taken at (30, 5) are those of the binding told so."""
+    from lidar_local_corrector import core
+    rng = np.random.default_rng(1)
+    r, t = rng.uniform(3, 30, 30000), rng.uniform(0, 2 * np.pi, 30000)
+    x, y = 30 + r * np.cos(t), 5 + r * np.sin(t)
+    z = np.where((np.abs(x - 37) < 1) & (np.abs(y - 5) < 1), 1.0, 0.0) + rng.normal(0, 0.01, 30000)
+    pts = np.c_[x, y, z].astype(np.float32)
+    np.save(tmp_path / "c.npy", pts)
+    res = run(["--input", tmp_path / "c.npy", "--mode", "robust", "--sensor-origin", "30", "5",
+               "--param", "auto_origin=false", "--out", tmp_path / "l.npy"])
+    assert res.returncode == 0, res.stderr
+    expected = core.GroundSegmenter("robust", auto_origin=False).segment(pts, sensor_origin=(30.0, 5.0))[0]
+    np.testing.assert_array_equal(np.load(tmp_path / "l.npy"), expected.astype(np.uint8))
+    at_zero = core.GroundSegmenter("robust", auto_origin=False).segment(pts)[0]
+    assert not np.array_equal(at_zero, expected)
+
+
 def bad_inputs(tmp_path):
     """(name, arguments, fragment of the message) of every bad input the issue lists, and more."""
     (tmp_path / "bad.bin").write_bytes(b"123")

@@ -1,6 +1,7 @@
 // Ground segmentation for LiDAR clouds: the paper's hybrid GPF + RANSAC (mode PAPER, paper section
-// III.B.1) and a region-wise robust variant for real sensors (mode ROBUST, a concentric zone model in
-// the style of Patchwork). ROS-free: Eigen and PCL types only.
+// III.B.1, src/core/gpf_ransac.cpp) and a region-wise robust variant for real sensors (mode ROBUST, a
+// concentric zone model in the style of Patchwork, src/core/zone_segmenter.cpp). ROS-free: Eigen and PCL
+// types only. This header is the API; the algorithms' internals live beside their sources.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,60 +25,58 @@ SegmentationMode parseSegmentationMode(const std::string& name);
 std::string toString(SegmentationMode mode);
 
 struct GroundSegmenterParams {
-  SegmentationMode mode = SegmentationMode::PAPER;  // PAPER = the paper exactly; ROBUST = for real sensors
+  SegmentationMode mode = SegmentationMode::PAPER;  // [-] PAPER = the paper exactly; ROBUST = for real sensors
 
-  // --- The paper's GPF + RANSAC (both modes use these; ROBUST applies them per region) ---
-  int num_lpr = 250;               // N_LPR: number of lowest points averaged into the low point reference
-  float seed_threshold = 0.8f;     // tau_seed [m]: points at most this far above the LPR height are seeds
-  float distance_threshold = 0.1f; // tau_dist [m]: |n.x + d| below this is ground (eq. 3)
-  int num_iterations = 3;          // plane refinement iterations (ground of one iteration seeds the next)
-  int ransac_max_iterations = 100; // PAPER: RANSAC hypotheses per plane fit
-  float ransac_threshold = 0.1f;   // PAPER: RANSAC inlier distance on the seeds [m]
+  // --- The paper's GPF + RANSAC (gpf_ransac.cpp; ROBUST uses them for its local plane) ---
+  int num_lpr = 250;               // [points] N_LPR: lowest points averaged into the low point reference
+  float seed_threshold = 0.8f;     // [m] tau_seed: points at most this far above the LPR height are seeds
+  float distance_threshold = 0.1f; // [m] tau_dist: |n.x + d| below this is ground (eq. 3)
+  int num_iterations = 3;          // [-] plane refinements (the ground of one iteration seeds the next)
+  int ransac_max_iterations = 100; // [-] PAPER: RANSAC hypotheses per plane fit
+  float ransac_threshold = 0.1f;   // [m] PAPER: RANSAC inlier distance on the seeds
                                    // (PCL's RANSAC uses its fixed internal seed: results are repeatable)
-  int min_points = 250;            // fewer finite points than this: no segmentation (status explains)
+  int min_points = 250;            // [points] fewer finite points than this: no segmentation (reason says so)
 
-  // --- ROBUST mode: outlier rejection ---
-  float ground_z_nominal = 0.0f;   // expected ground height at the sensor origin, input frame [m]
+  // --- ROBUST mode: outlier rejection (zone_segmenter.cpp) ---
+  float ground_z_nominal = 0.0f;   // [m] expected ground height at the sensor origin, input frame
                                    // (0 in base_link on flat ground; -1.73 for KITTI's sensor frame)
-  bool auto_ground_z = true;       // estimate the ground height near the sensor from the z histogram
+  bool auto_ground_z = true;       // [-] estimate the ground height near the sensor from the z histogram
                                    // (the lowest dense 0.1 m layer) instead of using ground_z_nominal
-  float auto_ground_min_fraction = 0.05f; // a layer is dense when it holds this share of the near points
-  float below_ground_margin = 1.0f;// points lower than ground_z_nominal - this are never seeds [m]
+  float auto_ground_min_fraction = 0.05f; // [-] a layer is dense when it holds this share of the near points
+  float below_ground_margin = 1.0f;// [m] points lower than the ground height - this are never seeds
                                    // (KITTI's spurious reflections lie metres below the road)
-  float min_range = 2.7f;          // points nearer than this (horizontal) are the vehicle itself [m]
-  float max_range = 80.0f;         // points beyond this (horizontal) are left non-ground [m]
-  float max_point_height = 4.0f;   // points higher than ground_z_nominal + this are never ground [m]
-  bool auto_origin = true;         // estimate the sensor's xy (ring centre) when fewer than
-                                   // auto_origin_min_fraction of the points lie in the first zone
-                                   // around (origin_x, origin_y): clouds not centred on their sensor
-  float auto_origin_min_fraction = 0.02f; // see auto_origin [-]
-  float origin_x = 0.0f;           // sensor origin x in the input frame when auto_origin is off [m]
-  float origin_y = 0.0f;           // sensor origin y in the input frame when auto_origin is off [m]
+  float min_range = 2.7f;          // [m] points nearer than this (horizontal) are the vehicle itself
+  float max_range = 80.0f;         // [m] points beyond this (horizontal) are left non-ground
+  float max_point_height = 4.0f;   // [m] points higher than the ground height + this are never ground
+  bool auto_origin = true;         // [-] estimate the sensor's xy (ring centre) when fewer than
+                                   // auto_origin_min_fraction of the points lie in the first zone around
+                                   // the sensor origin given to segment(): clouds not centred on their sensor
+  float auto_origin_min_fraction = 0.02f; // [-] see auto_origin
 
   // --- ROBUST mode: concentric zone model (zone radii are min_range .. max_range) ---
-  std::vector<float> zone_edges = {2.7f, 12.0f, 24.0f, 44.0f, 80.0f};  // zone boundaries [m]
-  std::vector<int> zone_rings = {2, 4, 4, 4};        // rings per zone (radial subdivisions)
-  std::vector<int> zone_sectors = {16, 32, 54, 32};  // sectors per zone (angular subdivisions)
-  int region_num_lpr = 20;              // lowest points of a region averaged into its LPR
-  float region_seed_threshold = 0.2f;   // seeds: at most this above the region's LPR [m]
-  float region_distance_threshold = 0.105f; // ground: at most this above the region plane [m]
-  float region_below_threshold = 0.15f; // ground: at most this below the region plane [m]
-  int region_num_iterations = 4;        // plane refinement iterations per region
-  int region_min_points = 10;           // regions with fewer points use their reference plane
-  float max_region_tilt = 0.6f;         // region planes tilted more than this from z are not ground [rad]
-  float max_height_jump = 0.25f;        // a region plane whose height at the region centre is more than
-                                        // this above its reference (inner neighbour) plane is rejected [m]
-  float max_height_drop = 0.3f;         // ... or more than this below it [m]; points deeper than this
+  std::vector<float> zone_edges = {2.7f, 12.0f, 24.0f, 44.0f, 80.0f};  // [m] zone boundaries
+  std::vector<int> zone_rings = {2, 4, 4, 4};        // [-] rings per zone (radial subdivisions)
+  std::vector<int> zone_sectors = {16, 32, 54, 32};  // [-] sectors per zone (angular subdivisions)
+  int region_num_lpr = 20;              // [points] lowest points of a region averaged into its LPR
+  float region_seed_threshold = 0.2f;   // [m] seeds: at most this above the region's LPR
+  float region_distance_threshold = 0.105f; // [m] ground: at most this above the region plane
+  float region_below_threshold = 0.15f; // [m] ground: at most this below the region plane
+  int region_num_iterations = 4;        // [-] plane refinements per region
+  int region_min_points = 10;           // [points] regions with fewer points use their reference plane
+  float max_region_tilt = 0.6f;         // [rad] region planes tilted more than this from z are not ground
+  float max_height_jump = 0.25f;        // [m] a region plane whose height at the region centre is more than
+                                        // this above its reference (inner neighbour) plane is rejected
+  float max_height_drop = 0.3f;         // [m] ... or more than this below it; points deeper than this
                                         // below the reference never seed: pit floors stay non-ground
-  float max_grade_change = 0.05f;       // both limits grow by this per metre between the region and its
-                                        // reference region (ground may bend gradually) [m/m]
-  float max_normal_change = 0.2f;       // a region plane whose normal differs from its reference
-                                        // normal by more than this is rejected [rad]
-  float local_plane_radius = 12.0f;     // the reported (global) plane is fitted over points within this
-                                        // horizontal range of the sensor [m]
+  float max_grade_change = 0.05f;       // [m/m] both limits grow by this per metre between the region and
+                                        // its reference region (ground may bend gradually)
+  float max_normal_change = 0.2f;       // [rad] a region plane whose normal differs from its reference
+                                        // normal by more than this is rejected
+  float local_plane_radius = 12.0f;     // [m] the reported (local) plane is fitted over points within this
+                                        // horizontal range of the sensor
 
   // --- Both modes: threads ---
-  int num_threads = 1;  // threads of one segment() call, the caller's included (1: no helper thread).
+  int num_threads = 1;  // [threads] of one segment() call, the caller's included (1: no helper thread).
                         // ROBUST splits its passes into fixed chunks (a cloud's points; azimuth wedges of
                         // the regions, as many as the greatest common divisor of zone_sectors), so the
                         // labels are the same for any number of threads; PAPER uses one thread only.
@@ -111,8 +110,8 @@ struct Segmentation {
   std::string reason;          // why not ok ("" when ok)
   int regions_total = 0;       // ROBUST: regions holding points
   int regions_rejected = 0;    // ROBUST: regions whose own plane failed a check
-  float origin_x = 0.0f;       // ROBUST: sensor origin used (input frame) [m]
-  float origin_y = 0.0f;
+  float origin_x = 0.0f;       // ROBUST: sensor origin used (frame of the points) [m]: the one given to
+  float origin_y = 0.0f;       // segment(), or auto_origin's estimate
   SegmentationTiming timing;   // how long each step took
 };
 
@@ -148,12 +147,16 @@ class GroundSegmenter {
   void setParams(const GroundSegmenterParams& params);
   const GroundSegmenterParams& params() const { return params_; }
 
-  // Segments the cloud; the result stays valid until the next call (buffers are reused). With
-  // to_target, every point is transformed first (sensor frame -> the frame of the parameters), in the
-  // same pass that drops NaN/inf points.
-  const Segmentation& segment(const CloudView& cloud);
-  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f& to_target);
-  const Segmentation& segment(const pcl::PointCloud<pcl::PointXYZ>& cloud);
+  // Segments a cloud whose points are in the frame of the parameters (heights, ranges). sensor_origin is
+  // where the sensor was in that frame (its x, y [m]): ROBUST centres its zones there (and auto_origin
+  // may move them). The result stays valid until the next call (buffers are reused).
+  const Segmentation& segment(const CloudView& cloud, const Eigen::Vector2f& sensor_origin = Eigen::Vector2f::Zero());
+  const Segmentation& segment(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                              const Eigen::Vector2f& sensor_origin = Eigen::Vector2f::Zero());
+  // Segments a cloud in the sensor frame: every point is transformed by sensor_to_target first (into the
+  // frame of the parameters, in the same pass that drops NaN/inf points); the sensor origin is the
+  // transform's translation.
+  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f& sensor_to_target);
 
   // The finite points of the last cloud after the transform, in input order, and whether each is
   // ground: points()[k] is input point inputIndex()[k] and groundFlags()[k] != 0 when it is ground.
@@ -163,7 +166,8 @@ class GroundSegmenter {
   const std::vector<std::uint8_t>& groundFlags() const;
 
  private:
-  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f* to_target);
+  const Segmentation& segment(const CloudView& cloud, const Eigen::Affine3f* to_target,
+                              const Eigen::Vector2f& sensor_origin);
   struct Impl;
   GroundSegmenterParams params_;
   std::unique_ptr<Impl> impl_;

@@ -1,7 +1,9 @@
 """The GroundSegmentation nodelet's segmenter, offline: its YAML parameters for the binding, and a timer.
 
 Benchmarks and tools that compare against the nodelet build ``core.GroundSegmenter(mode, **segmenter_params())``
-so that they run the segmenter with the parameters the nodelet loads.
+so that they run the segmenter with the parameters the nodelet loads. The nodelet takes the sensor origin
+from TF (auto_origin off): pass ``auto_origin=False`` and give ``segment(points, sensor_origin=(x, y))`` the
+sensor's position in base_link.
 """
 import time
 from pathlib import Path
@@ -20,7 +22,7 @@ WRAPPER_KEYS = frozenset({"target_frame", "tf_timeout_s", "warn_period_s", "queu
 def segmenter_params(config: Optional[Path] = None, param_set: str = "robot") -> Dict:
     """The GroundSegmenterParams fields of the nodelet's parameters (default: the package's config under
     `param_set`; `config`: one YAML file instead), as keyword arguments of core.GroundSegmenter. The
-    nodelet's sensor origin comes from TF: pass auto_origin=False."""
+    nodelet's sensor origin comes from TF: pass auto_origin=False, and the origin to segment()."""
     if config is None:
         values = param_sets.load("ground_segmentation", param_set)
     else:

@@ -32,7 +32,7 @@ const FieldTable<GroundSegmenterParams>& segmenterFields() {
       FIELD(ransac_max_iterations), FIELD(ransac_threshold), FIELD(min_points), FIELD(ground_z_nominal),
       FIELD(auto_ground_z), FIELD(auto_ground_min_fraction), FIELD(below_ground_margin), FIELD(min_range),
       FIELD(max_range), FIELD(max_point_height), FIELD(auto_origin), FIELD(auto_origin_min_fraction),
-      FIELD(origin_x), FIELD(origin_y), FIELD(zone_edges), FIELD(zone_rings), FIELD(zone_sectors),
+      FIELD(zone_edges), FIELD(zone_rings), FIELD(zone_sectors),
       FIELD(region_num_lpr), FIELD(region_seed_threshold), FIELD(region_distance_threshold),
       FIELD(region_below_threshold), FIELD(region_num_iterations), FIELD(region_min_points),
       FIELD(max_region_tilt), FIELD(max_height_jump), FIELD(max_height_drop), FIELD(max_grade_change),
@@ -188,14 +188,15 @@ py::dict planeDict(const Segmentation& s) {
   return d;
 }
 
-py::tuple runSegment(GroundSegmenter& seg, const py::array& points) {
+// sensor_origin: the sensor's (x, y) in the points' frame [m], an input of every call.
+py::tuple runSegment(GroundSegmenter& seg, const py::array& points, const Eigen::Vector2f& sensor_origin) {
   auto pts = asPoints(points);
   const std::size_t n = static_cast<std::size_t>(pts.shape(0));
   const std::size_t k = static_cast<std::size_t>(pts.shape(1));
   const Segmentation* s = nullptr;
   {
     py::gil_scoped_release release;
-    s = &seg.segment(CloudView::fromXyzArray(pts.data(), n, k));
+    s = &seg.segment(CloudView::fromXyzArray(pts.data(), n, k), sensor_origin);
   }
   py::array_t<bool> mask(static_cast<py::ssize_t>(n));
   bool* m = mask.mutable_data();
@@ -265,22 +266,25 @@ PYBIND11_MODULE(core, m) {
              }
            }),
            py::arg("mode") = "paper")
-      .def("segment", &runSegment, py::arg("points"),
-           "points [n, k>=3] (x, y, z first) -> (ground_mask bool [n], plane dict)");
+      .def("segment", &runSegment, py::arg("points"), py::arg("sensor_origin") = Eigen::Vector2f::Zero().eval(),
+           "points [n, k>=3] (x, y, z first), sensor_origin (x, y) of the sensor in their frame [m] -> "
+           "(ground_mask bool [n], plane dict)");
 
   m.def("segment",
-        [](const py::array& points, const std::string& mode, const py::kwargs& kw) {
+        [](const py::array& points, const std::string& mode, const Eigen::Vector2f& sensor_origin,
+           const py::kwargs& kw) {
           std::unique_ptr<GroundSegmenter> seg;
           try {
             seg = std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
           } catch (const std::invalid_argument& e) {
             throw py::value_error(e.what());
           }
-          return runSegment(*seg, points);
+          return runSegment(*seg, points, sensor_origin);
         },
-        py::arg("points"), py::arg("mode") = "paper",
-        "Segment points [n, k>=3] (float32/float64, x, y, z first); returns (ground_mask bool [n], plane dict "
-        "with normal, offset, inliers, valid, ok, reason, regions_total, regions_rejected, origin).");
+        py::arg("points"), py::arg("mode") = "paper", py::arg("sensor_origin") = Eigen::Vector2f::Zero().eval(),
+        "Segment points [n, k>=3] (float32/float64, x, y, z first), the sensor at sensor_origin (x, y) in their "
+        "frame [m]; returns (ground_mask bool [n], plane dict with normal, offset, inliers, valid, ok, reason, "
+        "regions_total, regions_rejected, origin: the sensor origin used).");
 
   py::enum_<SlopeState>(m, "SlopeState")
       .value("NOMINAL", SlopeState::NOMINAL)

@@ -105,63 +105,6 @@ XyzLayout findXyzLayout(const sensor_msgs::PointCloud2& msg) {
 
 namespace {
 
-// Point reader: float32 in host byte order (the common case) is read directly, anything else through
-// readScalar.
-struct XyzReader {
-  const XyzLayout& layout;
-  bool swap;
-  bool fast;
-  XyzReader(const XyzLayout& l, bool s)
-      : layout(l), swap(s),
-        fast(!s && l.datatype[0] == PointField::FLOAT32 && l.datatype[1] == PointField::FLOAT32 &&
-             l.datatype[2] == PointField::FLOAT32) {}
-  Eigen::Vector3f operator()(const uint8_t* p) const {
-    Eigen::Vector3f v;
-    if (fast) {
-      std::memcpy(&v.x(), p + layout.offset[0], 4);
-      std::memcpy(&v.y(), p + layout.offset[1], 4);
-      std::memcpy(&v.z(), p + layout.offset[2], 4);
-      return v;
-    }
-    for (int axis = 0; axis < 3; ++axis) {
-      v[axis] = static_cast<float>(readScalar(p + layout.offset[axis], layout.datatype[axis], swap));
-    }
-    return v;
-  }
-};
-
-}  // namespace
-
-ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
-                           const Eigen::Affine3f& transform, pcl::PointCloud<pcl::PointXYZ>& out) {
-  ConversionStats stats;
-  stats.total = static_cast<size_t>(msg.width) * msg.height;
-  out.resize(stats.total);  // keeps the capacity of earlier, larger clouds
-  const XyzReader read(layout, static_cast<bool>(msg.is_bigendian) != hostIsBigEndian());
-  const Eigen::Matrix3f rotation = transform.linear();
-  const Eigen::Vector3f translation = transform.translation();
-  size_t kept = 0;
-  for (uint32_t row = 0; row < msg.height; ++row) {
-    const uint8_t* row_ptr = msg.data.data() + static_cast<size_t>(row) * msg.row_step;
-    for (uint32_t col = 0; col < msg.width; ++col) {
-      const uint8_t* point = row_ptr + static_cast<size_t>(col) * msg.point_step;
-      const Eigen::Vector3f target = rotation * read(point) + translation;
-      if (!target.allFinite()) continue;
-      out.points[kept].getVector3fMap() = target;
-      ++kept;
-    }
-  }
-  stats.finite = kept;
-  stats.non_finite = stats.total - kept;
-  out.resize(kept);
-  out.width = static_cast<uint32_t>(kept);
-  out.height = 1;
-  out.is_dense = true;
-  return stats;
-}
-
-namespace {
-
 void prepareXyzMessage(size_t n, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg) {
   msg.header = header;
   msg.height = 1;
@@ -186,28 +129,49 @@ void writePoint(const pcl::PointXYZ& point, uint8_t* dst) {
   std::memcpy(dst, xyz, sizeof(xyz));
 }
 
-}  // namespace
-
-bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, CloudView& view) {
-  const bool float32 = layout.datatype[0] == PointField::FLOAT32 && layout.datatype[1] == PointField::FLOAT32 &&
-                       layout.datatype[2] == PointField::FLOAT32;
-  const bool host_order = static_cast<bool>(msg.is_bigendian) == hostIsBigEndian();
-  const bool packed_rows = msg.height <= 1 || msg.row_step == msg.width * msg.point_step;
-  if (!float32 || !host_order || !packed_rows) return false;
-  view.size = static_cast<size_t>(msg.width) * msg.height;
-  view.data = view.size > 0 ? msg.data.data() : nullptr;
-  view.point_step = msg.point_step;
-  view.x_offset = layout.offset[0];
-  view.y_offset = layout.offset[1];
-  view.z_offset = layout.offset[2];
-  return true;
+bool isFloat32(const XyzLayout& layout) {
+  return layout.datatype[0] == PointField::FLOAT32 && layout.datatype[1] == PointField::FLOAT32 &&
+         layout.datatype[2] == PointField::FLOAT32;
 }
+
+// Every point of msg, any datatype and byte order, row by row, into out (NaN/inf kept).
+void decodeXyz(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, pcl::PointCloud<pcl::PointXYZ>& out) {
+  const size_t total = static_cast<size_t>(msg.width) * msg.height;
+  out.resize(total);  // keeps the capacity of earlier, larger clouds
+  const bool swap = static_cast<bool>(msg.is_bigendian) != hostIsBigEndian();
+  size_t k = 0;
+  for (uint32_t row = 0; row < msg.height; ++row) {
+    const uint8_t* row_ptr = msg.data.data() + static_cast<size_t>(row) * msg.row_step;
+    for (uint32_t col = 0; col < msg.width; ++col, ++k) {
+      const uint8_t* point = row_ptr + static_cast<size_t>(col) * msg.point_step;
+      Eigen::Vector3f v;
+      for (int axis = 0; axis < 3; ++axis)
+        v[axis] = static_cast<float>(readScalar(point + layout.offset[axis], layout.datatype[axis], swap));
+      out.points[k].getVector3fMap() = v;
+    }
+  }
+  out.width = static_cast<uint32_t>(total);
+  out.height = 1;
+  out.is_dense = false;
+}
+
+}  // namespace
 
 CloudView viewOrConvert(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
                         pcl::PointCloud<pcl::PointXYZ>& buffer) {
-  CloudView view;
-  if (xyzView(msg, layout, view)) return view;
-  toXyzCloud(msg, layout, Eigen::Affine3f::Identity(), buffer);
+  const bool host_order = static_cast<bool>(msg.is_bigendian) == hostIsBigEndian();
+  const bool packed_rows = msg.height <= 1 || msg.row_step == msg.width * msg.point_step;
+  if (isFloat32(layout) && host_order && packed_rows) {
+    CloudView view;
+    view.size = static_cast<size_t>(msg.width) * msg.height;
+    view.data = view.size > 0 ? msg.data.data() : nullptr;
+    view.point_step = msg.point_step;
+    view.x_offset = layout.offset[0];
+    view.y_offset = layout.offset[1];
+    view.z_offset = layout.offset[2];
+    return view;
+  }
+  decodeXyz(msg, layout, buffer);
   return CloudView::fromPcl(buffer);
 }
 

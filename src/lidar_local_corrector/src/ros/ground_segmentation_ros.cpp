@@ -44,6 +44,7 @@ void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p) {
   p.region_seed_threshold = static_cast<float>(c.region_seed_threshold);
   p.region_distance_threshold = static_cast<float>(c.region_distance_threshold);
   p.region_below_threshold = static_cast<float>(c.region_below_threshold);
+  p.region_num_iterations = c.region_num_iterations;
   p.region_min_points = c.region_min_points;
   p.max_region_tilt = static_cast<float>(c.max_region_tilt);
   p.max_height_jump = static_cast<float>(c.max_height_jump);
@@ -81,7 +82,8 @@ GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle
   double fraction = params_.auto_ground_min_fraction;
   pnh_.param("auto_ground_min_fraction", fraction, fraction);
   params_.auto_ground_min_fraction = static_cast<float>(fraction);
-  // The cloud is in target_frame after the transform: the sensor origin comes from TF, not density.
+  // The cloud is in target_frame after the transform: the sensor origin is the transform's translation
+  // (an input of every segment() call), not estimated from the point density.
   params_.auto_origin = false;
 
   ground_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("ground_points", 1);
@@ -154,17 +156,6 @@ bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eige
   }
 }
 
-// ROBUST mode measures ranges from the sensor: its position in target_frame is the transform's origin.
-void GroundSegmentationRos::updateSensorOrigin(const Eigen::Affine3f& transform) {
-  const Eigen::Vector3f origin = transform.translation();
-  const float moved =
-      std::max(std::abs(origin.x() - params_.origin_x), std::abs(origin.y() - params_.origin_y));
-  if (moved < 0.01f) return;  // m
-  params_.origin_x = origin.x();
-  params_.origin_y = origin.y();
-  segmenter_->setParams(params_);
-}
-
 void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
   const double received = ros::WallTime::now().toSec();
   std_msgs::Header header = msg->header;
@@ -187,8 +178,8 @@ void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   }
   const Segmentation* result = nullptr;
   try {
-    updateSensorOrigin(transform);
-    // float32 clouds are read in place, other layouts converted first; the segmenter transforms them.
+    // float32 clouds are read in place, other layouts converted first; the segmenter transforms them
+    // and centres its zones on the sensor (the transform's translation).
     result = &segmenter_->segment(ros_wrap::viewOrConvert(*msg, layout, cloud_), transform);
   } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: segmenter failed: %s", e.what());

@@ -1,6 +1,6 @@
-// Conversion between sensor_msgs/PointCloud2 of any layout and the core's xyz point cloud.
+// Conversion between sensor_msgs/PointCloud2 of any layout and the core's xyz points (CloudView).
 // Any layout: x/y/z of any numeric type at any offset, extra fields (ring, time, intensity, ...)
-// ignored, organised or not, either byte order; non-finite points are dropped.
+// ignored, organised or not, either byte order.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -28,27 +28,11 @@ struct XyzLayout {
 // Finds x, y, z in msg.fields and checks that every point fits inside the data buffer.
 XyzLayout findXyzLayout(const sensor_msgs::PointCloud2& msg);
 
-// Counts of one conversion.
-struct ConversionStats {
-  size_t total = 0;      // points in the message (width * height)
-  size_t finite = 0;     // points kept (all of x, y, z finite after the transform)
-  size_t non_finite = 0; // points dropped for NaN/inf coordinates
-};
-
-// Reads every point of msg, applies transform (sensor frame -> target frame) and writes the finite
-// ones into out. out is resized, never shrunk in capacity, so a reused cloud allocates only when a
-// larger cloud than any before arrives (no allocation in the per-point loop).
-// layout must be the valid result of findXyzLayout(msg).
-ConversionStats toXyzCloud(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
-                           const Eigen::Affine3f& transform, pcl::PointCloud<pcl::PointXYZ>& out);
-
-// A view on msg's points in place (no copy) when x, y, z are float32 in the host byte order and the
-// rows have no padding (the layout of most drivers); false otherwise (then convert with toXyzCloud).
-// layout must be the valid result of findXyzLayout(msg).
-bool xyzView(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout, CloudView& view);
-
-// msg's points as a view: in place when xyzView can, else converted (untransformed, NaN/inf dropped)
-// into buffer and viewed there. layout must be the valid result of findXyzLayout(msg).
+// msg's points as a view, the one way the nodelets decode a cloud: in place (no copy) when x, y, z are
+// float32 in the host byte order and the rows have no padding (the layout of most drivers); else every
+// point is decoded (any datatype, either byte order, padded rows) into buffer, in message order with
+// NaN/inf points kept (so view indices are message indices), and viewed there. buffer keeps its capacity:
+// no allocation once grown. layout must be the valid result of findXyzLayout(msg).
 CloudView viewOrConvert(const sensor_msgs::PointCloud2& msg, const XyzLayout& layout,
                         pcl::PointCloud<pcl::PointXYZ>& buffer);
 

@@ -39,7 +39,6 @@ class GroundSegmentationRos {
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg);
   void onReconfigure(Config& config, uint32_t level);
   bool lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform);
-  void updateSensorOrigin(const Eigen::Affine3f& transform);
   void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
                       size_t finite_points);
   void publish(const std_msgs::Header& header, const Segmentation& seg, double received);
