@@ -222,19 +222,19 @@ def test_bad_input_exits_2_naming_the_problem(args: list[str], says: str, tmp_pa
 
 
 def test_no_scheduler_at_the_address_exits_2(tmp_path: Path):
-    from nanuk_sim.evaluation import free_port
+    from nanuk_evaluation.evaluation import free_port
     rc, _, err = finish(evaluate(["--terrains", "flat", "--scheduler", f"tcp://127.0.0.1:{free_port()}",
                                   "--out", str(tmp_path / "out")]), 120)
     assert rc == 2 and "no Dask scheduler answers" in err and "dask-scheduler" in err, err
 
 
 def test_odometry_is_in_the_key_and_the_launch_command(tmp_path: Path):
-    from nanuk_sim.evaluation import RunParams, TrialSpec, launch_command, launch_declares, trial_terrain
+    from nanuk_evaluation.evaluation import RunParams, TrialSpec, launch_command, launch_declares, trial_terrain
     perfect, default = TrialSpec("pits", 3, "paper", odometry="perfect"), TrialSpec("pits", 3, "paper")
     assert (perfect.key, default.key) == ("pits__s3__paper__perfect", "pits__s3__paper")   # old out dirs resume
     rp = RunParams()
     cmd = launch_command(perfect, trial_terrain(perfect, rp.course), tmp_path / "t.tif", 11311, rp)
-    launch = (ROOT / "src" / "nanuk_sim" / "launch" / "sim_stack.launch").read_text()
+    launch = (ROOT / "src" / "nanuk_evaluation" / "launch" / "sim_stack.launch").read_text()
     assert launch_declares("odometry") == ('name="odometry"' in launch)
     assert ("odometry:=perfect" in cmd) == ('name="odometry"' in launch)
 
@@ -242,8 +242,8 @@ def test_odometry_is_in_the_key_and_the_launch_command(tmp_path: Path):
 def test_a_worker_without_the_output_folder_returns_the_trial_files(tmp_path: Path):
     """What a worker on another machine does (it cannot read the client's token in OUT): the trial runs in
     a temporary folder and its files come back with the row, for the client to write into OUT."""
-    from nanuk_sim.dispatch import TOKEN_FILE, _keep_files, run_trial_task
-    from nanuk_sim.evaluation import RunParams, TrialSpec
+    from nanuk_evaluation.dispatch import TOKEN_FILE, _keep_files, run_trial_task
+    from nanuk_evaluation.evaluation import RunParams, TrialSpec
     from nanuk_sim.procedural import CourseParams
     out = tmp_path / "out"
     out.mkdir()
@@ -260,7 +260,7 @@ def test_a_worker_without_the_output_folder_returns_the_trial_files(tmp_path: Pa
     for name in ("recording.npz", "terrain.tif", "trial.bag"):
         assert (out / "trials" / spec.key / name).stat().st_size > 0
     import numpy as np
-    from nanuk_sim.evaluation import score_recording
+    from nanuk_evaluation.evaluation import score_recording
     from nanuk_sim.geotiff import read_terrain_tif
     d = out / "trials" / spec.key   # --rescore reads exactly these files
     rescored = score_recording(d / "recording.npz", read_terrain_tif(d / "terrain.tif"), rp)

@@ -16,7 +16,7 @@ pytestmark = pytest.mark.skipif(shutil.which("roslaunch") is None or not (ROOT /
 
 
 def test_a_trial_whose_master_port_is_taken_runs_on_another_port(tmp_path, monkeypatch):
-    from nanuk_sim import evaluation
+    from nanuk_evaluation import evaluation
     from nanuk_sim.procedural import CourseParams
 
     squatter = SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False, allow_none=True)   # not a ROS master

@@ -2,7 +2,7 @@
 <package format="3">
   <name>nanuk_sim</name>
   <version>0.1.0</version>
-  <description>Headless Bullet simulator of a Nanuk-like skid-steer UGV with terrain generators, simulated LiDAR and the full-stack launch files.</description>
+  <description>Headless Bullet simulator of a Nanuk-like skid-steer UGV: terrain generators, simulated LiDAR, simulated odometry and localisation, lock-step, and the outcomes (goal, stuck, tipped, hazard entry) its events report. Needs no package of the navigation stack.</description>
   <maintainer email="dev@example.org">UGV navigation team</maintainer>
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
@@ -22,13 +22,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
-  <!-- the full-stack launch files (sim_stack.launch, robot_stack.launch) start these -->
-  <exec_depend>path_adjuster</exec_depend>
-  <exec_depend>lidar_local_corrector</exec_depend>
-  <exec_depend>dem_global_planner</exec_depend>
-  <exec_depend>terrain_local_planner</exec_depend>
-  <exec_depend>topic_tools</exec_depend>
-  <exec_depend>rviz</exec_depend>   <!-- only for rviz:=true; scripts/setup installs it with SETUP_RVIZ=1 -->
+  <!-- No package of the stack: nanuk_evaluation's sim_stack.launch puts the stack (nanuk_bringup) on the
+       simulator. A bundle:DIR terrain reads the bundle with dem_global_planner's loader when that package is
+       importable, else with rasterio directly (sources.py). -->
   <!-- pybullet 3.2.6 comes from the workspace .venv (scripts/setup), put on PYTHONPATH by the env hook. -->
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

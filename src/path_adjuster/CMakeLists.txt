@@ -29,13 +29,13 @@ if(CATKIN_ENABLE_TESTING)
   # the packages they launch are part of this build (not filtered out by CATKIN_WHITELIST_PACKAGES).
   get_filename_component(WORKSPACE_ROOT ${PROJECT_SOURCE_DIR}/../.. ABSOLUTE)
   file(GLOB FULL_STACK_ROSTESTS ${WORKSPACE_ROOT}/test/full_stack/*.test)
-  if(FULL_STACK_ROSTESTS AND "nanuk_sim" IN_LIST CATKIN_ORDERED_PACKAGES
+  if(FULL_STACK_ROSTESTS AND "nanuk_evaluation" IN_LIST CATKIN_ORDERED_PACKAGES
      AND "lidar_local_corrector" IN_LIST CATKIN_ORDERED_PACKAGES)
     foreach(t ${FULL_STACK_ROSTESTS})
       add_rostest(${t})
     endforeach()
   elseif(FULL_STACK_ROSTESTS)
-    message(STATUS "path_adjuster: full-stack rostests skipped: nanuk_sim and lidar_local_corrector "
+    message(STATUS "path_adjuster: full-stack rostests skipped: nanuk_evaluation and lidar_local_corrector "
       "are not both in this build (CATKIN_WHITELIST_PACKAGES)")
   endif()
 endif()

@@ -75,7 +75,7 @@ def set_values(name: str) -> dict:
 @pytest.mark.parametrize("args,expect", [([], "robot"), (["param_set:=paper"], "paper"),
                                          (["param_set:=robot", "planner:=straight"], "robot")])
 def test_robot_stack_never_loads_the_sim_tuned_set(args, expect):
-    dumped = dumped_params("nanuk_sim", "robot_stack.launch", *args)
+    dumped = dumped_params("nanuk_bringup", "robot_stack.launch", *args)
     for key, value in set_values(expect).items():
         assert dumped[key] == value, key
     sim = set_values("sim_tuned")
@@ -83,13 +83,13 @@ def test_robot_stack_never_loads_the_sim_tuned_set(args, expect):
 
 
 def test_robot_stack_refuses_the_sim_tuned_set():
-    run = subprocess.run(["roslaunch", "--files", "nanuk_sim", "robot_stack.launch", "param_set:=sim_tuned"],
+    run = subprocess.run(["roslaunch", "--files", "nanuk_bringup", "robot_stack.launch", "param_set:=sim_tuned"],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode != 0 and "sim_tuned_is_tuned_on_the_simulator" in (run.stderr + run.stdout)
 
 
 def test_sim_stack_loads_the_sim_tuned_set_over_the_common_files():
-    dumped = dumped_params("nanuk_sim", "sim_stack.launch", "method:=paper")
+    dumped = dumped_params("nanuk_evaluation", "sim_stack.launch", "method:=paper")
     for key, value in set_values("sim_tuned").items():
         assert dumped[key] == value, key
     common = yaml.safe_load((param_sets.CONFIG_DIR / "local_corrector.yaml").read_text())

@@ -13,10 +13,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 import numpy as np  # noqa: E402
 
-from nanuk_sim.evaluation import terrain_label  # noqa: E402
+from nanuk_evaluation.evaluation import terrain_label  # noqa: E402
+from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial  # noqa: E402
+from nanuk_evaluation.report import Figure, METHOD_TITLES, group_key, variant_title  # noqa: E402
 from nanuk_sim.geotiff import read_terrain_tif  # noqa: E402
-from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial  # noqa: E402
-from nanuk_sim.report import Figure, METHOD_TITLES, group_key, variant_title  # noqa: E402
 
 LOG = logging.getLogger(__name__)
 COLOURS = {"paper": "tab:blue", "fused": "tab:green", "baseline": "tab:orange"}

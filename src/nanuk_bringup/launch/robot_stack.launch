@@ -1,6 +1,6 @@
 <launch>
-  <!-- The same stack on a real robot: the simulator is replaced by the robot's drivers.
-         roslaunch nanuk_sim robot_stack.launch points:=/velodyne_points odom:=/odometry/filtered cmd_vel:=/cmd_vel
+  <!-- The stack on a real robot: the simulator is replaced by the robot's drivers.
+         roslaunch nanuk_bringup robot_stack.launch points:=/velodyne_points odom:=/odometry/filtered cmd_vel:=/cmd_vel
        Remaps (the stack's relative names on the left, the robot's topics as arguments):
          points  <- $(arg points)    sensor_msgs/PointCloud2 from the LiDAR driver (any frame with a TF to base_link)
          odom    <- $(arg odom)      nav_msgs/Odometry, odom -> base_link (wheel odometry or an EKF)
@@ -9,7 +9,8 @@
        base_link (the odometry source), map -> odom (localisation; a static identity is fine for a
        short run started at the map origin: static_map_odom:=true).
        The global path: a straight line start -> goal in map metres (planner:=straight), or the DEM
-       global planner on a cost-map bundle (planner:=dem bundle:=DIR). Real time: use_sim_time false. -->
+       global planner on a cost-map bundle (planner:=dem bundle:=DIR). Real time: use_sim_time false.
+       The nodes are nanuk_bringup's stack.launch; nothing here needs the simulator. -->
   <arg name="points" default="/velodyne_points"/>
   <arg name="odom" default="/odom"/>
   <arg name="cmd_vel" default="/cmd_vel"/>
@@ -34,10 +35,6 @@
   <arg name="checked_param_set" value="$(eval param_set_sim_tuned_is_tuned_on_the_simulator_use_robot_or_paper if arg('param_set') == 'sim_tuned' else arg('param_set'))"/>
   <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
-  <arg name="checked_method" value="$(eval arg('method') if arg('method') in ('paper', 'baseline', 'fused') else method_must_be_paper_baseline_or_fused)"/>
-  <arg name="use_corrector" value="$(eval arg('checked_method') == 'paper')"/>
-  <arg name="use_fused" value="$(eval arg('method') == 'fused')"/>
-  <arg name="use_segmentation" value="$(eval arg('method') in ('paper', 'fused'))"/>
   <arg name="lidar_frame" default="velodyne"/>    <!-- fused: the LiDAR's frame (its origin starts every ray) -->
   <arg name="prior_bundle" default="$(arg bundle)"/>  <!-- fused: DEM bundle whose cost is the prior of far unobserved cells -->
 
@@ -51,37 +48,23 @@
     <node if="$(arg static_map_odom)" pkg="tf2_ros" type="static_transform_publisher" name="map_odom_identity"
           args="0 0 0 0 0 0 map odom"/>
 
-    <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
+    <include file="$(find nanuk_bringup)/launch/stack.launch">
+      <arg name="method" value="$(arg method)"/>
+      <arg name="planner" value="$(arg planner)"/>
+      <arg name="bundle" value="$(arg bundle)"/>
       <arg name="start_x" value="$(arg start_x)"/>
       <arg name="start_y" value="$(arg start_y)"/>
       <arg name="goal_x" value="$(arg goal_x)"/>
       <arg name="goal_y" value="$(arg goal_y)"/>
-    </include>
-    <include if="$(eval arg('planner') == 'dem')" file="$(find dem_global_planner)/launch/global_planner.launch">
-      <arg name="bundle" value="$(arg bundle)"/>
-    </include>
-
-    <include if="$(arg use_segmentation)" file="$(find lidar_local_corrector)/launch/corrector.launch">
-      <arg name="with_local_corrector" value="$(arg use_corrector)"/>
-      <arg name="mode" value="$(arg segmentation_mode)"/>
-      <arg name="corrector_config" value="$(arg corrector_config)"/>
       <arg name="param_set" value="$(arg checked_param_set)"/>
+      <arg name="segmentation_mode" value="$(arg segmentation_mode)"/>
+      <arg name="corrector_config" value="$(arg corrector_config)"/>
       <arg name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
-    </include>
-
-    <include if="$(arg use_fused)" file="$(find terrain_local_planner)/launch/local_planner.launch">
       <arg name="prior_bundle" value="$(arg prior_bundle)"/>
-      <arg name="sensor_frame" value="$(arg lidar_frame)"/>
-    </include>
-
-    <include file="$(find path_adjuster)/launch/path_adjuster.launch">
-      <arg name="use_corrector" value="$(arg use_segmentation)"/>
-      <arg name="use_local_path" value="$(arg use_fused)"/>
-      <arg name="override_ns" value="$(eval 'local_planner' if arg('use_fused') else 'corrector')"/>
-      <arg name="config" value="$(arg adjuster_config)"/>
+      <arg name="lidar_frame" value="$(arg lidar_frame)"/>
+      <arg name="adjuster_config" value="$(arg adjuster_config)"/>
       <arg name="linear_speed" value="$(arg linear_speed)"/>
+      <arg name="rviz" value="$(arg rviz)"/>
     </include>
   </group>
-
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find nanuk_sim)/rviz/stack.rviz"/>
 </launch>

@@ -11,9 +11,9 @@ Intervals (every one seeded, so a report is repeatable):
   the metric's bounds (the percentile bootstrap is too narrow there);
 - time to goal also as a censored median over all trials, non-arrivals counted at the time limit.
 
-    python3 -m nanuk_sim.report table OUT/trials.jsonl
-    python3 -m nanuk_sim.report rescore OUT            # OUT/trials_rescored.jsonl + the before/after table
-    python3 -m nanuk_sim.report compare OLD/trials.jsonl NEW/trials.jsonl   # before / after a rescoring
+    python3 -m nanuk_evaluation.report table OUT/trials.jsonl
+    python3 -m nanuk_evaluation.report rescore OUT            # OUT/trials_rescored.jsonl + the before/after table
+    python3 -m nanuk_evaluation.report compare OLD/trials.jsonl NEW/trials.jsonl   # before / after a rescoring
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from nanuk_sim.evaluation import RunParams, load_rows, score_recording, terrain_label
+from nanuk_evaluation.evaluation import RunParams, load_rows, score_recording, terrain_label
 from nanuk_sim.geotiff import read_terrain_tif
 
 LOG = logging.getLogger(__name__)
@@ -201,7 +201,7 @@ def _check_version(rows: list[dict]) -> None:
     if old:
         raise ValueError(f"{len(old)} trial rows (e.g. {old[0]}) were scored by an older metrics version; "
                          "recompute them from their recordings with `scripts/evaluate ... --rescore` "
-                         "(copy trials.jsonl first to keep the old scores for `python3 -m nanuk_sim.report compare`)")
+                         "(copy trials.jsonl first to keep the old scores for `python3 -m nanuk_evaluation.report compare`)")
 
 
 def _cells(rows: list[dict], by_odometry: bool) -> dict[str, dict[tuple[str, str], list[dict]]]:
@@ -435,7 +435,7 @@ def write_report(rows: list[dict], out: Path, command: str, params: dict) -> dic
         f"to the metric's bounds below {SMALL_N} samples; for the pooled avoidance rate a bootstrap clustered by "
         f"trial, Wilson over the trials below {SMALL_N} trials ({BOOTSTRAP_RESAMPLES} resamples, seed "
         f"{BOOTSTRAP_SEED}). Non-rough = the `flat` terrain; Obstacle = every other terrain. Definitions: "
-        "README, section Evaluation metrics (code: nanuk_sim/metrics.py, nanuk_sim/outcomes.py).", "",
+        "README, section Evaluation metrics (code: nanuk_evaluation/metrics.py, nanuk_sim/outcomes.py).", "",
         table_markdown(agg, with_paper=True), "",
         "## Per terrain", "", per_terrain_markdown(agg), "",
         "## Plots", "",

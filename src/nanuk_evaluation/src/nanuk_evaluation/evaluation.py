@@ -3,7 +3,7 @@
 A trial is (terrain, seed, method). The terrain is built here with the simulator's own generator
 (nanuk_sim.sources.make_terrain) and written as a terrain GeoTIFF into the trial folder; the simulator
 is started on that file, so the ground truth the metrics use is exactly the terrain that was simulated.
-Each trial runs `roslaunch nanuk_sim sim_stack.launch` under its own ROS master port, with
+Each trial runs `roslaunch nanuk_evaluation sim_stack.launch` under its own ROS master port, with
 `trial_recorder` collecting ground truth until the trial ends.
 """
 from __future__ import annotations
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial
 from nanuk_sim.geotiff import read_terrain_tif, write_terrain_tif
-from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial
 from nanuk_sim.procedural import KINDS, CourseParams
 from nanuk_sim.sources import make_terrain
 
@@ -33,6 +33,7 @@ ODOMETRY_MODES = ("realistic", "perfect")
 # The owner tag each trial's processes carry in their environment: the runner process's pid and start
 # time, so a runner that died (a Dask worker killed mid-trial) leaves processes that can be found and killed.
 OWNER_ENV = "NANUK_EVAL_OWNER"
+LAUNCH_PACKAGE = "nanuk_evaluation"   # holds sim_stack.launch and trial_recorder
 
 
 @dataclass(frozen=True)
@@ -209,7 +210,8 @@ def _wait_recorder(rec: subprocess.Popen, launch: subprocess.Popen, timeout_s: f
 def launch_declares(arg: str) -> bool:
     """Whether the installed sim_stack.launch declares <arg name="ARG">: roslaunch rejects unknown args."""
     try:
-        pkg = subprocess.run(["rospack", "find", "nanuk_sim"], capture_output=True, text=True, check=True).stdout.strip()
+        pkg = subprocess.run(["rospack", "find", LAUNCH_PACKAGE], capture_output=True, text=True,
+                             check=True).stdout.strip()
         return f'name="{arg}"' in (Path(pkg) / "launch" / "sim_stack.launch").read_text()
     except (OSError, subprocess.CalledProcessError):
         return False
@@ -226,7 +228,7 @@ def trial_env(trial_dir: Path, port: int) -> dict:
 
 def launch_command(spec: TrialSpec, terrain, tif: Path, port: int, rp: RunParams) -> list[str]:
     sx, sy, syaw = terrain.start
-    cmd = ["roslaunch", "--port", str(port), "--screen", "nanuk_sim", "sim_stack.launch",
+    cmd = ["roslaunch", "--port", str(port), "--screen", LAUNCH_PACKAGE, "sim_stack.launch",
            f"terrain:=file:{tif}", f"seed:={spec.seed}", f"method:={spec.method}",
            f"real_time_factor:={rp.real_time_factor}", f"linear_speed:={rp.linear_speed}",
            f"start_x:={sx}", f"start_y:={sy}", f"start_yaw:={syaw}",
@@ -320,7 +322,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
     env = trial_env(trial_dir, port)
     launch_cmd = launch_command(spec, terrain, tif, port, rp)
     rec_file = trial_dir / "recording.npz"
-    rec_cmd = ["rosrun", "nanuk_sim", "trial_recorder", "--out", str(rec_file),
+    rec_cmd = ["rosrun", LAUNCH_PACKAGE, "trial_recorder", "--out", str(rec_file),
                "--time-limit", str(rp.time_limit_s), "--wall-timeout", str(rp.wall_timeout_s)]
     t_wall = time.monotonic()
     row: dict = {"key": spec.key, "terrain": spec.terrain, "seed": spec.seed, "method": spec.method,
@@ -346,7 +348,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
 
 
 def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:
-    """Metrics of a recorded trial (nanuk_sim.metrics), plus what the report plots need."""
+    """Metrics of a recorded trial (nanuk_evaluation.metrics), plus what the report plots need."""
     rec = np.load(rec_file, allow_pickle=False)
     poses = rec["poses"]
     if len(poses) < 2:

@@ -1,6 +1,6 @@
 """Trials on Dask distributed: a LocalCluster with --jobs worker processes, or a running scheduler.
 
-One task per trial (nanuk_sim.evaluation.run_trial on a worker, in a worker process of its own, one
+One task per trial (nanuk_evaluation.evaluation.run_trial on a worker, in a worker process of its own, one
 thread per worker). Rows come back as the tasks' return values and are handed to the caller as they
 finish. A worker that dies loses only its trial: the scheduler's allowed-failures is set to 1, so the
 trial is retried once on another (or the restarted) worker and then fails with KilledWorker, which
@@ -12,7 +12,7 @@ returns the folder's files (recording.npz, terrain.tif, logs, trial.bag) with th
 them into OUT/trials/KEY, so --rescore and the plots work either way (the nodes' ROS logs stay behind).
 
 Processes: every trial's roslaunch, master and nodes carry the worker's owner tag in their environment
-(nanuk_sim.evaluation.OWNER_ENV). Each task, each worker at start, and the client at the end kill the
+(nanuk_evaluation.evaluation.OWNER_ENV). Each task, each worker at start, and the client at the end kill the
 processes of trials whose worker died; on Ctrl-C the client has every worker kill its own trials.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ from distributed import Client, Future, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 from distributed.scheduler import KilledWorker
 
-from nanuk_sim.evaluation import (RunParams, TrialSpec, kill_orphaned_trials, kill_own_trials, run_trial)
+from nanuk_evaluation.evaluation import (RunParams, TrialSpec, kill_orphaned_trials, kill_own_trials, run_trial)
 
 LOG = logging.getLogger(__name__)
 
@@ -92,17 +92,17 @@ def run_trial_task(spec: TrialSpec, out: str, token: str, rp: RunParams) -> dict
 def _worker_check() -> Callable[[], str]:
     def check() -> str:
         """On a worker: '' when it can run trials, else what is missing. Nested, so it is sent by value and
-        runs even where nanuk_sim does not import."""
+        runs even where nanuk_evaluation does not import."""
         import shutil
         import subprocess
         try:
-            import nanuk_sim.evaluation  # noqa: F401
+            import nanuk_evaluation.evaluation  # noqa: F401
         except ImportError as exc:
-            return f"cannot import nanuk_sim ({exc})"
+            return f"cannot import nanuk_evaluation ({exc})"
         if shutil.which("roslaunch") is None:
             return "no roslaunch on PATH"
-        if subprocess.run(["rospack", "find", "nanuk_sim"], capture_output=True).returncode != 0:
-            return "rospack does not find nanuk_sim"
+        if subprocess.run(["rospack", "find", "nanuk_evaluation"], capture_output=True).returncode != 0:
+            return "rospack does not find nanuk_evaluation"
         return ""
     return check
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from nanuk_sim.report import (aggregate, censored_median, compare_markdown, main, mean_ci, pooled_ratio_ci,
+from nanuk_evaluation.report import (aggregate, censored_median, compare_markdown, main, mean_ci, pooled_ratio_ci,
                               table_markdown, wilson, write_report)
 
 

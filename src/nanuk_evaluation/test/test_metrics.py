@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from nanuk_description.dimensions import vehicle_footprint_m
 
-from nanuk_sim.metrics import MetricParams, Trajectory, evaluate_trial, resample_by_distance
+from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial, resample_by_distance
 from nanuk_sim.terrain import Terrain
 
 RES = 0.1

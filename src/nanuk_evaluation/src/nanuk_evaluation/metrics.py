@@ -1,7 +1,7 @@
 """Trial metrics of the evaluation protocol (docs/evaluation.md), from ground truth only (ROS-free).
 
 Every metric is defined here, and every outcome (footprint, hazard entry, stuck, tipped, goal) in
-outcomes.py, which the simulator uses too; scripts/evaluate and the README quote these definitions.
+nanuk_sim.outcomes, which the simulator uses too; scripts/evaluate and the README quote these definitions.
 Inputs are the simulator's ground-truth trajectory (map frame) and events, the terrain's heightfield and
 hazard mask, and the reference (planned) path the vehicle was asked to follow.
 """

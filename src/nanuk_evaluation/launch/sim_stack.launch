@@ -1,10 +1,11 @@
 <launch>
-  <!-- The full stack in simulation:
-         roslaunch nanuk_sim sim_stack.launch terrain:=pits seed:=3 method:=paper|baseline gui:=false rviz:=false
-       simulator (nanuk_sim sim.launch) + global path + corrector nodelets (method paper only) + path adjuster.
-       The global path is a straight line from sim/start to sim/goal (what the paper measured against,
-       y = 0), or the DEM global planner when terrain is bundle:DIR (planner:=dem|straight overrides).
-       Everything runs on sim time (/clock from the simulator). -->
+  <!-- The full stack in simulation, what every evaluation trial runs:
+         roslaunch nanuk_evaluation sim_stack.launch terrain:=pits seed:=3 method:=paper|baseline|fused rviz:=false
+       the simulator (nanuk_sim sim.launch) + the method's stack (nanuk_bringup stack.launch: global path,
+       segmentation and corrector or local planner, path adjuster), in lock-step. The global path is a straight
+       line from sim/start to sim/goal (what the paper measured against, y = 0), or the DEM global planner when
+       terrain is bundle:DIR (planner:=dem|straight overrides). Everything runs on sim time (/clock from the
+       simulator). -->
   <arg name="terrain" default="flat"/>            <!-- flat|pits|slopes|rugged|mixed|file:PATH|bundle:DIR -->
   <arg name="seed" default="0"/>                  <!-- terrain and sensor noise seed (integer) -->
   <arg name="odometry" default="realistic"/>      <!-- realistic: simulated wheel odometry + GNSS localisation (the stack never sees the true pose) | perfect: odom = truth, map->odom identity -->
@@ -13,7 +14,7 @@
   <arg name="course_length_m" default="40.0"/>    <!-- distance from the start to the goal (m) -->
   <arg name="real_time_factor" default="1.0"/>    <!-- sim speed over wall clock; 0 = as fast as possible -->
   <arg name="gui" default="false"/>               <!-- accepted for the usual command line; the simulator is headless (pybullet DIRECT) -->
-  <arg name="rviz" default="false"/>              <!-- RViz with rviz/stack.rviz -->
+  <arg name="rviz" default="false"/>              <!-- RViz with nanuk_bringup's rviz/stack.rviz -->
   <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
   <arg name="planner" default="$(eval 'dem' if arg('terrain').startswith('bundle:') else 'straight')"/>
   <arg name="bundle" default="$(eval arg('terrain')[7:] if arg('terrain').startswith('bundle:') else '')"/>
@@ -28,13 +29,13 @@
                                                        sim_tuned (tuned on seeds 0-19 of these terrains) | robot | paper -->
   <arg name="corrector_config" default="$(find lidar_local_corrector)/config/local_corrector.yaml"/>
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
+  <arg name="local_planner_config" default="$(find terrain_local_planner)/config/local_planner.yaml"/>
   <arg name="lockstep" default="true"/>             <!-- the simulator waits for the stack (nanuk_sim.lockstep): outcomes independent of machine load -->
   <arg name="sync_margin_s" default="0.02"/>      <!-- lock-step: sim time the simulator may run past a node's next output (s) -->
   <arg name="checked_method" value="$(eval arg('method') if arg('method') in ('paper', 'baseline', 'fused') else method_must_be_paper_baseline_or_fused)"/>
   <arg name="use_corrector" value="$(eval arg('checked_method') == 'paper')"/>
   <arg name="use_fused" value="$(eval arg('method') == 'fused')"/>
   <arg name="use_segmentation" value="$(eval arg('method') in ('paper', 'fused'))"/>
-  <arg name="local_planner_config" default="$(find terrain_local_planner)/config/local_planner.yaml"/>
 
   <param name="use_sim_time" value="true"/>
 
@@ -63,39 +64,24 @@
     <param name="sim/lidar_worker" value="false"/>
   </group>
 
-  <include if="$(eval arg('planner') == 'straight')" file="$(find path_adjuster)/launch/straight_path.launch">
-    <arg if="$(arg path_from_origin)" name="start_x" value="0.0"/>
-    <arg if="$(arg path_from_origin)" name="start_y" value="0.0"/>
-  </include>
   <!-- planner dem: A* on the bundle from the vehicle's TF pose to the simulator's goal (latched sim/goal
        relayed, latched, to the planner's move_base_simple/goal) -->
-  <group if="$(eval arg('planner') == 'dem')">
-    <include file="$(find dem_global_planner)/launch/global_planner.launch">
-      <arg name="bundle" value="$(arg bundle)"/>
-    </include>
-    <node pkg="topic_tools" type="relay" name="goal_relay" args="sim/goal move_base_simple/goal"/>
-  </group>
+  <node if="$(eval arg('planner') == 'dem')" pkg="topic_tools" type="relay" name="goal_relay"
+        args="sim/goal move_base_simple/goal"/>
 
-  <include if="$(arg use_segmentation)" file="$(find lidar_local_corrector)/launch/corrector.launch">
-    <arg name="mode" value="$(arg segmentation_mode)"/>
-    <arg name="corrector_config" value="$(arg corrector_config)"/>
+  <!-- the straight path starts at sim/start (latched by the simulator), or at (0, 0) with path_from_origin -->
+  <include file="$(find nanuk_bringup)/launch/stack.launch">
+    <arg name="method" value="$(arg method)"/>
+    <arg name="planner" value="$(arg planner)"/>
+    <arg name="bundle" value="$(arg bundle)"/>
+    <arg name="start_x" value="$(eval '0.0' if arg('path_from_origin') else '')"/>
+    <arg name="start_y" value="$(eval '0.0' if arg('path_from_origin') else '')"/>
     <arg name="param_set" value="$(arg param_set)"/>
-    <arg name="with_local_corrector" value="$(arg use_corrector)"/>
-  </include>
-  <!-- fused: the local planner in the segmentation's nodelet manager (zero-copy clouds); a DEM bundle
-       terrain is also its prior for far unobserved cells -->
-  <include if="$(arg use_fused)" file="$(find terrain_local_planner)/launch/local_planner.launch">
-    <arg name="config" value="$(arg local_planner_config)"/>
-    <arg name="prior_bundle" value="$(arg bundle)"/>
-  </include>
-
-  <include file="$(find path_adjuster)/launch/path_adjuster.launch">
-    <arg name="use_corrector" value="$(arg use_segmentation)"/>
-    <arg name="use_local_path" value="$(arg use_fused)"/>
-    <arg name="override_ns" value="$(eval 'local_planner' if arg('use_fused') else 'corrector')"/>
-    <arg name="config" value="$(arg adjuster_config)"/>
+    <arg name="segmentation_mode" value="$(arg segmentation_mode)"/>
+    <arg name="corrector_config" value="$(arg corrector_config)"/>
+    <arg name="local_planner_config" value="$(arg local_planner_config)"/>
+    <arg name="adjuster_config" value="$(arg adjuster_config)"/>
     <arg name="linear_speed" value="$(arg linear_speed)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
   </include>
-
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find nanuk_sim)/rviz/stack.rviz"/>
 </launch>

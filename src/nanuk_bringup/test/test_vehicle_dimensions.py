@@ -1,0 +1,44 @@
+"""The vehicle's size where a C++ node reads it from a YAML file and cannot read the URDF: each value is the
+one derived from nanuk_description's URDF (the rule the YAML's comment states), to the YAML's precision.
+The simulator, the outcomes and the metrics read the URDF themselves (nanuk_description.dimensions)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from nanuk_description.dimensions import vehicle_dimensions
+
+SRC = Path(__file__).resolve().parents[2]
+LOCAL_PLANNER = yaml.safe_load((SRC / "terrain_local_planner" / "config" / "local_planner.yaml").read_text())
+CORRECTOR = yaml.safe_load((SRC / "lidar_local_corrector" / "config" / "local_corrector.yaml").read_text())
+VEHICLE = vehicle_dimensions()
+YAML_PRECISION_M = 0.005   # the YAML files give metres to 0.01
+
+
+def test_local_planner_front_is_half_the_footprint_length():
+    assert LOCAL_PLANNER["footprint_front_m"] == pytest.approx(VEHICLE.length_m / 2, abs=1e-9)
+
+
+def test_local_planner_inflation_is_the_front_corners_reach_at_15_deg():
+    # "hazards grown by half the vehicle width + the front corners' sweep at 15 deg": the lateral reach of a
+    # front corner when the body is turned 15 deg off the path heading.
+    turn = math.radians(15.0)
+    reach = VEHICLE.length_m / 2 * math.sin(turn) + VEHICLE.width_m / 2 * math.cos(turn)
+    assert LOCAL_PLANNER["inflation_radius_m"] == pytest.approx(reach, abs=YAML_PRECISION_M)
+
+
+@pytest.mark.xfail(strict=True, reason="local_planner.yaml footprint_radius_m is 0.55 m, the URDF's footprint "
+                   "reaches 0.593 m from base_link (hypot(0.49, 0.3345)); the lead decides the value "
+                   "(a behaviour change of the fused method): remove this marker with it")
+def test_local_planner_footprint_radius_is_the_circle_covering_the_footprint():
+    assert LOCAL_PLANNER["footprint_radius_m"] == pytest.approx(VEHICLE.half_diagonal_m, abs=YAML_PRECISION_M)
+
+
+def test_corrector_corridor_is_half_the_collision_width_plus_its_margin():
+    # local_corrector.yaml: "half the collision width (0.44) plus 0.3 margin"; the collision width is the
+    # wheels' contact spheres' (0.885 m), wider than the tyres.
+    margin_m = 0.3
+    assert CORRECTOR["corridor_half_width"] == pytest.approx(VEHICLE.collision_width_m / 2 + margin_m, abs=0.01)

@@ -1,0 +1,42 @@
+"""sim_stack.launch is the simulator under nanuk_bringup's stack.launch: for every method it starts the
+nodes robot_stack.launch starts on a robot, plus the simulator (and the DEM planner's goal relay), and
+given the same parameter set, cruise speed and LiDAR frame the stack's nodes get the same parameters
+(roslaunch's own config loader, nothing started)."""
+from __future__ import annotations
+
+import pytest
+import rospkg
+
+SIMULATION_ONLY = {"sim", "goal_relay"}
+ROBOT_ONLY = {"map_odom_identity"}
+
+
+def load(package: str, launch: str, args: list[str]):
+    import roslaunch.config
+    import roslaunch.xmlloader
+    path = rospkg.RosPack().get_path(package) + "/launch/" + launch
+    config = roslaunch.config.ROSLaunchConfig()
+    roslaunch.xmlloader.XmlLoader().load(path, config, argv=["roslaunch", path, *args], verbose=False)
+    return config
+
+
+@pytest.mark.parametrize("method,planner", [("paper", "straight"), ("baseline", "straight"), ("fused", "straight"),
+                                            ("fused", "dem"), ("paper", "dem")])
+def test_same_nodes_as_on_the_robot_plus_the_simulator(method, planner):
+    extra = [f"planner:={planner}"] + (["bundle:=/tmp/bundle"] if planner == "dem" else [])
+    sim = load("nanuk_evaluation", "sim_stack.launch", [f"method:={method}", *extra])
+    robot = load("nanuk_bringup", "robot_stack.launch", [f"method:={method}", *extra])
+    nodes = {(n.package, n.type, n.name) for n in sim.nodes if n.name not in SIMULATION_ONLY}
+    assert nodes == {(n.package, n.type, n.name) for n in robot.nodes if n.name not in ROBOT_ONLY}
+    assert "sim" in {n.name for n in sim.nodes}
+    assert ("goal_relay" in {n.name for n in sim.nodes}) == (planner == "dem")
+
+
+@pytest.mark.parametrize("method", ["paper", "fused"])
+def test_with_the_same_set_speed_and_lidar_frame_the_stack_gets_the_robots_parameters(method):
+    sim = load("nanuk_evaluation", "sim_stack.launch", [f"method:={method}", "param_set:=robot", "linear_speed:=0.5"])
+    robot = load("nanuk_bringup", "robot_stack.launch", [f"method:={method}", "lidar_frame:=lidar",
+                                                         "cpu_dma_latency_us:=-1"])   # -1: the config's, as in sim_stack
+    stack = ("/ground_segmentation/", "/local_corrector/", "/local_planner/", "/path_adjuster/")
+    values = {k: v.value for k, v in sim.params.items() if k.startswith(stack)}
+    assert values and values == {k: v.value for k, v in robot.params.items() if k.startswith(stack)}
