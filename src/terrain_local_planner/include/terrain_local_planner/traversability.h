@@ -137,8 +137,6 @@ private:
   double tan_tip_ = 0.0;
   int plane_r_ = 0, step_r_ = 0, neg_r_ = 0, dep_r_ = 0;  // window half sides, cells (dep_r_ 0: off)
   float z_ref_ = 0.0f;                        // height the summed-area tables are relative to, metres
-  float planeHeight(int row, int col, int radius) const;
-  void windowSums(int row, int col, int radius, double* sums) const;  // summed-area window sums (kSums values)  // plane of g over a window at the cell, metres (NaN: none)
   int n_ = 0;
   std::vector<float> g_, gnd_, top_, floor_;  // window order; NaN = none (floor: +inf = none); gnd_: ground
                                               // returns only (the reference a negative obstacle is below)

@@ -60,6 +60,38 @@ void slide2d(const std::vector<float>& in, std::vector<float>& tmp, std::vector<
     }
   }
 }
+
+// Sums of a square window (half side radius, clipped at the edges) centred on (row, col), from the
+// summed-area tables `sat` of an n x n grid ((n + 1)^2 entries of kSums values).
+inline void windowSums(const double* sat, int n, int row, int col, int radius, double* s)
+{
+  const std::size_t stride = static_cast<std::size_t>(n + 1) * kSums;
+  const auto at = [&](int r, int c) { return sat + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c) * kSums; };
+  const int r0 = std::max(0, row - radius), r1 = std::min(n, row + radius + 1);
+  const int c0 = std::max(0, col - radius), c1 = std::min(n, col + radius + 1);
+  const double *a = at(r1, c1), *b = at(r0, c1), *d = at(r1, c0), *e = at(r0, c0);
+  for (int k = 0; k < kSums; ++k)
+    s[k] = a[k] - b[k] - d[k] + e[k];
+}
+
+// Height at (row, col) of the least-squares plane of the heights in the window of half side radius
+// (relative to z_ref, metres); NaN with fewer than min_cells cells, their mean when they lie on one line.
+inline float planeHeight(const double* sat, int n, int row, int col, int radius, double min_cells, float z_ref)
+{
+  double s[kSums];
+  windowSums(sat, n, row, col, radius, s);
+  const double cnt = s[kN];
+  if (cnt < min_cells - 0.5)
+    return std::numeric_limits<float>::quiet_NaN();
+  const double mx = s[kX] / cnt, my = s[kY] / cnt, mz = s[kZ] / cnt;
+  const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
+  const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz;
+  const double det = cxx * cyy - cxy * cxy;
+  if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
+    return static_cast<float>(mz + z_ref);  // cells on one line: their mean
+  const double gx = (cyy * cxz - cxy * cyz) / det, gy = (cxx * cyz - cxy * cxz) / det;
+  return static_cast<float>(mz + gx * (col - mx) + gy * (row - my) + z_ref);
+}
 }  // namespace
 
 bool PriorGrid::sample(double x, double y, float& cost) const
@@ -221,7 +253,7 @@ void Traversability::fitPlanes()
       if (!(top_[w] == top_[w]))
         continue;  // unobserved: classified as unknown, no plane needed
       double s[kSums];
-      windowSums(r, c, plane_r_, s);
+      windowSums(sat_.data(), n_, r, c, plane_r_, s);
       const double n = s[kN];
       if (n < params_.min_plane_cells - 0.5)
         continue;
@@ -254,34 +286,6 @@ void Traversability::windowExtremes()
   slide2d(top_in_, tmp_, max_top_, n_, step_r_, true);
   slide2d(g_in_, tmp_, min_g_, n_, step_r_, false);
   slide2d(gnd_in_, tmp_, max_g_, n_, neg_r_, true);
-}
-
-void Traversability::windowSums(int row, int col, int radius, double* s) const
-{
-  const std::size_t stride = static_cast<std::size_t>(n_ + 1) * kSums;
-  const auto at = [&](int r, int c) { return sat_.data() + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c) * kSums; };
-  const int r0 = std::max(0, row - radius), r1 = std::min(n_, row + radius + 1);
-  const int c0 = std::max(0, col - radius), c1 = std::min(n_, col + radius + 1);
-  const double *a = at(r1, c1), *b = at(r0, c1), *d = at(r1, c0), *e = at(r0, c0);
-  for (int k = 0; k < kSums; ++k)
-    s[k] = a[k] - b[k] - d[k] + e[k];
-}
-
-float Traversability::planeHeight(int row, int col, int radius) const
-{
-  double s[kSums];
-  windowSums(row, col, radius, s);
-  const double n = s[kN];
-  if (n < params_.min_plane_cells - 0.5)
-    return std::numeric_limits<float>::quiet_NaN();
-  const double mx = s[kX] / n, my = s[kY] / n, mz = s[kZ] / n;
-  const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
-  const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz;
-  const double det = cxx * cyy - cxy * cxy;
-  if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
-    return static_cast<float>(mz + z_ref_);  // cells on one line: their mean
-  const double gx = (cyy * cxz - cxy * cyz) / det, gy = (cxx * cyz - cxy * cxz) / det;
-  return static_cast<float>(mz + gx * (col - mx) + gy * (row - my) + z_ref_);
 }
 
 bool Traversability::isNegative(int row, int col) const
@@ -324,7 +328,7 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
       const float floor = floor_[w];
       // Quick reject: no neighbour's g is above the negative window's maximum of g.
       const bool below_neighbour = floor < max_g_[w] - static_cast<float>(step_max) && isNegative(r, c);
-      const bool depression = dep_r_ > 0 && floor < kInfF && floor < planeHeight(r, c, dep_r_) - static_cast<float>(step_max);
+      const bool depression = dep_r_ > 0 && floor < kInfF && floor < planeHeight(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells, z_ref_) - static_cast<float>(step_max);
       if (below_neighbour || depression)
       {
         cls = CellClass::kNegative;

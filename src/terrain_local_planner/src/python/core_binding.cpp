@@ -47,7 +47,7 @@ const FieldTable<TraversabilityParams>& travFields()
 const FieldTable<LocalPlannerParams>& plannerFields()
 {
   static const FieldTable<LocalPlannerParams> t = { FIELD(inflation_radius_m), FIELD(clearance_radius_m), FIELD(clearance_cost), FIELD(footprint_front_m),
-    FIELD(cost_weight), FIELD(start_snap_radius_m), FIELD(edge_margin_m), FIELD(exit_band_m), FIELD(exit_spread_m),
+    FIELD(cost_weight), FIELD(start_snap_radius_m), FIELD(edge_margin_m), FIELD(exit_band_m), FIELD(exit_spread_m), FIELD(corridor_half_width_m),
     FIELD(off_path_exit_penalty), FIELD(max_speed_mps), FIELD(decel_mps2), FIELD(stop_margin_m),
     FIELD(slope_speed_factor), FIELD(slope_lookahead_m), FIELD(max_tip_deg), FIELD(stop_before_backout_s),
     FIELD(backout_distance_m), FIELD(backout_speed_mps), FIELD(backout_tolerance_m), FIELD(blocked_after_s),
@@ -262,7 +262,7 @@ PYBIND11_MODULE(core, m)
       .def(
           "compute",
           [](Traversability& t, const TerrainMap& map, double stopping_distance_m, const py::object& prior,
-             std::array<double, 2> prior_origin, double prior_resolution_m) {
+             std::array<double, 2> prior_origin, double prior_resolution_m, bool layers) -> py::object {
             FloatArray keep;
             PriorGrid pg;
             if (!prior.is_none())
@@ -285,11 +285,15 @@ PYBIND11_MODULE(core, m)
                 throw py::value_error(e.what());
               }
             }
+            if (!layers)
+              return py::none();  // what the nodelet does: no copy of the grid (benchmarks time the core alone)
             return gridDict(t.grid());
           },
           py::arg("map"), py::arg("stopping_distance_m") = 0.0, py::arg("prior") = py::none(),
           py::arg("prior_origin") = std::array<double, 2>{ 0.0, 0.0 }, py::arg("prior_resolution_m") = 1.0,
-          "Compute the grid; returns numpy arrays cost (+inf lethal), cls, step_m, slope_deg, roughness_m, height_m.")
+          py::arg("layers") = true,
+          "Compute the grid; returns numpy arrays cost (+inf lethal), cls, step_m, slope_deg, roughness_m, height_m "
+          "(layers=False: None, the grid stays readable with grid()).")
       .def("grid", [](const Traversability& t) { return gridDict(t.grid()); });
 
   m.attr("CELL_CLASSES") = py::make_tuple("FREE", "STEP", "SLOPE", "NEGATIVE", "UNKNOWN_NEAR", "UNKNOWN_FAR", "SUPPORTED");
