@@ -238,3 +238,57 @@ TEST(LocalPlanner, ThePathKeepsItsDistanceFromAHazardWhereThereIsRoom)
   EXPECT_GE(nearest(b), with.inflation_radius_m - 0.1);
   EXPECT_GT(nearest(a), nearest(b) + 0.2);
 }
+
+TEST(LocalPlanner, ABarrierAcrossTheCorridorIsNoPathNotADriveAlongIt)
+{
+  // A wall across the way at x = 3 from y = -9.95 to 7; the map's top rows (y > 7.5) are free, so without
+  // the corridor the way round is there, 7.5 m off the global path.
+  TraversabilityGrid g = openGrid();
+  for (double y = -9.95; y < 7.0; y += 0.1)
+    setCell(g, 3.05, y, CellClass::kStep, kInf);
+  LocalPlannerParams wide;
+  wide.corridor_half_width_m = 0.0;  // off
+  const LocalPlan round = LocalPlanner(wide).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(round.state, PlannerState::kOk) << round.reason;
+  double max_off = 0.0;
+  for (const auto& p : round.path)
+    max_off = std::max(max_off, std::abs(p.y()));
+  EXPECT_GT(max_off, 7.4) << "the way round the wall's end";
+  LocalPlannerParams narrow;
+  narrow.corridor_half_width_m = 5.0;
+  LocalPlanner planner(narrow);
+  const LocalPlan none = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  EXPECT_EQ(none.state, PlannerState::kNoPath);
+  EXPECT_NE(none.reason.find("corridor_half_width_m"), std::string::npos) << none.reason;
+  EXPECT_EQ(planner.plan(g, Eigen::Vector2d(0.0, 0.0), narrow.blocked_after_s + 0.1, kStraightEast).state,
+            PlannerState::kBlocked);
+  // The published cost map is the terrain's: the corridor limits the search only.
+  int r = 0, c = 0;
+  ASSERT_TRUE(g.cellOf(6.0, 8.0, r, c));
+  EXPECT_TRUE(std::isfinite(planner.plannedCost()[g.index(r, c)]));
+}
+
+TEST(LocalPlanner, ThePathStaysInTheCorridorAndARobotOutsideItCanReturn)
+{
+  // Random lethal cells; every path point within corridor_half_width_m (+ chamfer error) of the path y = 0.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-9.5, 9.5);
+  TraversabilityGrid g = openGrid();
+  for (int i = 0; i < 200; ++i)
+  {
+    const double x = u(rng), y = u(rng);
+    if (std::hypot(x, y - 6.0) > 1.0)
+      setCell(g, x, y, CellClass::kStep, kInf);
+  }
+  LocalPlannerParams p;
+  p.corridor_half_width_m = 3.0;
+  const LocalPlan in = LocalPlanner(p).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(in.state, PlannerState::kOk) << in.reason;
+  for (const auto& q : in.path)
+    EXPECT_LE(std::abs(q.y()), 3.0 * 1.09 + 0.1) << "path point " << q.transpose();
+  // 6 m off the path (outside the 3 m corridor): the corridor widens to the robot's distance + 1 m.
+  const LocalPlan back = LocalPlanner(p).plan(g, Eigen::Vector2d(0.0, 6.0), 0.0, kStraightEast);
+  ASSERT_EQ(back.state, PlannerState::kOk) << back.reason;
+  for (const auto& q : back.path)
+    EXPECT_LE(std::abs(q.y()), 7.0 * 1.09 + 0.1);
+}

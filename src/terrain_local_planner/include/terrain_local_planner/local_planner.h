@@ -44,6 +44,11 @@ struct LocalPlannerParams
   double exit_spread_m = 4.0;         ///< cells of the inset map edge this close to the exit point are goals
                                       ///< too (a blocked exit can be left beside it), metres
   double off_path_exit_penalty = 2.0; ///< their extra exit cost per metre from the exit point, dimensionless
+  double corridor_half_width_m = 10.0;  ///< the search stays within this of the global path, metres (0 =
+                                        ///< off): a detour round a hazard is local; a barrier across the
+                                        ///< whole corridor ends in BLOCKED instead of a drive along it
+                                        ///< looking for its end (when the robot is farther from the path,
+                                        ///< its own distance + 1 m)
   // Speed.
   double max_speed_mps = 1.0;         ///< speed limit on open ground, m/s (vehicle: 1.0 m/s)
   double decel_mps2 = 1.0;            ///< braking assumed for the limit, m/s^2 (vehicle limit 1.5)
@@ -113,6 +118,9 @@ public:
 
 private:
   void inflate(const TraversabilityGrid& grid);
+  // search_cost_ = cost_ outside-corridor cells impassable; returns the corridor half width used, metres.
+  double limitToCorridor(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
+                         const std::vector<Eigen::Vector2d>& global_path);
   // Fills goals_ from the global path; returns "" or why there are none.
   std::string exitGoals(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
                         const std::vector<Eigen::Vector2d>& global_path);
@@ -124,6 +132,8 @@ private:
   LocalPlannerParams params_;
   dem_global_planner::AStar astar_;
   std::vector<float> cost_;
+  std::vector<float> search_cost_;         // cost_ limited to the corridor (what the A* searches)
+  std::vector<float> path_distance_;       // distance of each cell from the global path, metres (reused)
   std::vector<std::pair<int, int>> disc_;  // (dr, dc) within the inflation radius
   struct SoftCell
   {

@@ -21,6 +21,44 @@ Eigen::Vector2d cellCentre(const TraversabilityGrid& g, int row, int col)
 {
   return { g.origin_x + (col + 0.5) * g.resolution_m, g.origin_y + (row + 0.5) * g.resolution_m };
 }
+
+// Two-pass chamfer distance transform in place (Borgefors 1986, weights 1 and sqrt 2): each cell's
+// distance, in cells, to the nearest cell that holds 0 (within 8 % of the Euclidean distance).
+void chamferDistance(std::vector<float>& d, int n)
+{
+  constexpr float kDiag = 1.41421356f;
+  const auto at = [&](int r, int c) -> float& { return d[static_cast<std::size_t>(r) * n + c]; };
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+    {
+      float& v = at(r, c);
+      if (c > 0)
+        v = std::min(v, at(r, c - 1) + 1.0f);
+      if (r > 0)
+      {
+        v = std::min(v, at(r - 1, c) + 1.0f);
+        if (c > 0)
+          v = std::min(v, at(r - 1, c - 1) + kDiag);
+        if (c + 1 < n)
+          v = std::min(v, at(r - 1, c + 1) + kDiag);
+      }
+    }
+  for (int r = n - 1; r >= 0; --r)
+    for (int c = n - 1; c >= 0; --c)
+    {
+      float& v = at(r, c);
+      if (c + 1 < n)
+        v = std::min(v, at(r, c + 1) + 1.0f);
+      if (r + 1 < n)
+      {
+        v = std::min(v, at(r + 1, c) + 1.0f);
+        if (c + 1 < n)
+          v = std::min(v, at(r + 1, c + 1) + kDiag);
+        if (c > 0)
+          v = std::min(v, at(r + 1, c - 1) + kDiag);
+      }
+    }
+}
 }  // namespace
 
 const char* toString(PlannerState s)
@@ -49,6 +87,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.start_snap_radius_m >= 0.0, "start_snap_radius_m must be >= 0 (metres)");
   require(p.edge_margin_m >= 0.0, "edge_margin_m must be >= 0 (metres)");
   require(p.exit_band_m >= 0.0 && p.exit_spread_m >= 0.0, "exit_band_m and exit_spread_m must be >= 0 (metres)");
+  require(p.corridor_half_width_m >= 0.0, "corridor_half_width_m must be >= 0 (metres; 0 = off)");
   require(p.off_path_exit_penalty >= 0.0, "off_path_exit_penalty must be >= 0");
   require(p.max_speed_mps > 0.0 && p.decel_mps2 > 0.0, "max_speed_mps and decel_mps2 must be > 0");
   require(p.stop_margin_m >= 0.0, "stop_margin_m must be >= 0 (metres)");
@@ -350,6 +389,44 @@ LocalPlan LocalPlanner::noPath(const Eigen::Vector2d& robot, double now, std::st
   return out;
 }
 
+double LocalPlanner::limitToCorridor(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
+                                     const std::vector<Eigen::Vector2d>& global_path)
+{
+  search_cost_ = cost_;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  if (params_.corridor_half_width_m <= 0.0 || global_path.size() < 2)
+    return std::numeric_limits<double>::infinity();
+  const int n = grid.size;
+  const double res = grid.resolution_m;
+  path_distance_.assign(static_cast<std::size_t>(n) * n, kInf);
+  // Seeds: the cells the global path crosses (half-cell steps; segments outside the grid's box skipped).
+  const Eigen::Vector2d lo(grid.origin_x, grid.origin_y), hi = lo + Eigen::Vector2d::Constant(n * res);
+  for (std::size_t j = 1; j < global_path.size(); ++j)
+  {
+    const Eigen::Vector2d a = global_path[j - 1], b = global_path[j];
+    if ((a.array() < lo.array() && b.array() < lo.array()).any() || (a.array() > hi.array() && b.array() > hi.array()).any())
+      continue;
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * res))));
+    for (int k = 0; k <= steps; ++k)
+    {
+      const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
+      int row = 0, col = 0;
+      if (grid.cellOf(p.x(), p.y(), row, col))
+        path_distance_[grid.index(row, col)] = 0.0f;
+    }
+  }
+  chamferDistance(path_distance_, n);
+  int row = 0, col = 0;
+  grid.cellOf(robot.x(), robot.y(), row, col);  // inside: plan() checked
+  const double robot_d = path_distance_[grid.index(row, col)] * res;
+  const double half = std::max(params_.corridor_half_width_m, robot_d + 1.0);
+  const float half_cells = static_cast<float>(half / res);
+  for (std::size_t i = 0; i < search_cost_.size(); ++i)
+    if (path_distance_[i] > half_cells)
+      search_cost_[i] = kInf;
+  return half;
+}
+
 LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector2d& robot, double now,
                              const std::vector<Eigen::Vector2d>& global_path)
 {
@@ -378,10 +455,11 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   std::string why = exitGoals(grid, robot, global_path);
   if (!why.empty())
     return noPath(robot, now, why);
+  const double corridor = limitToCorridor(grid, robot, global_path);
   dem_global_planner::AStarResult r;
   try
   {
-    r = astar_.planToAny(dem_global_planner::CostGrid{ cost_.data(), grid.size, grid.size },
+    r = astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size },
                          dem_global_planner::Cell{ row, col }, goals_);
   }
   catch (const std::invalid_argument& e)
@@ -389,7 +467,13 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
     return noPath(robot, now, std::string("no traversable start near the robot: ") + e.what());
   }
   if (!r.found)
-    return noPath(robot, now, r.reason);
+  {
+    std::ostringstream why;
+    why << r.reason;
+    if (std::isfinite(corridor))
+      why << " (searched within " << corridor << " m of the global path: corridor_half_width_m)";
+    return noPath(robot, now, why.str());
+  }
   LocalPlan out;
   out.state = state_ = PlannerState::kOk;
   episode_ = false;

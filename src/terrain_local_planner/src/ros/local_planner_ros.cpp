@@ -78,6 +78,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "edge_margin_m", l.edge_margin_m);
   param(pnh, "exit_band_m", l.exit_band_m);
   param(pnh, "exit_spread_m", l.exit_spread_m);
+  param(pnh, "corridor_half_width_m", l.corridor_half_width_m);
   param(pnh, "off_path_exit_penalty", l.off_path_exit_penalty);
   param(pnh, "max_speed_mps", l.max_speed_mps);
   param(pnh, "decel_mps2", l.decel_mps2);
@@ -178,6 +179,7 @@ void LocalPlannerRos::onReconfigure(terrain_local_planner::LocalPlannerConfig& c
   l.max_speed_mps = config.max_speed_mps;
   l.decel_mps2 = config.decel_mps2;
   l.blocked_after_s = config.blocked_after_s;
+  l.corridor_half_width_m = config.corridor_half_width_m;
   try
   {
     auto trav = std::make_unique<Traversability>(t);
