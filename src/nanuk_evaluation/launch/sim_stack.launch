@@ -13,6 +13,8 @@
                                                        fused (terrain map + local planner + adjuster) -->
   <arg name="course_length_m" default="40.0"/>    <!-- distance from the start to the goal (m) -->
   <arg name="real_time_factor" default="1.0"/>    <!-- sim speed over wall clock; 0 = as fast as possible -->
+  <arg name="wait_for_recorder" default="false"/> <!-- true: the simulator's clock starts only once ground_truth/odom and sim/events have a
+                                                       subscriber (scripts/evaluate's trial_recorder), so no trial starts unrecorded -->
   <arg name="gui" default="false"/>               <!-- accepted for the usual command line; the simulator is headless (pybullet DIRECT) -->
   <arg name="rviz" default="false"/>              <!-- RViz with nanuk_bringup's rviz/stack.rviz -->
   <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
@@ -46,6 +48,7 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="odometry" value="$(arg odometry)"/>
   </include>
+  <rosparam if="$(arg wait_for_recorder)" param="sim/start_after_subscribers">[ground_truth/odom, sim/events]</rosparam>
 
   <!-- the simulator node is /sim (sim.launch): its private start / goal parameters (scripts/evaluate sets them) -->
   <param if="$(eval arg('start_x') != '')" name="sim/start_x" value="$(arg start_x)"/>

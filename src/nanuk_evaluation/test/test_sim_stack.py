@@ -40,3 +40,9 @@ def test_with_the_same_set_speed_and_lidar_frame_the_stack_gets_the_robots_param
     stack = ("/ground_segmentation/", "/local_corrector/", "/local_planner/", "/path_adjuster/")
     values = {k: v.value for k, v in sim.params.items() if k.startswith(stack)}
     assert values and values == {k: v.value for k, v in robot.params.items() if k.startswith(stack)}
+
+
+def test_wait_for_recorder_gates_the_simulators_clock_on_the_recorders_topics():
+    gated = load("nanuk_evaluation", "sim_stack.launch", ["wait_for_recorder:=true"])
+    assert gated.params["/sim/start_after_subscribers"].value == ["ground_truth/odom", "sim/events"]
+    assert "/sim/start_after_subscribers" not in load("nanuk_evaluation", "sim_stack.launch", []).params

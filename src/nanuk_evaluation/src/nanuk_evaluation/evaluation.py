@@ -235,6 +235,7 @@ def launch_command(spec: TrialSpec, terrain, tif: Path, port: int, rp: RunParams
            f"goal_x:={terrain.goal[0]}", f"goal_y:={terrain.goal[1]}", "gui:=false", "rviz:=false"]
     if spec.terrain.startswith("bundle:"):   # the global path comes from the DEM planner on that bundle
         cmd += ["planner:=dem", f"bundle:={spec.terrain[7:]}"]
+    cmd.append("wait_for_recorder:=true")   # the simulator's clock starts once trial_recorder listens
     if launch_declares("odometry"):
         cmd.append(f"odometry:={spec.odometry}")
     elif spec.odometry != DEFAULT_ODOMETRY:
@@ -353,6 +354,11 @@ def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:
     poses = rec["poses"]
     if len(poses) < 2:
         return {"status": "error", "error": "no ground-truth poses were recorded"}
+    if poses[0, 0] > rp.metrics.max_first_pose_s:
+        # The drive before it is not in the recording: scored, it would miss any hazard entered then.
+        return {"status": "error", "error": f"the recording starts at sim time {poses[0, 0]:.1f} s, after the "
+                                            f"vehicle started (limit {rp.metrics.max_first_pose_s} s): the recorder "
+                                            "joined late; rerun the trial"}
     traj = Trajectory(t=poses[:, 0], x=poses[:, 1], y=poses[:, 2], yaw=poses[:, 3], tilt=poses[:, 4])
     reference = rec["path"] if len(rec["path"]) >= 2 else np.array([terrain.start[:2], terrain.goal])
     events = json.loads(str(rec["events"]))

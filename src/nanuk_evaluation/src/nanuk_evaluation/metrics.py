@@ -33,6 +33,8 @@ class MetricParams:
     sample_step_m: float = 0.25           # trajectory resampling step for slope and deviation (m of travel)
     sweep_step_m: float = 0.025           # poses are interpolated so no footprint point moves more than
                                           # this between two hazard checks (m)
+    max_first_pose_s: float = 0.5         # a recording whose first pose is later (sim s) missed the start of
+                                          # the drive: not scored, the trial is an error to rerun
 
 
 @dataclass
