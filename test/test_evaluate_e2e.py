@@ -35,7 +35,8 @@ def evaluation(tmp_path_factory) -> Path:
 
 def test_report_structure(evaluation: Path):
     md = (evaluation / "report.md").read_text()
-    assert "| Metric | Our approach — Non-rough | Our approach — Obstacle | Baseline — Non-rough | Baseline — Obstacle |" in md
+    header = "| Metric | Our approach — Non-rough | Our approach — Obstacle | Baseline — Non-rough | Baseline — Obstacle |"
+    assert header in md
     for label in ("Avoidance rate (%)", "Average slope (°)", "Time to goal (s)", "Path deviation, max (m)",
                   "Success rate (%)", "Path length (m)", "Min. clearance (m)", "Trials"):
         assert f"| {label} |" in md

@@ -75,7 +75,7 @@ TEST(AStar, MatchesDijkstraOnRandomGrids)
       expectValidPath(r, cost, rows, cols, res, k);
     }
   }
-  EXPECT_GT(found, 200);      // the sample covers both outcomes
+  EXPECT_GT(found, 200);  // the sample covers both outcomes
   EXPECT_GT(unreachable, 5);
 }
 
@@ -415,7 +415,9 @@ TEST(AStar, LargeGridsMatchDijkstra)
     double res, k;
     float scale;
     double blocked;
-  } cases[] = { { 250, 300, 1.0, 1.0, 1.0f, 0.0 }, { 300, 180, 0.25, 20.0, 1.0f, 0.1 }, { 200, 200, 5.0, 0.5, 200.0f, 0.3 } };
+  } cases[] = { { 250, 300, 1.0, 1.0, 1.0f, 0.0 },
+                { 300, 180, 0.25, 20.0, 1.0f, 0.1 },
+                { 200, 200, 5.0, 0.5, 200.0f, 0.3 } };
   AStar astar;
   for (const auto& c : cases)
   {
@@ -469,7 +471,8 @@ TEST(AStar, PathAlongTheGridBorderMatchesDijkstra)
   for (int r = 1; r < rows - 1; ++r)
     for (int c = 1; c < cols - 1; ++c)
       cost[r * cols + c] = kNaN;
-  const Cell ends[][2] = { { { 0, 0 }, { rows - 1, cols - 1 } }, { { rows - 1, 3 }, { 0, cols - 2 } },
+  const Cell ends[][2] = { { { 0, 0 }, { rows - 1, cols - 1 } },
+                           { { rows - 1, 3 }, { 0, cols - 2 } },
                            { { 5, cols - 1 }, { 9, 0 } } };
   for (int run = 0; run < 6; ++run)
   {

@@ -94,8 +94,8 @@ TEST(AStarMultiGoal, MatchesDijkstraOverRandomGridsAndGoals)
     cost[start.row * cols + start.col] = 0.0f;
     std::vector<ExitGoal> goals;
     for (int i = 0; i < 8; ++i)
-      goals.push_back(ExitGoal{ Cell{ static_cast<int>(u(rng) * rows) % rows, cols - 1 - static_cast<int>(u(rng) * 10) },
-                                5.0 * u(rng) });
+      goals.push_back(ExitGoal{
+          Cell{ static_cast<int>(u(rng) * rows) % rows, cols - 1 - static_cast<int>(u(rng) * 10) }, 5.0 * u(rng) });
     const std::vector<double> dist = dijkstraAll(cost, rows, cols, start, res, k);
     double expected = kInf;
     for (const ExitGoal& g : goals)

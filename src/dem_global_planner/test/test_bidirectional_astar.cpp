@@ -28,12 +28,15 @@ AStarResult planBoth(BidirectionalAStar& search, std::vector<Node>& forward, Buc
 {
   const CostGrid grid{ cost.data(), rows, cols };
   AStarResult result;
-  search.plan(grid, res, k, forward, open, [&] {
-    const float max_cost = copyGrid(grid, forward).second;
-    result.start = s;
-    result.goal = t;
-    return max_cost;
-  }, result);
+  search.plan(
+      grid, res, k, forward, open,
+      [&] {
+        const float max_cost = copyGrid(grid, forward).second;
+        result.start = s;
+        result.goal = t;
+        return max_cost;
+      },
+      result);
   return result;
 }
 }  // namespace
@@ -98,8 +101,8 @@ TEST(BidirectionalAStar, AnErrorOfTheForwardLoaderReachesTheCallerAndTheSearchSt
   std::vector<Node> forward;
   BucketQueue open;
   AStarResult result;
-  EXPECT_THROW(search.plan(grid, 1.0, 1.0, forward, open, []() -> float { throw std::invalid_argument("bad"); },
-                           result),
+  EXPECT_THROW(search.plan(
+                   grid, 1.0, 1.0, forward, open, []() -> float { throw std::invalid_argument("bad"); }, result),
                std::invalid_argument);  // the backward loader thread is joined, not left running
   const AStarResult r = planBoth(search, forward, open, cost, 10, 10, Cell{ 0, 0 }, Cell{ 9, 9 }, 1.0, 1.0);
   ASSERT_TRUE(r.found);

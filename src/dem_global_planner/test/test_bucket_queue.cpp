@@ -16,8 +16,8 @@ using dem_global_planner::detail::QueueEntry;
 
 namespace
 {
-using Reference = std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>,
-                                      std::greater<>>;
+using Reference =
+    std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>, std::greater<>>;
 
 // Runs a Dijkstra-like sequence: each pop pushes up to 3 keys within `window` above the popped key, as a
 // search with a consistent heuristic does; every pop must give the reference heap's smallest key.

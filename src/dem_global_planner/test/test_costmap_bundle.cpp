@@ -29,7 +29,7 @@ struct TiffSpec
   std::vector<std::string> descriptions = { "elevation_m", "slope_deg", "cost" };
   std::string crs = kAeqd;
   double cost_nodata = std::numeric_limits<double>::quiet_NaN();  // NaN = no nodata value set
-  std::string radius_tag;  // GeoTIFF tag radius_m; empty = none
+  std::string radius_tag;                                         // GeoTIFF tag radius_m; empty = none
 };
 
 // The band described "cost", else the last one (the bundle's order for bands without descriptions).

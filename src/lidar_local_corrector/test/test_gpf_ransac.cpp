@@ -9,31 +9,38 @@
 
 using namespace lidar_local_corrector;
 
-namespace {
+namespace
+{
 
 // Rings of flat ground at z = ground_z (radii 3..25 m, 1 cm noise) and, when with_box, a 1.5 m box.
-std::vector<Eigen::Vector3f> flatScene(float ground_z, bool with_box, std::vector<int>* truth = nullptr) {
+std::vector<Eigen::Vector3f> flatScene(float ground_z, bool with_box, std::vector<int>* truth = nullptr)
+{
   std::vector<Eigen::Vector3f> pts;
   std::mt19937 rng(1);
   std::normal_distribution<float> noise(0.0f, 0.01f);
   for (float r = 3.0f; r < 25.0f; r += 0.5f + 0.05f * r)
-    for (int k = 0; k < 360; ++k) {
+    for (int k = 0; k < 360; ++k)
+    {
       const float a = static_cast<float>(k * 2.0 * M_PI / 360.0);
       pts.emplace_back(r * std::cos(a), r * std::sin(a), ground_z + noise(rng));
-      if (truth) truth->push_back(1);
+      if (truth)
+        truth->push_back(1);
     }
   if (with_box)
     for (float u = 0.0f; u <= 2.0f; u += 0.1f)
-      for (float z = 0.3f; z <= 1.5f; z += 0.1f) {
+      for (float z = 0.3f; z <= 1.5f; z += 0.1f)
+      {
         pts.emplace_back(6.0f + u, -1.0f, ground_z + z);
-        if (truth) truth->push_back(0);
+        if (truth)
+          truth->push_back(0);
       }
   return pts;
 }
 
 }  // namespace
 
-TEST(GpfRansac, GroundIsWithinTauDistOfThePlaneAndObstaclesAreNot) {
+TEST(GpfRansac, GroundIsWithinTauDistOfThePlaneAndObstaclesAreNot)
+{
   std::vector<int> truth;
   const std::vector<Eigen::Vector3f> pts = flatScene(-1.7f, true, &truth);
   GroundSegmenterParams p;
@@ -46,7 +53,8 @@ TEST(GpfRansac, GroundIsWithinTauDistOfThePlaneAndObstaclesAreNot) {
   EXPECT_NEAR(plane.normal.z(), 1.0f, 1e-4f);
   EXPECT_NEAR(plane.offset, 1.7f, 0.01f);  // n.x + d = 0 with n = z: d = -ground_z
   int inliers = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
+  for (std::size_t i = 0; i < pts.size(); ++i)
+  {
     EXPECT_EQ(ground[i] != 0, std::abs(plane.height(pts[i])) < p.distance_threshold) << i;  // eq. 3
     EXPECT_EQ(ground[i], truth[i]) << i;
     inliers += ground[i];
@@ -55,12 +63,14 @@ TEST(GpfRansac, GroundIsWithinTauDistOfThePlaneAndObstaclesAreNot) {
   EXPECT_TRUE(reason.empty());
 }
 
-TEST(GpfRansac, TheLowPointReferenceChoosesTheSeeds) {
+TEST(GpfRansac, TheLowPointReferenceChoosesTheSeeds)
+{
   // 300 points 4 m below the ground (reflections, as in KITTI) hold the N_LPR = 250 lowest: the seeds
   // and hence the plane are theirs, which is the paper's rule (and why mode robust exists).
   std::vector<Eigen::Vector3f> pts = flatScene(-1.7f, false);
   const std::size_t ground_points = pts.size();
-  for (int i = 0; i < 300; ++i) pts.emplace_back(10.0f + 0.02f * (i % 30), -5.0f + 0.02f * (i / 30), -5.7f);
+  for (int i = 0; i < 300; ++i)
+    pts.emplace_back(10.0f + 0.02f * (i % 30), -5.0f + 0.02f * (i / 30), -5.7f);
   GroundSegmenterParams p;
   GpfRansac gpf;
   std::vector<std::uint8_t> ground(pts.size(), 0);
@@ -68,16 +78,19 @@ TEST(GpfRansac, TheLowPointReferenceChoosesTheSeeds) {
   std::string reason;
   ASSERT_TRUE(gpf.segment(p, pts, ground, plane, reason)) << reason;
   EXPECT_NEAR(plane.offset, 5.7f, 0.01f);
-  for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(ground[i], i >= ground_points ? 1 : 0) << i;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    EXPECT_EQ(ground[i], i >= ground_points ? 1 : 0) << i;
   // With tau_seed above the 4 m gap, the seeds hold both layers; RANSAC keeps the larger one, the road.
   p.seed_threshold = 4.5f;
   ASSERT_TRUE(gpf.segment(p, pts, ground, plane, reason)) << reason;
   EXPECT_NEAR(plane.offset, 1.7f, 0.01f);
 }
 
-TEST(GpfRansac, SeedsOnALineGiveNoPlaneAndSayWhy) {
+TEST(GpfRansac, SeedsOnALineGiveNoPlaneAndSayWhy)
+{
   std::vector<Eigen::Vector3f> pts;
-  for (int i = 0; i < 500; ++i) pts.emplace_back(3.0f + 0.01f * i, 0.0f, -1.7f);
+  for (int i = 0; i < 500; ++i)
+    pts.emplace_back(3.0f + 0.01f * i, 0.0f, -1.7f);
   GroundSegmenterParams p;
   GpfRansac gpf;
   std::vector<std::uint8_t> ground(pts.size(), 0);
@@ -90,7 +103,8 @@ TEST(GpfRansac, SeedsOnALineGiveNoPlaneAndSayWhy) {
   EXPECT_FALSE(plane.valid);
 }
 
-TEST(GpfRansac, RepeatedCallsGiveTheSameLabels) {
+TEST(GpfRansac, RepeatedCallsGiveTheSameLabels)
+{
   // PCL's RANSAC draws from a fixed seed and the buffers are reused: the same cloud, the same labels.
   const std::vector<Eigen::Vector3f> pts = flatScene(0.3f, true);
   GroundSegmenterParams p;

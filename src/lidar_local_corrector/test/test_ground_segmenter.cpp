@@ -13,28 +13,34 @@
 
 using namespace lidar_local_corrector;
 
-namespace {
+namespace
+{
 
 constexpr double kDeg = M_PI / 180.0;
 
 // A ring-pattern scan (like a spinning LiDAR) of the plane z = ground_z + ax x + ay y, radii 3..max_r.
-struct Scene {
+struct Scene
+{
   pcl::PointCloud<pcl::PointXYZ> cloud;
   std::vector<int> truth;  // 1 ground, 0 other
-  void add(float x, float y, float z, int ground) {
+  void add(float x, float y, float z, int ground)
+  {
     cloud.push_back(pcl::PointXYZ(x, y, z));
     truth.push_back(ground);
   }
 };
 
-Scene tiltedPlane(double tilt, double azimuth, float ground_z, float max_r, unsigned seed = 1) {
+Scene tiltedPlane(double tilt, double azimuth, float ground_z, float max_r, unsigned seed = 1)
+{
   Scene s;
   std::mt19937 rng(seed);
   std::normal_distribution<float> noise(0.0f, 0.01f);
   const float gx = static_cast<float>(std::tan(tilt) * std::cos(azimuth));
   const float gy = static_cast<float>(std::tan(tilt) * std::sin(azimuth));
-  for (float r = 3.0f; r < max_r; r += 0.5f + 0.05f * r) {
-    for (int k = 0; k < 720; ++k) {
+  for (float r = 3.0f; r < max_r; r += 0.5f + 0.05f * r)
+  {
+    for (int k = 0; k < 720; ++k)
+    {
       const float a = static_cast<float>(k * 2.0 * M_PI / 720.0);
       const float x = r * std::cos(a), y = r * std::sin(a);
       s.add(x, y, ground_z + gx * x + gy * y + noise(rng), 1);
@@ -44,39 +50,49 @@ Scene tiltedPlane(double tilt, double azimuth, float ground_z, float max_r, unsi
 }
 
 // A box of points (walls and top) standing on the plane z = ground_z.
-void addBox(Scene& s, float x0, float y0, float size, float height, float ground_z) {
+void addBox(Scene& s, float x0, float y0, float size, float height, float ground_z)
+{
   for (float u = 0; u <= size; u += 0.1f)
-    for (float z = 0.3f; z <= height; z += 0.1f) {
+    for (float z = 0.3f; z <= height; z += 0.1f)
+    {
       s.add(x0 + u, y0, ground_z + z, 0);
       s.add(x0, y0 + u, ground_z + z, 0);
     }
 }
 
-double recallOf(const Scene& s, const Segmentation& seg) {
+double recallOf(const Scene& s, const Segmentation& seg)
+{
   std::vector<int> mask(s.truth.size(), 0);
-  for (int i : seg.ground) mask[i] = 1;
+  for (int i : seg.ground)
+    mask[i] = 1;
   int tp = 0, pos = 0;
-  for (std::size_t i = 0; i < s.truth.size(); ++i) {
+  for (std::size_t i = 0; i < s.truth.size(); ++i)
+  {
     pos += s.truth[i];
     tp += s.truth[i] && mask[i];
   }
   return pos ? static_cast<double>(tp) / pos : 0.0;
 }
 
-int falseGround(const Scene& s, const Segmentation& seg) {
+int falseGround(const Scene& s, const Segmentation& seg)
+{
   int fp = 0;
-  for (int i : seg.ground) fp += s.truth[i] == 0;
+  for (int i : seg.ground)
+    fp += s.truth[i] == 0;
   return fp;
 }
 
-void expectPartition(const Segmentation& seg, std::size_t n) {
+void expectPartition(const Segmentation& seg, std::size_t n)
+{
   std::set<int> all;
-  for (const auto* v : {&seg.ground, &seg.nonground, &seg.invalid})
-    for (int i : *v) EXPECT_TRUE(all.insert(i).second) << "index " << i << " twice";
+  for (const auto* v : { &seg.ground, &seg.nonground, &seg.invalid })
+    for (int i : *v)
+      EXPECT_TRUE(all.insert(i).second) << "index " << i << " twice";
   EXPECT_EQ(all.size(), n);
 }
 
-GroundSegmenterParams paramsFor(SegmentationMode mode) {
+GroundSegmenterParams paramsFor(SegmentationMode mode)
+{
   GroundSegmenterParams p;
   p.mode = mode;
   return p;
@@ -84,7 +100,8 @@ GroundSegmenterParams paramsFor(SegmentationMode mode) {
 
 }  // namespace
 
-TEST(GroundSegmenter, PaperModeSeparatesBoxesFromFlatGround) {
+TEST(GroundSegmenter, PaperModeSeparatesBoxesFromFlatGround)
+{
   Scene s = tiltedPlane(0.0, 0.0, -1.7f, 25.0f);
   addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, -1.7f);
   addBox(s, -8.0f, 4.0f, 1.5f, 1.0f, -1.7f);
@@ -98,12 +115,16 @@ TEST(GroundSegmenter, PaperModeSeparatesBoxesFromFlatGround) {
   expectPartition(r, s.cloud.size());
 }
 
-TEST(GroundSegmenter, TiltedPlanesGiveTheirSlopeWithinTwoTenthsOfADegree) {
-  for (SegmentationMode mode : {SegmentationMode::PAPER, SegmentationMode::ROBUST}) {
-    const std::vector<double> tilts = mode == SegmentationMode::PAPER ? std::vector<double>{0, 3, 8, 15, 25}
-                                                                      : std::vector<double>{0, 2, 5, 8};
-    for (double deg : tilts) {
-      for (double azimuth : {0.0, 1.0, 2.5}) {
+TEST(GroundSegmenter, TiltedPlanesGiveTheirSlopeWithinTwoTenthsOfADegree)
+{
+  for (SegmentationMode mode : { SegmentationMode::PAPER, SegmentationMode::ROBUST })
+  {
+    const std::vector<double> tilts =
+        mode == SegmentationMode::PAPER ? std::vector<double>{ 0, 3, 8, 15, 25 } : std::vector<double>{ 0, 2, 5, 8 };
+    for (double deg : tilts)
+    {
+      for (double azimuth : { 0.0, 1.0, 2.5 })
+      {
         const Scene s = tiltedPlane(deg * kDeg, azimuth, -1.5f, mode == SegmentationMode::PAPER ? 20.0f : 12.0f);
         GroundSegmenter seg(paramsFor(mode));
         const Segmentation& r = seg.segment(s.cloud);
@@ -115,10 +136,12 @@ TEST(GroundSegmenter, TiltedPlanesGiveTheirSlopeWithinTwoTenthsOfADegree) {
   }
 }
 
-TEST(GroundSegmenter, RobustModeIgnoresPointsFarBelowTheGround) {
+TEST(GroundSegmenter, RobustModeIgnoresPointsFarBelowTheGround)
+{
   // KITTI's failure case for the paper's mode: a few reflections metres below the road take the LPR.
   Scene s = tiltedPlane(0.0, 0.0, -1.73f, 40.0f);
-  for (int i = 0; i < 300; ++i) s.add(10.0f + 0.01f * i, -5.0f, -6.0f - 0.001f * i, 0);
+  for (int i = 0; i < 300; ++i)
+    s.add(10.0f + 0.01f * i, -5.0f, -6.0f - 0.001f * i, 0);
   GroundSegmenter paper(paramsFor(SegmentationMode::PAPER));
   EXPECT_LT(recallOf(s, paper.segment(s.cloud)), 0.1);  // the paper's mode fails (the finding)
   GroundSegmenter robust(paramsFor(SegmentationMode::ROBUST));
@@ -129,14 +152,17 @@ TEST(GroundSegmenter, RobustModeIgnoresPointsFarBelowTheGround) {
   EXPECT_NEAR(r.plane.offset, 1.73f, 0.02f);
 }
 
-TEST(GroundSegmenter, RobustModeKeepsPitFloorsNonGround) {
+TEST(GroundSegmenter, RobustModeKeepsPitFloorsNonGround)
+{
   // Flat ground with a 2 m x 2 m pit, 0.5 m deep, 5 m ahead: the floor must not become ground.
   const float ground_z = 0.0f, depth = 0.5f;
   Scene s;
   std::mt19937 rng(3);
   std::normal_distribution<float> noise(0.0f, 0.01f);
-  for (float r = 3.0f; r < 30.0f; r += 0.25f + 0.04f * r) {
-    for (int k = 0; k < 1440; ++k) {
+  for (float r = 3.0f; r < 30.0f; r += 0.25f + 0.04f * r)
+  {
+    for (int k = 0; k < 1440; ++k)
+    {
       const float a = static_cast<float>(k * 2.0 * M_PI / 1440.0);
       const float x = r * std::cos(a), y = r * std::sin(a);
       const bool in_pit = x > 5.0f && x < 7.0f && std::abs(y) < 1.0f;
@@ -153,11 +179,13 @@ TEST(GroundSegmenter, RobustModeKeepsPitFloorsNonGround) {
   EXPECT_NEAR(SlopeMonitor::slopeOf(r.plane.normal), 0.0, 0.2 * kDeg);
 }
 
-TEST(GroundSegmenter, RobustModeFollowsAGentleBendInTheGround) {
+TEST(GroundSegmenter, RobustModeFollowsAGentleBendInTheGround)
+{
   // Flat to 15 m, then rising at 6 %: one global plane cannot hold both, the regions can.
   Scene s;
   for (float r = 3.0f; r < 45.0f; r += 0.4f + 0.04f * r)
-    for (int k = 0; k < 720; ++k) {
+    for (int k = 0; k < 720; ++k)
+    {
       const float a = static_cast<float>(k * 2.0 * M_PI / 720.0);
       const float x = r * std::cos(a), y = r * std::sin(a);
       s.add(x, y, -1.7f + (x > 15.0f ? 0.06f * (x - 15.0f) : 0.0f), 1);
@@ -168,9 +196,11 @@ TEST(GroundSegmenter, RobustModeFollowsAGentleBendInTheGround) {
   EXPECT_LT(recallOf(s, paper.segment(s.cloud)), 0.9);
 }
 
-TEST(GroundSegmenter, OffCentreScanFindsItsSensorOrigin) {
+TEST(GroundSegmenter, OffCentreScanFindsItsSensorOrigin)
+{
   Scene s = tiltedPlane(0.0, 0.0, -1.7f, 40.0f);
-  for (auto& q : s.cloud.points) q.y -= 100.0f;  // a scan stored in another frame, like KITTI 000700
+  for (auto& q : s.cloud.points)
+    q.y -= 100.0f;  // a scan stored in another frame, like KITTI 000700
   GroundSegmenter seg(paramsFor(SegmentationMode::ROBUST));
   const Segmentation& r = seg.segment(s.cloud);
   ASSERT_TRUE(r.ok) << r.reason;
@@ -179,9 +209,11 @@ TEST(GroundSegmenter, OffCentreScanFindsItsSensorOrigin) {
   EXPECT_GT(recallOf(s, r), 0.99);
 }
 
-TEST(GroundSegmenter, BadInputsGiveASafeResult) {
+TEST(GroundSegmenter, BadInputsGiveASafeResult)
+{
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
-  for (SegmentationMode mode : {SegmentationMode::PAPER, SegmentationMode::ROBUST}) {
+  for (SegmentationMode mode : { SegmentationMode::PAPER, SegmentationMode::ROBUST })
+  {
     GroundSegmenter seg(paramsFor(mode));
     pcl::PointCloud<pcl::PointXYZ> empty;
     const Segmentation& r0 = seg.segment(empty);
@@ -190,7 +222,8 @@ TEST(GroundSegmenter, BadInputsGiveASafeResult) {
     EXPECT_TRUE(r0.ground.empty() && r0.nonground.empty());
 
     pcl::PointCloud<pcl::PointXYZ> few;  // fewer points than N_LPR
-    for (int i = 0; i < 100; ++i) few.push_back(pcl::PointXYZ(3.0f + 0.1f * i, 0.0f, -1.7f));
+    for (int i = 0; i < 100; ++i)
+      few.push_back(pcl::PointXYZ(3.0f + 0.1f * i, 0.0f, -1.7f));
     const Segmentation& r1 = seg.segment(few);
     EXPECT_FALSE(r1.ok);
     EXPECT_NE(r1.reason.find("min_points"), std::string::npos) << r1.reason;
@@ -198,7 +231,8 @@ TEST(GroundSegmenter, BadInputsGiveASafeResult) {
     EXPECT_FALSE(r1.plane.valid);
 
     Scene s = tiltedPlane(0.0, 0.0, -1.7f, 20.0f);
-    for (int i = 0; i < 50; ++i) {
+    for (int i = 0; i < 50; ++i)
+    {
       s.add(nan, 1.0f, -1.7f, 0);
       s.add(1.0f, inf, -1.7f, 0);
       s.add(5.0f, 1.0f, -inf, 0);
@@ -211,22 +245,26 @@ TEST(GroundSegmenter, BadInputsGiveASafeResult) {
     expectPartition(r2, s.cloud.size());
 
     pcl::PointCloud<pcl::PointXYZ> all_nan;
-    for (int i = 0; i < 500; ++i) all_nan.push_back(pcl::PointXYZ(nan, nan, nan));
+    for (int i = 0; i < 500; ++i)
+      all_nan.push_back(pcl::PointXYZ(nan, nan, nan));
     const Segmentation& r3 = seg.segment(all_nan);
     EXPECT_FALSE(r3.ok);
     EXPECT_EQ(r3.invalid.size(), 500u);
 
     pcl::PointCloud<pcl::PointXYZ> line;  // collinear points: no plane
-    for (int i = 0; i < 500; ++i) line.push_back(pcl::PointXYZ(3.0f + 0.01f * i, 0.0f, -1.7f));
+    for (int i = 0; i < 500; ++i)
+      line.push_back(pcl::PointXYZ(3.0f + 0.01f * i, 0.0f, -1.7f));
     const Segmentation& r4 = seg.segment(line);
     EXPECT_EQ(r4.ground.size() + r4.nonground.size(), 500u);
     EXPECT_TRUE(r4.plane.normal.allFinite());
   }
 }
 
-TEST(GroundSegmenter, StridedViewMatchesPclCloud) {
+TEST(GroundSegmenter, StridedViewMatchesPclCloud)
+{
   // A point layout with extra fields (x y z intensity ring time): segmented in place, same result.
-  struct Rich {
+  struct Rich
+  {
     float x, y, z, intensity;
     std::uint16_t ring;
     double time;
@@ -234,7 +272,8 @@ TEST(GroundSegmenter, StridedViewMatchesPclCloud) {
   Scene s = tiltedPlane(0.05, 0.3, -1.7f, 25.0f);
   addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, -1.7f);
   std::vector<Rich> rich;
-  for (const auto& q : s.cloud.points) rich.push_back({q.x, q.y, q.z, 1.0f, 7, 0.5});
+  for (const auto& q : s.cloud.points)
+    rich.push_back({ q.x, q.y, q.z, 1.0f, 7, 0.5 });
   CloudView view;
   view.data = reinterpret_cast<const std::uint8_t*>(rich.data());
   view.size = rich.size();
@@ -242,7 +281,8 @@ TEST(GroundSegmenter, StridedViewMatchesPclCloud) {
   view.x_offset = offsetof(Rich, x);
   view.y_offset = offsetof(Rich, y);
   view.z_offset = offsetof(Rich, z);
-  for (SegmentationMode mode : {SegmentationMode::PAPER, SegmentationMode::ROBUST}) {
+  for (SegmentationMode mode : { SegmentationMode::PAPER, SegmentationMode::ROBUST })
+  {
     GroundSegmenter a(paramsFor(mode)), b(paramsFor(mode));
     const std::vector<int> from_pcl = a.segment(s.cloud).ground;
     EXPECT_EQ(b.segment(view).ground, from_pcl) << toString(mode);
@@ -250,50 +290,60 @@ TEST(GroundSegmenter, StridedViewMatchesPclCloud) {
   }
 }
 
-TEST(GroundSegmenter, RejectsBadParams) {
+TEST(GroundSegmenter, RejectsBadParams)
+{
   GroundSegmenterParams p;
   p.num_lpr = 0;
-  EXPECT_THROW(GroundSegmenter{p}, std::invalid_argument);
+  EXPECT_THROW(GroundSegmenter{ p }, std::invalid_argument);
   p = GroundSegmenterParams();
-  p.zone_rings = {2, 4};  // zone_sectors and zone_edges do not match
-  EXPECT_THROW(GroundSegmenter{p}, std::invalid_argument);
+  p.zone_rings = { 2, 4 };  // zone_sectors and zone_edges do not match
+  EXPECT_THROW(GroundSegmenter{ p }, std::invalid_argument);
   EXPECT_THROW(parseSegmentationMode("fancy"), std::invalid_argument);
   EXPECT_EQ(parseSegmentationMode("robust"), SegmentationMode::ROBUST);
 }
 
-namespace {
+namespace
+{
 
 // A scan big enough for several chunks of every parallel pass (~115 k points): four noisy copies of a
 // tilted plane, a box, a pit floor, and a NaN point every 997 points.
-pcl::PointCloud<pcl::PointXYZ> bigScan() {
+pcl::PointCloud<pcl::PointXYZ> bigScan()
+{
   pcl::PointCloud<pcl::PointXYZ> cloud;
-  for (unsigned seed = 1; seed <= 4; ++seed) {
+  for (unsigned seed = 1; seed <= 4; ++seed)
+  {
     Scene s = tiltedPlane(0.04, 1.0, -1.7f, 60.0f, seed);
     addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, -1.7f);
     for (float x = 8.0f; x < 9.5f; x += 0.05f)
-      for (float y = 2.0f; y < 3.5f; y += 0.05f) s.add(x, y, -2.4f, 0);
+      for (float y = 2.0f; y < 3.5f; y += 0.05f)
+        s.add(x, y, -2.4f, 0);
     cloud += s.cloud;
   }
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (std::size_t i = 0; i < cloud.size(); i += 997) cloud.points[i].z = nan;
+  for (std::size_t i = 0; i < cloud.size(); i += 997)
+    cloud.points[i].z = nan;
   return cloud;
 }
 
 }  // namespace
 
-TEST(GroundSegmenter, LabelsAreTheSameForAnyNumberOfThreads) {
+TEST(GroundSegmenter, LabelsAreTheSameForAnyNumberOfThreads)
+{
   const pcl::PointCloud<pcl::PointXYZ> cloud = bigScan();
-  for (const std::vector<int>& sectors : {std::vector<int>{16, 32, 54, 32}, std::vector<int>{15, 32, 54, 32}}) {
+  for (const std::vector<int>& sectors : { std::vector<int>{ 16, 32, 54, 32 }, std::vector<int>{ 15, 32, 54, 32 } })
+  {
     GroundSegmenterParams p = paramsFor(SegmentationMode::ROBUST);
     p.zone_sectors = sectors;  // gcd 2: two wedges fitted in parallel; gcd 1: one
     GroundSegmenter one(p);
     const Segmentation reference = one.segment(cloud);
     ASSERT_TRUE(reference.ok) << reference.reason;
     ASSERT_EQ(reference.invalid.size(), (cloud.size() + 996) / 997);
-    for (int threads : {2, 3}) {
+    for (int threads : { 2, 3 })
+    {
       p.num_threads = threads;
       GroundSegmenter many(p);
-      for (int repeat = 0; repeat < 3; ++repeat) {
+      for (int repeat = 0; repeat < 3; ++repeat)
+      {
         const Segmentation& r = many.segment(cloud);
         EXPECT_EQ(r.ground, reference.ground) << threads << " threads";
         EXPECT_EQ(r.nonground, reference.nonground);
@@ -307,15 +357,18 @@ TEST(GroundSegmenter, LabelsAreTheSameForAnyNumberOfThreads) {
   }
 }
 
-TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud) {
+TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud)
+{
   // The sensor 1.7 m above base_link, turned 30 degrees and tilted 3: the segmenter transforms in place.
   const Eigen::Affine3f to_base = Eigen::Translation3f(0.5f, -0.2f, 1.7f) *
                                   Eigen::AngleAxisf(0.52f, Eigen::Vector3f::UnitZ()) *
                                   Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitY());
   const pcl::PointCloud<pcl::PointXYZ> sensor = bigScan();
   pcl::PointCloud<pcl::PointXYZ> base = sensor;
-  for (auto& q : base.points) q.getVector3fMap() = to_base * q.getVector3fMap();
-  for (SegmentationMode mode : {SegmentationMode::PAPER, SegmentationMode::ROBUST}) {
+  for (auto& q : base.points)
+    q.getVector3fMap() = to_base * q.getVector3fMap();
+  for (SegmentationMode mode : { SegmentationMode::PAPER, SegmentationMode::ROBUST })
+  {
     GroundSegmenterParams p = paramsFor(mode);
     p.num_threads = 2;
     GroundSegmenter a(p), b(p);
@@ -330,24 +383,29 @@ TEST(GroundSegmenter, TransformedViewEqualsATransformedCloud) {
     ASSERT_EQ(b.inputIndex().size(), b.points().size());
     ASSERT_EQ(b.groundFlags().size(), b.points().size());
     std::vector<int> flagged;
-    for (std::size_t k = 0; k < b.points().size(); ++k) {
+    for (std::size_t k = 0; k < b.points().size(); ++k)
+    {
       const int i = b.inputIndex()[k];
       ASSERT_TRUE(b.points()[k].isApprox(base.points[static_cast<std::size_t>(i)].getVector3fMap()));
-      if (b.groundFlags()[k]) flagged.push_back(i);
+      if (b.groundFlags()[k])
+        flagged.push_back(i);
     }
     EXPECT_EQ(flagged, r.ground);
   }
 }
 
-TEST(GroundSegmenter, TheSensorOriginIsAnInputOfEachCall) {
+TEST(GroundSegmenter, TheSensorOriginIsAnInputOfEachCall)
+{
   // One scan taken by a sensor at (30, -20): the zones must be centred there, call by call, with the
   // same segmenter (no origin kept from the call before).
   Scene s = tiltedPlane(0.0, 0.0, 0.0f, 40.0f);
   addBox(s, 6.0f, -1.0f, 2.0f, 1.5f, 0.0f);
   const std::size_t vehicle = s.cloud.size();  // a ring of ground 1.5 m around the sensor: within min_range
-  for (int k = 0; k < 360; ++k) s.add(1.5f * std::cos(k * kDeg), 1.5f * std::sin(k * kDeg), 0.0f, 0);
+  for (int k = 0; k < 360; ++k)
+    s.add(1.5f * std::cos(k * kDeg), 1.5f * std::sin(k * kDeg), 0.0f, 0);
   pcl::PointCloud<pcl::PointXYZ> moved = s.cloud;
-  for (auto& q : moved.points) {
+  for (auto& q : moved.points)
+  {
     q.x += 30.0f;
     q.y -= 20.0f;
   }
@@ -365,7 +423,9 @@ TEST(GroundSegmenter, TheSensorOriginIsAnInputOfEachCall) {
   const Segmentation& other = seg.segment(moved);
   EXPECT_EQ(other.origin_x, 0.0f);
   EXPECT_EQ(other.origin_y, 0.0f);
-  EXPECT_EQ(std::count_if(other.ground.begin(), other.ground.end(), [&](int i) { return i >= static_cast<int>(vehicle); }), 360);
+  EXPECT_EQ(
+      std::count_if(other.ground.begin(), other.ground.end(), [&](int i) { return i >= static_cast<int>(vehicle); }),
+      360);
   EXPECT_EQ(seg.segment(moved, sensor).ground, at_sensor);
   GroundSegmenter fresh(p);
   EXPECT_EQ(fresh.segment(moved, sensor).ground, at_sensor);

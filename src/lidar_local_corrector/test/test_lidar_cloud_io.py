@@ -1,7 +1,6 @@
 """cloud_io readers: every format written and read back, LZF against Debian's liblzf, real files, bad files."""
 import ctypes
 import ctypes.util
-import os
 import struct
 from pathlib import Path
 

@@ -11,18 +11,22 @@
 
 using namespace lidar_local_corrector;
 
-namespace {
+namespace
+{
 
 // A row of points across the corridor at x, 0.5 m below the plane z = 0 (a pit floor), n of them.
-std::vector<float> pitRow(float x, int n, float z = -0.5f) {
+std::vector<float> pitRow(float x, int n, float z = -0.5f)
+{
   std::vector<float> xyz;
-  for (int i = 0; i < n; ++i) {
-    xyz.insert(xyz.end(), {x, -0.4f + 0.8f * i / (n - 1), z});
+  for (int i = 0; i < n; ++i)
+  {
+    xyz.insert(xyz.end(), { x, -0.4f + 0.8f * i / (n - 1), z });
   }
   return xyz;
 }
 
-CorrectorInput input(const std::vector<float>& xyz, double t) {
+CorrectorInput input(const std::vector<float>& xyz, double t)
+{
   CorrectorInput in;
   in.points = CloudView::fromXyzArray(xyz.data(), xyz.size() / 3);
   in.stamp = t;
@@ -32,10 +36,11 @@ CorrectorInput input(const std::vector<float>& xyz, double t) {
 
 }  // namespace
 
-TEST(LocalCorrector, HeightsAreTakenAlongTheUnitNormalOfThePlane) {
+TEST(LocalCorrector, HeightsAreTakenAlongTheUnitNormalOfThePlane)
+{
   LocalCorrector corrector;
   // The plane 2 (z - 0.3) = 0 given with a normal of length 2 and offset -0.6: heights are z - 0.3.
-  const std::vector<float> xyz = {2.0f, 0.1f, -0.2f, 3.0f, -0.2f, 0.9f};
+  const std::vector<float> xyz = { 2.0f, 0.1f, -0.2f, 3.0f, -0.2f, 0.9f };
   CorrectorInput in = input(xyz, 0.0);
   in.plane.normal = Eigen::Vector3f(0.0f, 0.0f, 2.0f);
   in.plane.offset = -0.6;
@@ -48,18 +53,22 @@ TEST(LocalCorrector, HeightsAreTakenAlongTheUnitNormalOfThePlane) {
   EXPECT_FLOAT_EQ(corrector.points()[1].y, -0.2f);
 }
 
-TEST(LocalCorrector, DecidesAsItsPartsCalledOneByOne) {
+TEST(LocalCorrector, DecidesAsItsPartsCalledOneByOne)
+{
   LocalCorrectorParams p;
   p.steering.side_reset_time = 2.0;
   LocalCorrector corrector(p);
   SlopeMonitor slope(p.slope);
   ObstacleSteering steering(p.steering);
   std::vector<float> xyz = pitRow(2.0f, 30);
-  for (int i = 0; i < 6; ++i) xyz.insert(xyz.end(), {2.5f, 0.3f, 0.4f});  // a tail: right-skewed heights
-  for (int k = 0; k < 12; ++k) {
+  for (int i = 0; i < 6; ++i)
+    xyz.insert(xyz.end(), { 2.5f, 0.3f, 0.4f });  // a tail: right-skewed heights
+  for (int k = 0; k < 12; ++k)
+  {
     const CorrectorDecision& d = corrector.decide(input(xyz, 0.1 * k));
     std::vector<ObstaclePoint> points;
-    for (std::size_t i = 0; i < xyz.size(); i += 3) points.push_back({xyz[i], xyz[i + 1], xyz[i + 2]});
+    for (std::size_t i = 0; i < xyz.size(); i += 3)
+      points.push_back({ xyz[i], xyz[i + 1], xyz[i + 2] });
     const SlopeReading r = slope.update(Eigen::Vector3f::UnitZ());
     const SteeringDecision expected = steering.decide(points, r, 0.1 * k);
     ASSERT_EQ(d.status, CorrectorDecision::DECIDED);
@@ -74,7 +83,8 @@ TEST(LocalCorrector, DecidesAsItsPartsCalledOneByOne) {
   EXPECT_GT(corrector.decide(input(xyz, 2.1)).steering.S, 0.2);
 }
 
-TEST(LocalCorrector, BlindStatesSayWhyAndKeepTheLastSlope) {
+TEST(LocalCorrector, BlindStatesSayWhyAndKeepTheLastSlope)
+{
   LocalCorrector corrector;
   const std::vector<float> xyz = pitRow(2.0f, 10);
   ASSERT_FALSE(corrector.decide(input(xyz, 0.0)).blind());
@@ -99,30 +109,34 @@ TEST(LocalCorrector, BlindStatesSayWhyAndKeepTheLastSlope) {
   EXPECT_EQ(bad.slope.window_size, window);
 }
 
-TEST(LocalCorrector, TheMemoryHoldsAPitThatLeftTheCloudWhileThePoseIsKnown) {
+TEST(LocalCorrector, TheMemoryHoldsAPitThatLeftTheCloudWhileThePoseIsKnown)
+{
   LocalCorrectorParams p;
   p.memory.duration = 2.0;
   p.memory.min_height = 0.0;  // not used: the memory keeps what the corridor counts (|h| >= 0.15 m)
   LocalCorrector corrector(p);
   std::vector<float> xyz;  // 8 pit points at the centres of 8 memory cells, 1.55 m ahead
-  for (int i = 0; i < 8; ++i) xyz.insert(xyz.end(), {1.55f, -0.35f + 0.1f * i, -0.5f});
-  for (int i = 0; i < 12; ++i) xyz.insert(xyz.end(), {1.0f, 0.0f, 0.05f});  // ground-level: not kept
+  for (int i = 0; i < 8; ++i)
+    xyz.insert(xyz.end(), { 1.55f, -0.35f + 0.1f * i, -0.5f });
+  for (int i = 0; i < 12; ++i)
+    xyz.insert(xyz.end(), { 1.0f, 0.0f, 0.05f });  // ground-level: not kept
   CorrectorInput in = input(xyz, 0.0);
-  in.pose = Pose2D{0.0, 0.0, 0.0};
+  in.pose = Pose2D{ 0.0, 0.0, 0.0 };
   EXPECT_EQ(corrector.decide(in).steering.num_points, 8);
   in = input({}, 0.1);
-  in.pose = Pose2D{0.5, 0.0, 0.0};  // 0.5 m on, the cloud is empty (the LiDAR's blind zone)
+  in.pose = Pose2D{ 0.5, 0.0, 0.0 };  // 0.5 m on, the cloud is empty (the LiDAR's blind zone)
   const CorrectorDecision& d = corrector.decide(in);
   ASSERT_EQ(d.status, CorrectorDecision::DECIDED);
   EXPECT_TRUE(d.steering.obstacle);
-  EXPECT_NEAR(d.steering.D, 1.05, 1e-5);  // the remembered cells' centres, 0.5 m closer
+  EXPECT_NEAR(d.steering.D, 1.05, 1e-5);     // the remembered cells' centres, 0.5 m closer
   EXPECT_EQ(corrector.points().size(), 8u);  // the 0.05 m points were not remembered
-  in = input({}, 0.2);  // no pose (no odometry TF): the memory forgets
+  in = input({}, 0.2);                       // no pose (no odometry TF): the memory forgets
   EXPECT_FALSE(corrector.decide(in).steering.obstacle);
   EXPECT_TRUE(corrector.points().empty());
 }
 
-TEST(LocalCorrector, EmergencyTimersRunOnTheDecisionClock) {
+TEST(LocalCorrector, EmergencyTimersRunOnTheDecisionClock)
+{
   LocalCorrector corrector;
   CorrectorInput in = input({}, 100.0);
   in.plane.normal = Eigen::Vector3f(std::sin(0.6f), 0.0f, std::cos(0.6f));  // 34 deg > max_slope 30 deg
@@ -136,13 +150,17 @@ TEST(LocalCorrector, EmergencyTimersRunOnTheDecisionClock) {
   EXPECT_DOUBLE_EQ(d.steering.v, -LocalCorrectorParams().steering.backup_speed);
 }
 
-TEST(LocalCorrector, RejectsBadParamsNamingTheFieldAndKeepsTheWindowOnAValidChange) {
+TEST(LocalCorrector, RejectsBadParamsNamingTheFieldAndKeepsTheWindowOnAValidChange)
+{
   LocalCorrectorParams p;
   p.slope.k_crit = 0.5;  // < k_warn
-  try {
+  try
+  {
     LocalCorrector bad(p);
     FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
+  }
+  catch (const std::invalid_argument& e)
+  {
     EXPECT_NE(std::string(e.what()).find("k_crit"), std::string::npos) << e.what();
   }
   p = LocalCorrectorParams();

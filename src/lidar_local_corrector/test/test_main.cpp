@@ -1,7 +1,8 @@
 // Entry point of the core gtest binary (catkin_add_gtest links gtest without gtest_main).
 #include <gtest/gtest.h>
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv)
+{
   testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }

@@ -82,7 +82,8 @@ def test_stop_ends_the_wait():
     assert ls.wait_for(5.0, stop=lambda: True) == []
 
 
-@pytest.mark.parametrize("kw", [dict(margin_s=-0.1), dict(initial_period_s=0.0), dict(period_window=0), dict(timeout_s=0.0), dict(startup_timeout_s=-1.0)])
+@pytest.mark.parametrize("kw", [dict(margin_s=-0.1), dict(initial_period_s=0.0), dict(period_window=0), dict(timeout_s=0.0),
+                                dict(startup_timeout_s=-1.0)])
 def test_bad_parameters_are_refused(kw):
     with pytest.raises(ValueError):
         Lockstep(LockstepParams(topics=["x"], **kw))

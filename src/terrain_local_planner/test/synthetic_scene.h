@@ -16,7 +16,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 struct Terrain
 {
-  std::function<double(double, double)> height;           // z of the surface at (x, y), metres
+  std::function<double(double, double)> height;            // z of the surface at (x, y), metres
   std::function<bool(double, double)> obstacle = nullptr;  // hit here is a non-ground point (segmenter's view)
   std::function<bool(double, double)> absorbs = nullptr;   // a beam hitting here returns nothing
 };

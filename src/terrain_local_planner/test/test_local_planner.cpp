@@ -223,7 +223,7 @@ TEST(LocalPlanner, ThePathKeepsItsDistanceFromAHazardWhereThereIsRoom)
     double best = 1e9;
     for (const Eigen::Vector2d& p : plan.path)
       if (p.x() > 2.0 && p.x() < 4.0)
-        best = std::min(best, p.y() + 0.5);   // distance north of the block's edge
+        best = std::min(best, p.y() + 0.5);  // distance north of the block's edge
     return best;
   };
   LocalPlannerParams with;

@@ -80,7 +80,9 @@ TEST(TerrainMap, ShiftKeepsTheCellsThatStayInsideAndClearsTheOthers)
   TerrainMap map(p);
   map.moveTo(0.0, 0.0);
   // One ground point per cell, its height encoding its global position.
-  const auto code = [](double x, double y) { return static_cast<float>(std::floor(x * 10) * 0.001 + std::floor(y * 10) * 0.1); };
+  const auto code = [](double x, double y) {
+    return static_cast<float>(std::floor(x * 10) * 0.001 + std::floor(y * 10) * 0.1);
+  };
   std::vector<float> pts;
   for (int r = 0; r < map.size(); ++r)
     for (int c = 0; c < map.size(); ++c)
@@ -91,7 +93,8 @@ TEST(TerrainMap, ShiftKeepsTheCellsThatStayInsideAndClearsTheOthers)
   map.update(PointsView{ pts.data(), pts.size() / 3, 3 }, PointsView(), Eigen::Vector3d(0, 0, 100), 0.0);
   const double x0 = map.originX(), y0 = map.originY(), side = map.size() * map.resolution();
 
-  for (const Eigen::Vector2d& move : { Eigen::Vector2d(1.73, -0.81), Eigen::Vector2d(-2.4, 0.35), Eigen::Vector2d(0.9, 2.2) })
+  for (const Eigen::Vector2d& move :
+       { Eigen::Vector2d(1.73, -0.81), Eigen::Vector2d(-2.4, 0.35), Eigen::Vector2d(0.9, 2.2) })
   {
     const Eigen::Vector2d robot = map.robot() + move;
     map.moveTo(robot.x(), robot.y());
@@ -123,7 +126,8 @@ TEST(TerrainMap, ShiftKeepsTheCellsThatStayInsideAndClearsTheOthers)
       bool survived = true;
       for (int i = 0; i < 4; ++i)  // window i: [floor(x_i / res) * res - 2 m, + 4 m) in each axis
       {
-        const double wx = std::floor(robots_x[i] * 10.0 + 1e-9) * 0.1 - 2.0, wy = std::floor(robots_y[i] * 10.0 + 1e-9) * 0.1 - 2.0;
+        const double wx = std::floor(robots_x[i] * 10.0 + 1e-9) * 0.1 - 2.0,
+                     wy = std::floor(robots_y[i] * 10.0 + 1e-9) * 0.1 - 2.0;
         survived = survived && q.x() > wx && q.x() < wx + 4.0 && q.y() > wy && q.y() < wy + 4.0;
       }
       const bool has = map.cell(r, c).count > 0;

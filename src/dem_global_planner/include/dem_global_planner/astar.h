@@ -45,11 +45,11 @@ struct CostGrid
 /// Parameters of AStar (validated by AStar::setParams; the binding's keyword defaults are these).
 struct AStarParams
 {
-  double resolution_m = 1.0;         ///< side length of one cell, metres (> 0)
-  double cost_weight = 1.0;          ///< k in the step cost, dimensionless (>= 0); 0 = shortest path
-  bool snap_to_traversable = false;  ///< move an impassable start/goal to the nearest traversable cell
-  int snap_radius_cells = 50;        ///< largest snapping distance, cells (Chebyshev ring radius, >= 0)
-  int threads = 0;                   ///< 1 = unidirectional, 2 = parallel bidirectional, 0 = auto (see above)
+  double resolution_m = 1.0;                   ///< side length of one cell, metres (> 0)
+  double cost_weight = 1.0;                    ///< k in the step cost, dimensionless (>= 0); 0 = shortest path
+  bool snap_to_traversable = false;            ///< move an impassable start/goal to the nearest traversable cell
+  int snap_radius_cells = 50;                  ///< largest snapping distance, cells (Chebyshev ring radius, >= 0)
+  int threads = 0;                             ///< 1 = unidirectional, 2 = parallel bidirectional, 0 = auto (see above)
   long long bidirectional_min_cells = 250000;  ///< grid size (rows * cols, cells, >= 0) from which auto uses 2
 };
 

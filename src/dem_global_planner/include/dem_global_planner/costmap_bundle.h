@@ -20,20 +20,20 @@ namespace dem_global_planner
 {
 struct CostmapBundle
 {
-  std::string tif_path;        ///< the GeoTIFF that was read
-  int rows = 0;                ///< raster rows (row 0 = north)
-  int cols = 0;                ///< raster columns (col 0 = west)
-  double resolution_m = 0.0;   ///< cell side, metres
-  double xmin = 0.0;           ///< west edge of the raster, map metres
-  double ymax = 0.0;           ///< north edge of the raster, map metres
-  std::vector<float> cost;          ///< rows*cols, raster order; NaN = not traversable
-  std::vector<float> elevation_m;   ///< rows*cols elevation, metres; empty when the band is absent
-  std::vector<float> slope_deg;     ///< rows*cols slope, degrees; empty when the band is absent
-  std::vector<uint8_t> filled;      ///< rows*cols, 1 = elevation interpolated over DEM voids; empty when absent
-  double radius_m = 0.0;            ///< region circle radius around the map origin, metres
-  std::string crs_proj4;            ///< the CRS as a PROJ string
-  double center_lat_deg;            ///< region centre latitude from the CRS, degrees (NaN if unknown)
-  double center_lon_deg;            ///< region centre longitude from the CRS, degrees (NaN if unknown)
+  std::string tif_path;            ///< the GeoTIFF that was read
+  int rows = 0;                    ///< raster rows (row 0 = north)
+  int cols = 0;                    ///< raster columns (col 0 = west)
+  double resolution_m = 0.0;       ///< cell side, metres
+  double xmin = 0.0;               ///< west edge of the raster, map metres
+  double ymax = 0.0;               ///< north edge of the raster, map metres
+  std::vector<float> cost;         ///< rows*cols, raster order; NaN = not traversable
+  std::vector<float> elevation_m;  ///< rows*cols elevation, metres; empty when the band is absent
+  std::vector<float> slope_deg;    ///< rows*cols slope, degrees; empty when the band is absent
+  std::vector<uint8_t> filled;     ///< rows*cols, 1 = elevation interpolated over DEM voids; empty when absent
+  double radius_m = 0.0;           ///< region circle radius around the map origin, metres
+  std::string crs_proj4;           ///< the CRS as a PROJ string
+  double center_lat_deg;           ///< region centre latitude from the CRS, degrees (NaN if unknown)
+  double center_lon_deg;           ///< region centre longitude from the CRS, degrees (NaN if unknown)
 
   double xmax() const { return xmin + cols * resolution_m; }  ///< east edge, map metres
   double ymin() const { return ymax - rows * resolution_m; }  ///< south edge, map metres

@@ -26,18 +26,18 @@ namespace dem_global_planner
 {
 struct GlobalPlannerRosParams
 {
-  std::string bundle;                  ///< cost-map bundle directory (or its costmap.tif)
-  double cost_weight = 1.0;            ///< k in the A* step cost, dimensionless (>= 0)
-  bool snap_to_traversable = false;    ///< move an untraversable start/goal to the nearest traversable cell
-  double snap_radius_m = 50.0;         ///< largest snapping distance, metres
-  double local_costmap_size_m = 30.0;  ///< side of the square local_costmap around the robot, metres
-  double local_costmap_rate_hz = 1.0;  ///< local_costmap publishing rate, Hz (0 = off)
-  std::string map_frame = "map";       ///< frame of the cost map, the paths and the grids
+  std::string bundle;                     ///< cost-map bundle directory (or its costmap.tif)
+  double cost_weight = 1.0;               ///< k in the A* step cost, dimensionless (>= 0)
+  bool snap_to_traversable = false;       ///< move an untraversable start/goal to the nearest traversable cell
+  double snap_radius_m = 50.0;            ///< largest snapping distance, metres
+  double local_costmap_size_m = 30.0;     ///< side of the square local_costmap around the robot, metres
+  double local_costmap_rate_hz = 1.0;     ///< local_costmap publishing rate, Hz (0 = off)
+  std::string map_frame = "map";          ///< frame of the cost map, the paths and the grids
   std::string robot_frame = "base_link";  ///< robot frame looked up in TF for the start and local_costmap
-  double tf_timeout_s = 0.5;           ///< how long a goal or plan request waits for TF, seconds
-  double pose_max_age_s = 1.0;         ///< diagnostics: a robot pose (TF) older than this is stale, seconds
-  double filled_cost_penalty = 1.0;    ///< added to the [0,1] cost of cells filled over DEM voids, cost units
-  bool filled_traversable = true;      ///< false: cells filled over DEM voids are not traversable
+  double tf_timeout_s = 0.5;              ///< how long a goal or plan request waits for TF, seconds
+  double pose_max_age_s = 1.0;            ///< diagnostics: a robot pose (TF) older than this is stale, seconds
+  double filled_cost_penalty = 1.0;       ///< added to the [0,1] cost of cells filled over DEM voids, cost units
+  bool filled_traversable = true;         ///< false: cells filled over DEM voids are not traversable
 };
 
 /// Reads the private parameters (see README_node.md); throws std::runtime_error on invalid values.
@@ -65,13 +65,13 @@ private:
   /// What the diagnostics report (guarded by status_mutex_: the nodelet's callbacks may run in parallel).
   struct Status
   {
-    ros::Time last_goal;          // when the last goal or make_plan request arrived (zero: none yet)
-    std::string last_goal_from;   // "move_base_simple/goal" or "make_plan"
+    ros::Time last_goal;         // when the last goal or make_plan request arrived (zero: none yet)
+    std::string last_goal_from;  // "move_base_simple/goal" or "make_plan"
     std::size_t plans_ok = 0, plans_failed = 0;
     bool last_ok = false;
-    std::string last_outcome;     // the last plan's summary, or why it failed
+    std::string last_outcome;                              // the last plan's summary, or why it failed
     double last_planning_ms = 0.0, max_planning_ms = 0.0;  // wall time of the A* call, milliseconds
-    std::string local_costmap_why;  // why the last local_costmap was not published ("" = it was)
+    std::string local_costmap_why;                         // why the last local_costmap was not published ("" = it was)
   };
 
   void onGoal(const geometry_msgs::PoseStampedConstPtr& goal);
@@ -98,12 +98,12 @@ private:
 
   GlobalPlannerRosParams params_;
   CostmapBundle bundle_;
-  std::vector<float> search_cost_;        // bundle_.cost with the filled-cell penalty (what A* searches)
+  std::vector<float> search_cost_;  // bundle_.cost with the filled-cell penalty (what A* searches)
   AStar astar_;
-  std::mutex plan_mutex_;                 // one search at a time (the A* object keeps its buffers)
-  nav_msgs::OccupancyGrid global_grid_;   // row 0 = south (ROS convention)
+  std::mutex plan_mutex_;                               // one search at a time (the A* object keeps its buffers)
+  nav_msgs::OccupancyGrid global_grid_;                 // row 0 = south (ROS convention)
   std::size_t global_lethal_ = 0, global_unknown_ = 0;  // cells of global_grid_ at 100 and at -1
-  nav_msgs::OccupancyGrid local_grid_;    // reused by every local_costmap message
+  nav_msgs::OccupancyGrid local_grid_;                  // reused by every local_costmap message
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   ros::Publisher global_costmap_pub_, local_costmap_pub_, path_pub_;

@@ -32,7 +32,10 @@ using detail::SearchTerms;
 
 namespace
 {
-bool traversable(float c) { return std::isfinite(c); }
+bool traversable(float c)
+{
+  return std::isfinite(c);
+}
 
 [[noreturn]] void throwNegativeCost(Cell c, float value)
 {
@@ -145,9 +148,9 @@ ExitTargets exitTargets(const CostGrid& grid, const std::vector<ExitGoal>& goals
     t.exit_min = std::min(t.exit_min, goal.exit_cost);
   }
   std::sort(t.cells.begin(), t.cells.end());
-  t.cells.erase(std::unique(t.cells.begin(), t.cells.end(),
-                            [](const auto& a, const auto& b) { return a.first == b.first; }),
-                t.cells.end());
+  t.cells.erase(
+      std::unique(t.cells.begin(), t.cells.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+      t.cells.end());
   return t;
 }
 }  // namespace
@@ -203,7 +206,10 @@ std::optional<Cell> nearestTraversable(const CostGrid& grid, Cell from, int radi
   return best;
 }
 
-AStar::AStar(const AStarParams& params) : search_(std::make_unique<Search>()) { setParams(params); }
+AStar::AStar(const AStarParams& params) : search_(std::make_unique<Search>())
+{
+  setParams(params);
+}
 AStar::~AStar() = default;
 AStar::AStar(AStar&&) noexcept = default;
 AStar& AStar::operator=(AStar&&) noexcept = default;
@@ -276,7 +282,7 @@ AStarResult AStar::Search::unidirectional(const AStarParams& params, const CostG
     Node& here = records[index];
     const double g_here = here.g;
     if (g_here == -kInf)
-      continue;  // stale entry: an earlier, better entry closed the cell (lazy deletion)
+      continue;      // stale entry: an earlier, better entry closed the cell (lazy deletion)
     here.g = -kInf;  // closed; its g is never needed again except at the goal (g_here below)
     if (index == goal_node)
     {

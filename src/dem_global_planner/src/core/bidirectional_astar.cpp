@@ -58,14 +58,16 @@ double loadG(const double* g)
   __atomic_load(g, &v, __ATOMIC_ACQUIRE);
   return v;
 }
-void storeG(double* g, double v) { __atomic_store(g, &v, __ATOMIC_RELEASE); }
+void storeG(double* g, double v)
+{
+  __atomic_store(g, &v, __ATOMIC_RELEASE);
+}
 
 void atomicMin(std::atomic<double>& target, double v)
 {
   double current = target.load(std::memory_order_relaxed);
   while (v < current && !target.compare_exchange_weak(current, v, std::memory_order_release, std::memory_order_relaxed))
-  {
-  }
+  {}
 }
 
 // Runs a function on a second thread; join() rethrows what it threw. Joins on destruction.
@@ -73,18 +75,17 @@ class Worker
 {
 public:
   explicit Worker(std::function<void()> body)
-    : thread_([this, body = std::move(body)] {
-      try
-      {
-        body();
-      }
-      catch (...)
-      {
-        error_ = std::current_exception();
-      }
-    })
-  {
-  }
+      : thread_([this, body = std::move(body)] {
+        try
+        {
+          body();
+        }
+        catch (...)
+        {
+          error_ = std::current_exception();
+        }
+      })
+  {}
   ~Worker()
   {
     if (thread_.joinable())
@@ -109,21 +110,21 @@ struct BidirectionalAStar::Meeting
   {
     std::atomic<double> value;
   };
-  Shared mu{ kInf };                  // best g_f(v) + g_b(v) seen by either side, metres
-  Shared top[2]{ { 0.0 }, { 0.0 } };  // last published pop key of side 0 (forward) and 1 (backward)
+  Shared mu{ kInf };                            // best g_f(v) + g_b(v) seen by either side, metres
+  Shared top[2]{ { 0.0 }, { 0.0 } };            // last published pop key of side 0 (forward) and 1 (backward)
   alignas(64) std::atomic<bool> done{ false };  // a side met the stopping rule or exhausted its queue
 };
 
 struct BidirectionalAStar::Side
 {
-  Node* nodes;          // this side's records (padded grid)
-  const Node* other;    // the other side's records (their g read atomically)
-  BucketQueue* open;    // this side's queue
-  int direction;        // 0 = forward from the start, 1 = backward from the goal
-  std::int32_t source;  // padded index of this side's source cell
+  Node* nodes;                             // this side's records (padded grid)
+  const Node* other;                       // the other side's records (their g read atomically)
+  BucketQueue* open;                       // this side's queue
+  int direction;                           // 0 = forward from the start, 1 = backward from the goal
+  std::int32_t source;                     // padded index of this side's source cell
   int src_row, src_col, dst_row, dst_col;  // padded source and target of this side
-  SearchTerms terms;    // geometry and step-cost terms (its goal fields unused)
-  double window;        // bucket queue key window, metres
+  SearchTerms terms;                       // geometry and step-cost terms (its goal fields unused)
+  double window;                           // bucket queue key window, metres
   std::size_t expansions = 0;
 
   // Balanced potential of this side: (h_target - h_source) / 2, metres.
@@ -200,8 +201,12 @@ void BidirectionalAStar::plan(const CostGrid& grid, double resolution_m, double 
   const SearchTerms terms{ width, 1.0 / width, res, res * kSqrt2, 0.5 * cost_weight, 0, 0 };
   const int sr = result.start.row + 1, sc = result.start.col + 1, gr = result.goal.row + 1, gc = result.goal.col + 1;
   const double window = terms.diag * (2.0 + cost_weight * max_cost);  // reduced step <= w + diag
-  Side forward{ forward_nodes.data(), nodes_back_.data(), &forward_open, 0, sr * width + sc, sr, sc, gr, gc, terms, window };
-  Side backward{ nodes_back_.data(), forward_nodes.data(), &open_back_, 1, gr * width + gc, gr, gc, sr, sc, terms, window };
+  Side forward{
+    forward_nodes.data(), nodes_back_.data(), &forward_open, 0, sr * width + sc, sr, sc, gr, gc, terms, window
+  };
+  Side backward{
+    nodes_back_.data(), forward_nodes.data(), &open_back_, 1, gr * width + gc, gr, gc, sr, sc, terms, window
+  };
   Meeting meeting;
   meeting.top[0].value.store(forward.potential(sr, sc));  // the first keys, lower bounds of all later ones
   meeting.top[1].value.store(backward.potential(gr, gc));

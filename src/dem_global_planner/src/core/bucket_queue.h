@@ -56,13 +56,13 @@ private:
   static bool later(const QueueEntry& a, const QueueEntry& b) { return a.f > b.f; }  // min-heap order
 
   std::vector<std::int32_t> head_ = std::vector<std::int32_t>(kBuckets, kNil);  // list head per bucket
-  std::vector<Link> pool_;           // storage of all ring entries
-  std::int32_t free_ = kNil;         // first free pool slot
-  std::uint64_t used_[kWords] = {};  // bit set = ring bucket non-empty
-  std::vector<QueueEntry> current_;  // min-heap of the slice being popped
-  std::int64_t current_slice_ = 0;   // absolute slice number floor(f / slice width) of current_
-  double inv_width_ = 1.0;           // 1 / slice width, 1/metres
-  double last_ = 0.0;                // f of the last pop, metres
+  std::vector<Link> pool_;                                                      // storage of all ring entries
+  std::int32_t free_ = kNil;                                                    // first free pool slot
+  std::uint64_t used_[kWords] = {};                                             // bit set = ring bucket non-empty
+  std::vector<QueueEntry> current_;                                             // min-heap of the slice being popped
+  std::int64_t current_slice_ = 0;  // absolute slice number floor(f / slice width) of current_
+  double inv_width_ = 1.0;          // 1 / slice width, 1/metres
+  double last_ = 0.0;               // f of the last pop, metres
   std::size_t size_ = 0;
 };
 

@@ -108,8 +108,9 @@ void readGeoreference(GDALDataset& ds, const std::string& file, CostmapBundle& b
   if (srs == nullptr)
     fail(file, "has no CRS; expected the local azimuthal equidistant CRS of the region");
   if (!srs->IsProjected() || std::abs(srs->GetLinearUnits() - 1.0) > 1e-12)
-    fail(file, "is not in a metric projected CRS (x, y in metres); preprocess_dem writes the region's "
-               "azimuthal equidistant CRS");
+    fail(file,
+         "is not in a metric projected CRS (x, y in metres); preprocess_dem writes the region's "
+         "azimuthal equidistant CRS");
   char* proj4 = nullptr;
   if (srs->exportToProj4(&proj4) == OGRERR_NONE && proj4 != nullptr)
     b.crs_proj4 = proj4;
@@ -151,11 +152,11 @@ CostmapBundle loadCostmapBundle(const std::string& path)
   const std::string file = isDirectory(path) ? path + "/costmap.tif" : path;
   if (!exists(file))
     fail(file, isDirectory(path) ? "not found: the directory holds no costmap.tif (make one with "
-                                   "preprocess_dem --out DIR)" :
-                                   "not found: give the bundle directory written by preprocess_dem");
+                                   "preprocess_dem --out DIR)"
+                                 : "not found: give the bundle directory written by preprocess_dem");
   GDALAllRegister();
-  DatasetPtr ds(static_cast<GDALDataset*>(GDALOpenEx(file.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr,
-                                                     nullptr, nullptr)));
+  DatasetPtr ds(static_cast<GDALDataset*>(
+      GDALOpenEx(file.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!ds)
     fail(file, std::string("GDAL cannot open it as a raster: ") + CPLGetLastErrorMsg());
 

@@ -44,11 +44,11 @@ std::pair<float, float> copyGrid(const CostGrid& grid, std::vector<Node>& nodes)
 /// padded (r + 1, c + 1)).
 struct SearchTerms
 {
-  int width;             // padded row length, cells
-  double inv_width;      // 1 / width
-  double res;            // straight step length, metres
-  double diag;           // diagonal step length, metres
-  double half_k;         // k / 2 of the step cost, dimensionless
+  int width;               // padded row length, cells
+  double inv_width;        // 1 / width
+  double res;              // straight step length, metres
+  double diag;             // diagonal step length, metres
+  double half_k;           // k / 2 of the step cost, dimensionless
   int goal_row, goal_col;  // padded goal cell of heuristic() (unused by the searches with their own)
   double diag_minus_res = diag - res;
   double slope_straight = half_k * res, slope_diag = half_k * diag;  // d(step cost) / d(C_b), metres

@@ -39,7 +39,10 @@ Cell toCell(const std::pair<long long, long long>& rc)
   return Cell{ clampInt(rc.first), clampInt(rc.second) };
 }
 
-py::tuple cellTuple(Cell c) { return py::make_tuple(c.row, c.col); }
+py::tuple cellTuple(Cell c)
+{
+  return py::make_tuple(c.row, c.col);
+}
 
 py::array_t<long long> pathArray(const AStarResult& r)
 {
@@ -96,12 +99,14 @@ struct PlanResult  // what plan_detailed returns
 
 PYBIND11_MODULE(astar, m)
 {
-  m.doc() = "8-connected grid A* (C++ core of dem_global_planner). Step cost from cell a to neighbour b: "
-            "step_length_m * (1 + cost_weight * (C_a + C_b) / 2), step_length_m = resolution_m or "
-            "resolution_m * sqrt(2); octile heuristic in metres; non-finite cells are impassable.";
+  m.doc() =
+      "8-connected grid A* (C++ core of dem_global_planner). Step cost from cell a to neighbour b: "
+      "step_length_m * (1 + cost_weight * (C_a + C_b) / 2), step_length_m = resolution_m or "
+      "resolution_m * sqrt(2); octile heuristic in metres; non-finite cells are impassable.";
 
   py::class_<PlanResult>(m, "PlanResult", "Result of plan_detailed.")
-      .def_readonly("path", &PlanResult::path, "int64 array [n, 2] of (row, col), start..goal inclusive; (0, 2) when not found")
+      .def_readonly("path", &PlanResult::path,
+                    "int64 array [n, 2] of (row, col), start..goal inclusive; (0, 2) when not found")
       .def_readonly("total_cost", &PlanResult::total_cost, "sum of step costs, metres-equivalent; inf when not found")
       .def_readonly("expansions", &PlanResult::expansions, "number of cells expanded")
       .def_readonly("found", &PlanResult::found, "True when a path exists")
@@ -109,8 +114,8 @@ PYBIND11_MODULE(astar, m)
       .def_readonly("start", &PlanResult::start, "(row, col) start actually used, after snapping")
       .def_readonly("goal", &PlanResult::goal, "(row, col) goal actually used, after snapping")
       .def("__repr__", [](const PlanResult& r) {
-        return "<PlanResult found=" + std::string(r.found ? "True" : "False") + " cells=" +
-               std::to_string(r.path.shape(0)) + " total_cost=" + std::to_string(r.total_cost) +
+        return "<PlanResult found=" + std::string(r.found ? "True" : "False") +
+               " cells=" + std::to_string(r.path.shape(0)) + " total_cost=" + std::to_string(r.total_cost) +
                " expansions=" + std::to_string(r.expansions) + ">";
       });
 
@@ -118,8 +123,7 @@ PYBIND11_MODULE(astar, m)
       "plan",
       [](const py::array& cost, std::pair<long long, long long> start, std::pair<long long, long long> goal,
          double resolution_m, double cost_weight, bool snap, int snap_radius_cells, int threads) {
-        const AStarResult r =
-            runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
+        const AStarResult r = runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
         return py::make_tuple(pathArray(r), r.found ? r.total_cost : std::numeric_limits<double>::infinity());
       },
       py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = kDefaults.resolution_m,
@@ -144,10 +148,9 @@ impassable (when snap is False), negative costs or bad parameters.)doc");
       "plan_detailed",
       [](const py::array& cost, std::pair<long long, long long> start, std::pair<long long, long long> goal,
          double resolution_m, double cost_weight, bool snap, int snap_radius_cells, int threads) {
-        const AStarResult r =
-            runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
-        return PlanResult{ pathArray(r), r.total_cost, r.expansions, r.found, r.reason, cellTuple(r.start),
-                           cellTuple(r.goal) };
+        const AStarResult r = runPlan(cost, start, goal, resolution_m, cost_weight, snap, snap_radius_cells, threads);
+        return PlanResult{ pathArray(r), r.total_cost,       r.expansions,     r.found,
+                           r.reason,     cellTuple(r.start), cellTuple(r.goal) };
       },
       py::arg("cost"), py::arg("start"), py::arg("goal"), py::arg("resolution_m") = kDefaults.resolution_m,
       py::arg("cost_weight") = kDefaults.cost_weight, py::arg("snap") = kDefaults.snap_to_traversable,

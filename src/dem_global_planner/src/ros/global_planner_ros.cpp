@@ -79,15 +79,15 @@ GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
   pnh.param("filled_traversable", p.filled_traversable, p.filled_traversable);
   const std::string ns = pnh.getNamespace();
   if (p.bundle.empty())
-    throw std::runtime_error(ns + "/bundle is not set: give the cost-map bundle directory written by "
-                                  "preprocess_dem (launch argument bundle:=DIR)");
+    throw std::runtime_error(ns +
+                             "/bundle is not set: give the cost-map bundle directory written by "
+                             "preprocess_dem (launch argument bundle:=DIR)");
   if (!(p.cost_weight >= 0.0))
     throw std::runtime_error(ns + "/cost_weight must be >= 0 (dimensionless), got " + std::to_string(p.cost_weight));
   if (!(p.snap_radius_m >= 0.0))
     throw std::runtime_error(ns + "/snap_radius_m must be >= 0 m, got " + std::to_string(p.snap_radius_m));
   if (!(p.local_costmap_size_m > 0.0))
-    throw std::runtime_error(ns + "/local_costmap_size_m must be > 0 m, got " +
-                             std::to_string(p.local_costmap_size_m));
+    throw std::runtime_error(ns + "/local_costmap_size_m must be > 0 m, got " + std::to_string(p.local_costmap_size_m));
   if (!(p.local_costmap_rate_hz >= 0.0))
     throw std::runtime_error(ns + "/local_costmap_rate_hz must be >= 0 Hz (0 = off), got " +
                              std::to_string(p.local_costmap_rate_hz));
@@ -102,11 +102,11 @@ GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
 }
 
 GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
-  : params_(loadGlobalPlannerParams(pnh))
-  , bundle_(loadCostmapBundle(params_.bundle))
-  , search_cost_(searchCost(bundle_, params_.filled_cost_penalty, params_.filled_traversable))
-  , tf_listener_(tf_buffer_)
-  , diagnostics_(nh, pnh, pnh.getNamespace())
+    : params_(loadGlobalPlannerParams(pnh))
+    , bundle_(loadCostmapBundle(params_.bundle))
+    , search_cost_(searchCost(bundle_, params_.filled_cost_penalty, params_.filled_traversable))
+    , tf_listener_(tf_buffer_)
+    , diagnostics_(nh, pnh, pnh.getNamespace())
 {
   AStarParams ap;
   ap.resolution_m = bundle_.resolution_m;
@@ -124,19 +124,20 @@ GlobalPlanner::GlobalPlanner(ros::NodeHandle nh, ros::NodeHandle pnh)
   make_plan_srv_ = nh.advertiseService("make_plan", &GlobalPlanner::onMakePlan, this);
   global_costmap_pub_.publish(global_grid_);
   if (params_.local_costmap_rate_hz > 0.0)
-    local_timer_ = nh.createTimer(ros::Duration(1.0 / params_.local_costmap_rate_hz), &GlobalPlanner::onLocalTimer, this);
+    local_timer_ =
+        nh.createTimer(ros::Duration(1.0 / params_.local_costmap_rate_hz), &GlobalPlanner::onLocalTimer, this);
   // update() publishes once per ~diagnostic_period (1 s by default); ticking faster keeps that period.
   diagnostics_timer_ = nh.createTimer(ros::Duration(0.25), [this](const ros::TimerEvent&) { diagnostics_.update(); });
 
   const long n_filled = std::count(bundle_.filled.begin(), bundle_.filled.end(), uint8_t(1));
-  const std::string filled_rule = params_.filled_traversable ?
-                                      "penalty " + std::to_string(params_.filled_cost_penalty) :
-                                      std::string("not traversable");
-  ROS_INFO("global planner: cost map %s, %d x %d cells of %.3f m, x [%.1f, %.1f] y [%.1f, %.1f] m in '%s', "
-           "region radius %.1f m, cost_weight %.3f, %ld cells filled over DEM voids (%s)",
-           bundle_.tif_path.c_str(), bundle_.cols, bundle_.rows, bundle_.resolution_m, bundle_.xmin, bundle_.xmax(),
-           bundle_.ymin(), bundle_.ymax, params_.map_frame.c_str(), bundle_.radius_m, params_.cost_weight, n_filled,
-           filled_rule.c_str());
+  const std::string filled_rule = params_.filled_traversable ? "penalty " + std::to_string(params_.filled_cost_penalty)
+                                                             : std::string("not traversable");
+  ROS_INFO(
+      "global planner: cost map %s, %d x %d cells of %.3f m, x [%.1f, %.1f] y [%.1f, %.1f] m in '%s', "
+      "region radius %.1f m, cost_weight %.3f, %ld cells filled over DEM voids (%s)",
+      bundle_.tif_path.c_str(), bundle_.cols, bundle_.rows, bundle_.resolution_m, bundle_.xmin, bundle_.xmax(),
+      bundle_.ymin(), bundle_.ymax, params_.map_frame.c_str(), bundle_.radius_m, params_.cost_weight, n_filled,
+      filled_rule.c_str());
 }
 
 void GlobalPlanner::buildGlobalGrid()
@@ -215,8 +216,7 @@ bool GlobalPlanner::toMapFrame(const geometry_msgs::PoseStamped& in, geometry_ms
   }
 }
 
-bool GlobalPlanner::cellOf(const geometry_msgs::PoseStamped& pose, const char* what, Cell& cell,
-                           std::string& why) const
+bool GlobalPlanner::cellOf(const geometry_msgs::PoseStamped& pose, const char* what, Cell& cell, std::string& why) const
 {
   const double x = pose.pose.position.x, y = pose.pose.position.y;
   const std::optional<Cell> c = bundle_.cellAt(x, y);
@@ -254,7 +254,8 @@ bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry
   catch (const std::invalid_argument& e)
   {
     why = std::string(e.what()) + " (start " + describeXY(start.pose.position.x, start.pose.position.y) + ", goal " +
-          describeXY(goal.pose.position.x, goal.pose.position.y) + "; a goal in an untraversable cell can be moved with "
+          describeXY(goal.pose.position.x, goal.pose.position.y) +
+          "; a goal in an untraversable cell can be moved with "
           "~snap_to_traversable or the GetPlan tolerance)";
     return false;
   }
@@ -335,9 +336,8 @@ bool GlobalPlanner::onMakePlan(nav_msgs::GetPlan::Request& req, nav_msgs::GetPla
   geometry_msgs::PoseStamped start, goal;
   std::string why;
   double planning_ms = 0.0;
-  const bool start_ok = req.start.header.frame_id.empty() ?
-                            robotPose(ros::Duration(params_.tf_timeout_s), start, why) :
-                            toMapFrame(req.start, start, why);
+  const bool start_ok = req.start.header.frame_id.empty() ? robotPose(ros::Duration(params_.tf_timeout_s), start, why)
+                                                          : toMapFrame(req.start, start, why);
   nav_msgs::Path path;
   const bool ok =
       start_ok && toMapFrame(req.goal, goal, why) && plan(start, goal, req.tolerance, path, why, planning_ms);
@@ -475,8 +475,10 @@ void GlobalPlanner::diagnoseRobotPose(diagnostic_updater::DiagnosticStatusWrappe
   status.add("age (s)", age_s);
   status.add("pose_max_age_s", params_.pose_max_age_s);
   if (age_s > params_.pose_max_age_s)
-    status.summaryf(DiagnosticStatus::WARN, "robot pose is %.2f s old (more than ~pose_max_age_s = %.2f s): is the "
-                    "localisation running?", age_s, params_.pose_max_age_s);
+    status.summaryf(DiagnosticStatus::WARN,
+                    "robot pose is %.2f s old (more than ~pose_max_age_s = %.2f s): is the "
+                    "localisation running?",
+                    age_s, params_.pose_max_age_s);
   else
     status.summaryf(DiagnosticStatus::OK, "robot pose %.2f s old", age_s);
 }

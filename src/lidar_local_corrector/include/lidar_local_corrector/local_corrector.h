@@ -16,9 +16,11 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-struct LocalCorrectorParams {
+struct LocalCorrectorParams
+{
   SlopeMonitorParams slope;         // eq. 4-6, Algorithm 1
   ObstacleSteeringParams steering;  // eq. 7-12 and the steering's extensions
   ObstacleMemoryParams memory;      // the blind-zone memory; its min_height is not used: the memory keeps
@@ -28,25 +30,29 @@ struct LocalCorrectorParams {
 std::string validate(const LocalCorrectorParams& params);
 
 // The ground plane of one cloud, n.p + offset = 0 in base_link, as GroundSegmentation publishes it.
-struct CorrectorPlane {
+struct CorrectorPlane
+{
   Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // any length > 0; heights are taken along n / |n|
   double offset = 0.0;  // the plane's offset (for a unit normal: minus the ground height at the origin) [m]
   bool valid = true;    // false: the segmentation found no plane in the cloud (reason says why)
   std::string reason;   // why not valid
 };
 
-struct CorrectorInput {
+struct CorrectorInput
+{
   CloudView points;  // the cloud's obstacle (non-ground) points, xyz float32 in base_link [m]
   CorrectorPlane plane;
   // The vehicle in the memory's fixed frame (odom) at `stamp`; any non-finite field: no pose, the memory
   // forgets everything and only this cloud counts.
-  Pose2D pose{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0};
+  Pose2D pose{ std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0 };
   double stamp = 0.0;  // the cloud's time [s]: when the remembered points were seen
   double now = 0.0;    // the clock the commands are issued on [s]: the emergency timers, the side memory
 };
 
-struct CorrectorDecision {
-  enum Status {
+struct CorrectorDecision
+{
+  enum Status
+  {
     DECIDED = 0,             // steering holds the decision
     NO_PLANE = 1,            // the plane is not valid
     BAD_PLANE = 2,           // obstacle points but a zero or non-finite plane normal: no heights
@@ -60,8 +66,9 @@ struct CorrectorDecision {
   bool blind() const { return status != DECIDED; }
 };
 
-class LocalCorrector {
- public:
+class LocalCorrector
+{
+public:
   explicit LocalCorrector(const LocalCorrectorParams& params = LocalCorrectorParams());
   ~LocalCorrector();
   LocalCorrector(LocalCorrector&&) noexcept;
@@ -79,7 +86,7 @@ class LocalCorrector {
   const SlopeReading& lastSlope() const;  // the slope monitor's last reading (for BLIND states)
   void reset();  // empties the slope window and the memory, leaves any emergency, forgets the kept side
 
- private:
+private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-struct ObstacleMemoryParams {
+struct ObstacleMemoryParams
+{
   double duration = 0.0;     // remembered points are dropped after this long [s]; 0 disables the memory
   double radius = 8.0;       // only points within this horizontal distance of the vehicle are kept [m]
   double resolution = 0.1;   // the memory is a grid of cells this wide (one point per cell, the latest) [m]
@@ -22,15 +24,17 @@ struct ObstacleMemoryParams {
 std::string validate(const ObstacleMemoryParams& params);
 
 // Vehicle pose in a fixed frame (odom): the obstacle memory's reference.
-struct Pose2D {
+struct Pose2D
+{
   double x = 0.0;    // [m]
   double y = 0.0;    // [m]
   double yaw = 0.0;  // [rad], counter-clockwise from the fixed frame's x axis
 };
 
 // A rolling (toroidal) grid around the vehicle in a fixed frame: fixed size, no allocation per cloud.
-class ObstacleMemory {
- public:
+class ObstacleMemory
+{
+public:
   explicit ObstacleMemory(const ObstacleMemoryParams& params = ObstacleMemoryParams());
   ~ObstacleMemory();
   ObstacleMemory(ObstacleMemory&&) noexcept;
@@ -46,7 +50,7 @@ class ObstacleMemory {
   void clear();
   std::size_t size(double now) const;  // cells holding a point younger than duration
 
- private:
+private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -10,7 +10,8 @@
 #include <thread>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 // fn(chunk, slot) runs once for every chunk in [0, chunks); slot (0 = the calling thread, 1 .. threads-1
 // the helpers) says which thread runs it, for per-thread scratch. Chunks are claimed one at a time, the
@@ -20,8 +21,9 @@ namespace lidar_local_corrector {
 // result with any number of threads. An exception thrown by fn is rethrown by run(): at once with one
 // thread, else once every other chunk has finished (the first one, when several throw). One run() at a
 // time per object.
-class ParallelChunks {
- public:
+class ParallelChunks
+{
+public:
   explicit ParallelChunks(int threads = 1);  // threads < 1 counts as 1 (no helper thread)
   ~ParallelChunks();
   ParallelChunks(const ParallelChunks&) = delete;
@@ -30,17 +32,22 @@ class ParallelChunks {
   int threads() const { return static_cast<int>(helpers_.size()) + 1; }
 
   template <typename Fn>
-  void run(int chunks, Fn&& fn) {
-    if (chunks <= 0) return;
-    if (helpers_.empty() || chunks == 1) {
-      for (int c = 0; c < chunks; ++c) fn(c, 0);
+  void run(int chunks, Fn&& fn)
+  {
+    if (chunks <= 0)
+      return;
+    if (helpers_.empty() || chunks == 1)
+    {
+      for (int c = 0; c < chunks; ++c)
+        fn(c, 0);
       return;
     }
     // A function pointer and a context instead of std::function: nothing is allocated per call.
-    runJob(chunks, [](void* ctx, int chunk, int slot) { (*static_cast<Fn*>(ctx))(chunk, slot); }, &fn);
+    runJob(
+        chunks, [](void* ctx, int chunk, int slot) { (*static_cast<Fn*>(ctx))(chunk, slot); }, &fn);
   }
 
- private:
+private:
   using Call = void (*)(void* ctx, int chunk, int slot);
   void runJob(int chunks, Call call, void* ctx);
   void helperLoop(int slot);
@@ -50,8 +57,8 @@ class ParallelChunks {
 
   // Job state: the claim word holds the job's generation (high 32 bits) and its next chunk (low 32), so a
   // helper that wakes after its job ended can never claim a chunk of the next one.
-  std::atomic<std::uint64_t> claim_word_{0};
-  std::atomic<int> finished_{0};  // chunks of the current job that have finished
+  std::atomic<std::uint64_t> claim_word_{ 0 };
+  std::atomic<int> finished_{ 0 };  // chunks of the current job that have finished
   Call call_ = nullptr;
   void* ctx_ = nullptr;
   int chunks_ = 0;

@@ -14,10 +14,12 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-class GpfRansac {
- public:
+class GpfRansac
+{
+public:
   // Labels the points (is_ground[i] for points[i], sized as points) with the paper's values in params
   // (num_lpr, seed_threshold, distance_threshold, num_iterations, ransac_max_iterations,
   // ransac_threshold). True with the final plane (its inliers counted); false with the reason when RANSAC
@@ -25,7 +27,7 @@ class GpfRansac {
   bool segment(const GroundSegmenterParams& params, const std::vector<Eigen::Vector3f>& points,
                std::vector<std::uint8_t>& is_ground, GroundPlane& plane, std::string& reason);
 
- private:
+private:
   // RANSAC plane of seeds_ refined by least squares on its inliers, n.z >= 0; false when none.
   bool fitRansac(const GroundSegmenterParams& params, GroundPlane& plane);
 

@@ -11,26 +11,32 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 using steering_extensions::withValue;
 
-namespace {
+namespace
+{
 
 // Median of values (reordered in place); 0 for an empty set.
-double medianOf(std::vector<float>& values) {
-  if (values.empty()) return 0.0;
+double medianOf(std::vector<float>& values)
+{
+  if (values.empty())
+    return 0.0;
   const std::size_t mid = values.size() / 2;
   std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
   const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
+  if (values.size() % 2 == 1)
+    return upper;
   const double lower = *std::max_element(values.begin(), values.begin() + static_cast<long>(mid));
   return 0.5 * (lower + upper);
 }
 
 }  // namespace
 
-struct ObstacleSteering::Impl {
+struct ObstacleSteering::Impl
+{
   ObstacleSteeringParams params;
   std::vector<ObstaclePoint> corridor;  // reused buffers
   std::vector<float> heights;
@@ -45,29 +51,40 @@ struct ObstacleSteering::Impl {
   void command(SteeringDecision& d) const;
 };
 
-std::string toString(SteeringDecision::Action action) {
-  switch (action) {
-    case SteeringDecision::NONE: return "NONE";
-    case SteeringDecision::AVOID: return "AVOID";
-    case SteeringDecision::ESCAPE: return "ESCAPE";
-    case SteeringDecision::EMERGENCY_HALT: return "EMERGENCY_HALT";
-    case SteeringDecision::EMERGENCY_BACKUP: return "EMERGENCY_BACKUP";
+std::string toString(SteeringDecision::Action action)
+{
+  switch (action)
+  {
+    case SteeringDecision::NONE:
+      return "NONE";
+    case SteeringDecision::AVOID:
+      return "AVOID";
+    case SteeringDecision::ESCAPE:
+      return "ESCAPE";
+    case SteeringDecision::EMERGENCY_HALT:
+      return "EMERGENCY_HALT";
+    case SteeringDecision::EMERGENCY_BACKUP:
+      return "EMERGENCY_BACKUP";
   }
   return "UNKNOWN";
 }
 
-std::string validate(const ObstacleSteeringParams& p) {
+std::string validate(const ObstacleSteeringParams& p)
+{
   std::ostringstream err;
   auto positive = [&err](const char* name, double v) {
-    if (!(v > 0.0) || !std::isfinite(v)) err << name << " must be a finite number > 0 (got " << v << "); ";
+    if (!(v > 0.0) || !std::isfinite(v))
+      err << name << " must be a finite number > 0 (got " << v << "); ";
   };
   auto nonneg = [&err](const char* name, double v) {
-    if (!(v >= 0.0) || !std::isfinite(v)) err << name << " must be a finite number >= 0 (got " << v << "); ";
+    if (!(v >= 0.0) || !std::isfinite(v))
+      err << name << " must be a finite number >= 0 (got " << v << "); ";
   };
   positive("lookahead_distance", p.lookahead_distance);
   positive("corridor_half_width", p.corridor_half_width);
   nonneg("min_obstacle_height", p.min_obstacle_height);
-  if (p.min_obstacle_points < 1) err << "min_obstacle_points must be >= 1; ";
+  if (p.min_obstacle_points < 1)
+    err << "min_obstacle_points must be >= 1; ";
   nonneg("tau_skew", p.tau_skew);
   nonneg("omega_base", p.omega_base);
   nonneg("omega_max", p.omega_max);
@@ -76,7 +93,8 @@ std::string validate(const ObstacleSteeringParams& p) {
   nonneg("v_max", p.v_max);
   nonneg("escape_distance", p.escape_distance);
   nonneg("escape_omega_gain", p.escape_omega_gain);
-  if (p.tie_side != 1 && p.tie_side != -1) err << "tie_side must be +1 (left) or -1 (right); ";
+  if (p.tie_side != 1 && p.tie_side != -1)
+    err << "tie_side must be +1 (left) or -1 (right); ";
   nonneg("halt_duration", p.halt_duration);
   nonneg("backup_duration", p.backup_duration);
   nonneg("backup_speed", p.backup_speed);
@@ -85,43 +103,58 @@ std::string validate(const ObstacleSteeringParams& p) {
   return err.str();
 }
 
-ObstacleSteering::ObstacleSteering(const ObstacleSteeringParams& params) : impl_(std::make_unique<Impl>()) {
+ObstacleSteering::ObstacleSteering(const ObstacleSteeringParams& params) : impl_(std::make_unique<Impl>())
+{
   setParams(params);
 }
 ObstacleSteering::~ObstacleSteering() = default;
 ObstacleSteering::ObstacleSteering(ObstacleSteering&&) noexcept = default;
 ObstacleSteering& ObstacleSteering::operator=(ObstacleSteering&&) noexcept = default;
 
-const ObstacleSteeringParams& ObstacleSteering::params() const { return impl_->params; }
+const ObstacleSteeringParams& ObstacleSteering::params() const
+{
+  return impl_->params;
+}
 
-void ObstacleSteering::setParams(const ObstacleSteeringParams& params) {
+void ObstacleSteering::setParams(const ObstacleSteeringParams& params)
+{
   const std::string err = validate(params);
-  if (!err.empty()) throw std::invalid_argument("ObstacleSteeringParams: " + err);
+  if (!err.empty())
+    throw std::invalid_argument("ObstacleSteeringParams: " + err);
   impl_->params = params;
 }
 
-void ObstacleSteering::reset() {
+void ObstacleSteering::reset()
+{
   impl_->in_emergency = false;
   impl_->side_memory.forget();
 }
 
 // The corridor's obstacle points (0 <= x <= lookahead_distance, |y| <= corridor_half_width,
 // |h| >= min_obstacle_height, finite) and their W, D and height statistics (eq. 7, 8, 9).
-void ObstacleSteering::Impl::describeCorridor(const std::vector<ObstaclePoint>& points, SteeringDecision& d) {
+void ObstacleSteering::Impl::describeCorridor(const std::vector<ObstaclePoint>& points, SteeringDecision& d)
+{
   corridor.clear();
-  for (const ObstaclePoint& p : points) {
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.h)) continue;
-    if (p.x < 0.0f || p.x > params.lookahead_distance) continue;
-    if (std::abs(p.h) < params.min_obstacle_height) continue;
-    if (std::abs(p.y) <= params.corridor_half_width) corridor.push_back(p);
+  for (const ObstaclePoint& p : points)
+  {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.h))
+      continue;
+    if (p.x < 0.0f || p.x > params.lookahead_distance)
+      continue;
+    if (std::abs(p.h) < params.min_obstacle_height)
+      continue;
+    if (std::abs(p.y) <= params.corridor_half_width)
+      corridor.push_back(p);
   }
   d.num_points = static_cast<int>(corridor.size());
   d.obstacle = d.num_points >= params.min_obstacle_points;
-  if (!d.obstacle) return;
+  if (!d.obstacle)
+    return;
   float y_min = std::numeric_limits<float>::max(), y_max = -y_min, x_min = y_min;
   double sum = 0.0;
   heights.clear();
-  for (const ObstaclePoint& p : corridor) {
+  for (const ObstaclePoint& p : corridor)
+  {
     y_min = std::min(y_min, p.y);
     y_max = std::max(y_max, p.y);
     x_min = std::min(x_min, p.x);
@@ -131,34 +164,45 @@ void ObstacleSteering::Impl::describeCorridor(const std::vector<ObstaclePoint>& 
   d.W = static_cast<double>(y_max) - y_min;  // W = y_max - y_min (eq. 7)
   d.y_min = y_min;
   d.y_max = y_max;
-  d.D = x_min;                                // D = min x (eq. 8)
+  d.D = x_min;  // D = min x (eq. 8)
   d.mean_h = sum / static_cast<double>(corridor.size());
   double var = 0.0;
-  for (const ObstaclePoint& p : corridor) var += (p.h - d.mean_h) * (p.h - d.mean_h);
+  for (const ObstaclePoint& p : corridor)
+    var += (p.h - d.mean_h) * (p.h - d.mean_h);
   d.std_h = std::sqrt(var / static_cast<double>(corridor.size()));
   d.median_h = medianOf(heights);
   // S = 3(mean - median) / std (eq. 9); a constant height profile (std ~ 0) is symmetric.
   d.S = d.std_h > 1e-9 ? 3.0 * (d.mean_h - d.median_h) / d.std_h : 0.0;
   side_heights.clear();
-  for (const ObstaclePoint& p : corridor) if (p.y >= 0.0f) side_heights.push_back(p.h);
+  for (const ObstaclePoint& p : corridor)
+    if (p.y >= 0.0f)
+      side_heights.push_back(p.h);
   d.h_left = medianOf(side_heights);
   side_heights.clear();
-  for (const ObstaclePoint& p : corridor) if (p.y < 0.0f) side_heights.push_back(p.h);
+  for (const ObstaclePoint& p : corridor)
+    if (p.y < 0.0f)
+      side_heights.push_back(p.h);
   d.h_right = medianOf(side_heights);
 }
 
 // The paper's turning decision: skewed (|S| >= tau) -> left if S > 0, right if S < 0; symmetric -> away
 // from the higher side (h_L > h_R: right); equal sides (the paper leaves it open) -> tie_side.
-void ObstacleSteering::Impl::chooseSide(SteeringDecision& d) const {
+void ObstacleSteering::Impl::chooseSide(SteeringDecision& d) const
+{
   d.skewed = std::abs(d.S) >= params.tau_skew;
-  if (d.skewed) {
+  if (d.skewed)
+  {
     d.side = d.S > 0.0 ? 1 : -1;
     d.reason = withValue("skewed heights S=", d.S) + (d.side > 0 ? " > 0: turn left" : " < 0: turn right");
-  } else if (d.h_left != d.h_right) {
+  }
+  else if (d.h_left != d.h_right)
+  {
     d.side = d.h_left > d.h_right ? -1 : 1;
     d.reason = withValue("symmetric heights |S|=", std::abs(d.S)) + withValue(", h_left=", d.h_left) +
                withValue(" h_right=", d.h_right) + (d.side > 0 ? ": turn left" : ": turn right");
-  } else {
+  }
+  else
+  {
     d.side = params.tie_side;
     d.reason = withValue("symmetric heights, equal sides h=", d.h_left) + ": tie_side";
   }
@@ -166,24 +210,30 @@ void ObstacleSteering::Impl::chooseSide(SteeringDecision& d) const {
 
 // Algorithm 1's emergency manoeuvre on a CRITICAL slope: halt for halt_duration, then back up for
 // backup_duration; true while the sequence runs (d filled).
-bool ObstacleSteering::Impl::emergency(const SlopeReading& slope, double now, SteeringDecision& d) {
-  if (!std::isfinite(now)) now = emergency_start;
-  if (!in_emergency && slope.state == SlopeState::CRITICAL) {
+bool ObstacleSteering::Impl::emergency(const SlopeReading& slope, double now, SteeringDecision& d)
+{
+  if (!std::isfinite(now))
+    now = emergency_start;
+  if (!in_emergency && slope.state == SlopeState::CRITICAL)
+  {
     in_emergency = true;
     emergency_start = now;
   }
-  if (!in_emergency) return false;
+  if (!in_emergency)
+    return false;
   const double elapsed = std::max(0.0, now - emergency_start);
-  const std::string why = withValue("slope CRITICAL (theta=", slope.theta) +
-                          withValue(" > tau_crit=", slope.tau_crit) + ")";
-  if (elapsed < params.halt_duration) {
+  const std::string why =
+      withValue("slope CRITICAL (theta=", slope.theta) + withValue(" > tau_crit=", slope.tau_crit) + ")";
+  if (elapsed < params.halt_duration)
+  {
     d.action = SteeringDecision::EMERGENCY_HALT;
     d.v = 0.0;
     d.omega = 0.0;
     d.reason = "emergency halt: " + why;
     return true;
   }
-  if (elapsed < params.halt_duration + params.backup_duration) {
+  if (elapsed < params.halt_duration + params.backup_duration)
+  {
     d.action = SteeringDecision::EMERGENCY_BACKUP;
     d.v = -params.backup_speed;
     d.omega = 0.0;
@@ -196,11 +246,13 @@ bool ObstacleSteering::Impl::emergency(const SlopeReading& slope, double now, St
 
 // The turn for the chosen side and d.W_turn: avoidance (eq. 10, 11), or the escape below
 // escape_distance (eq. 12; the paper gives the escape no sign: the chosen side).
-void ObstacleSteering::Impl::command(SteeringDecision& d) const {
+void ObstacleSteering::Impl::command(SteeringDecision& d) const
+{
   d.theta_turn = std::atan2(d.W_turn, std::max(0.0, d.D));  // theta_turn = atan(W / D) (eq. 10)
-  if (d.D < params.escape_distance) {
+  if (d.D < params.escape_distance)
+  {
     d.action = SteeringDecision::ESCAPE;
-    d.v = params.v_max;                                                // v = v_max (eq. 12)
+    d.v = params.v_max;                                               // v = v_max (eq. 12)
     d.omega = d.side * params.escape_omega_gain * params.omega_base;  // omega = 5 omega_base (eq. 12)
     d.reason += withValue("; escape: D=", d.D) + withValue(" < ", params.escape_distance);
     return;
@@ -211,30 +263,35 @@ void ObstacleSteering::Impl::command(SteeringDecision& d) const {
 }
 
 SteeringDecision ObstacleSteering::decide(const std::vector<ObstaclePoint>& points, const SlopeReading& slope,
-                                          double now) {
+                                          double now)
+{
   namespace ext = steering_extensions;
   Impl& m = *impl_;
   const ObstacleSteeringParams& p = m.params;
   SteeringDecision d;
-  m.side_memory.expire(now, p.side_reset_time);                    // extension: side memory
-  d.half_width = ext::flankHalfWidth(p, m.side_memory);            // extension: flank hold
+  m.side_memory.expire(now, p.side_reset_time);          // extension: side memory
+  d.half_width = ext::flankHalfWidth(p, m.side_memory);  // extension: flank hold
   d.flank_points = ext::countFlankPoints(points, p, d.half_width);
-  m.describeCorridor(points, d);                                   // eq. 7-9
-  if (m.emergency(slope, now, d)) return d;
+  m.describeCorridor(points, d);  // eq. 7-9
+  if (m.emergency(slope, now, d))
+    return d;
   d.v = p.v_nominal;
-  if (ext::holdFlank(p, m.side_memory, slope, now, d)) return d;  // extension: flank hold
-  if (!d.obstacle) {
+  if (ext::holdFlank(p, m.side_memory, slope, now, d))
+    return d;  // extension: flank hold
+  if (!d.obstacle)
+  {
     d.reason = "no obstacle in the corridor (" + std::to_string(d.num_points) + " points)";
     return d;
   }
-  if (p.avoid_only_on_warn && slope.state != SlopeState::WARN) {
+  if (p.avoid_only_on_warn && slope.state != SlopeState::WARN)
+  {
     d.reason = "obstacle ahead but slope NOMINAL (avoid_only_on_warn)";
     return d;
   }
   m.chooseSide(d);
-  m.side_memory.apply(now, p.side_reset_time, d);                  // extension: side memory
-  d.W_turn = ext::turnWidth(p, d);                                 // extension: clearance width
-  m.command(d);                                                    // eq. 10-12
+  m.side_memory.apply(now, p.side_reset_time, d);  // extension: side memory
+  d.W_turn = ext::turnWidth(p, d);                 // extension: clearance width
+  m.command(d);                                    // eq. 10-12
   return d;
 }
 

@@ -14,7 +14,8 @@
 #include <cstring>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 // Packets are GCC/Clang vector types: SSE on x86-64, NEON on ARM, plain scalars elsewhere; their
 // comparisons give lane masks (-1 / 0), so the ground band test has no branch (Eigen's Array4f evaluates
@@ -24,41 +25,47 @@ typedef std::int32_t PacketMask __attribute__((vector_size(16)));
 constexpr int kLanes = 4;
 constexpr int kBlock = 256;  // points per float partial sum before it is added into the double sums
 
-inline Packet loadPacket(const float* p) {
+inline Packet loadPacket(const float* p)
+{
   Packet v;
   std::memcpy(&v, p, sizeof(v));  // unaligned load
   return v;
 }
 
-inline double laneSum(const Packet& v) {
-  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) +
-         static_cast<double>(v[3]);
+inline double laneSum(const Packet& v)
+{
+  return static_cast<double>(v[0]) + static_cast<double>(v[1]) + static_cast<double>(v[2]) + static_cast<double>(v[3]);
 }
 
 // Points as a structure of arrays (x, y, z each contiguous), so that plane heights and moments are
 // computed a packet of kLanes points at a time. Every array holds kLanes - 1 zeros beyond the points:
 // the last packet of a range is loaded whole and its extra lanes are masked out (zeros are finite, so
 // masking them gives exact zeros).
-struct SoaPoints {
+struct SoaPoints
+{
   std::vector<float> x, y, z;
-  void resize(std::size_t n) {  // never shrinks the capacity: no allocation once grown
-    for (std::vector<float>* v : {&x, &y, &z}) {
+  void resize(std::size_t n)
+  {  // never shrinks the capacity: no allocation once grown
+    for (std::vector<float>* v : { &x, &y, &z })
+    {
       v->resize(n + kLanes - 1);
       std::fill(v->begin() + static_cast<long>(n), v->end(), 0.0f);
     }
   }
-  void set(std::size_t k, const Eigen::Vector3f& q) {
+  void set(std::size_t k, const Eigen::Vector3f& q)
+  {
     x[k] = q.x();
     y[k] = q.y();
     z[k] = q.z();
   }
-  Eigen::Vector3f point(std::size_t k) const { return {x[k], y[k], z[k]}; }
+  Eigen::Vector3f point(std::size_t k) const { return { x[k], y[k], z[k] }; }
 };
 
 // First and second moments of points about a pivot (one pass, no copy); the plane is the eigenvector of
 // the smallest eigenvalue of their covariance. Moments about a pivot inside the points (not the origin)
 // keep float partial sums exact to micrometres; the sums are double.
-struct PlaneMoments {
+struct PlaneMoments
+{
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   double sx = 0.0, sy = 0.0, sz = 0.0;                                // sums of x, y, z - pivot
   double xx = 0.0, xy = 0.0, xz = 0.0, yy = 0.0, yz = 0.0, zz = 0.0;  // sums of their products
@@ -67,7 +74,8 @@ struct PlaneMoments {
   PlaneMoments() = default;
   explicit PlaneMoments(const Eigen::Vector3f& p) : pivot(p.cast<double>()) {}
 
-  void add(const Eigen::Vector3f& p) {
+  void add(const Eigen::Vector3f& p)
+  {
     const Eigen::Vector3d q = p.cast<double>() - pivot;
     sx += q.x();
     sy += q.y();
@@ -84,16 +92,19 @@ struct PlaneMoments {
   // Adds the points k in [first, last) whose height above `plane` lies in (lo, hi), a packet at a time
   // without a branch (the band test is data dependent). The heights are computed as GroundPlane::height
   // does, so the same points pass as in a scalar loop.
-  void addBand(const SoaPoints& pts, int first, int last, const GroundPlane& plane, float lo, float hi) {
+  void addBand(const SoaPoints& pts, int first, int last, const GroundPlane& plane, float lo, float hi)
+  {
     const float a = plane.normal.x(), b = plane.normal.y(), c = plane.normal.z(), e = plane.offset;
     const float px = static_cast<float>(pivot.x()), py = static_cast<float>(pivot.y()),
                 pz = static_cast<float>(pivot.z());
-    const Packet lane = {0.0f, 1.0f, 2.0f, 3.0f}, one = {1.0f, 1.0f, 1.0f, 1.0f};
+    const Packet lane = { 0.0f, 1.0f, 2.0f, 3.0f }, one = { 1.0f, 1.0f, 1.0f, 1.0f };
     const PacketMask one_bits = (PacketMask)one;  // vector casts reinterpret the bits
-    for (int block = first; block < last; block += kBlock) {
+    for (int block = first; block < last; block += kBlock)
+    {
       const int end = std::min(last, block + kBlock);
       Packet m[10] = {};
-      for (int k = block; k < end; k += kLanes) {
+      for (int k = block; k < end; k += kLanes)
+      {
         const Packet x = loadPacket(pts.x.data() + k), y = loadPacket(pts.y.data() + k),
                      z = loadPacket(pts.z.data() + k);
         const Packet h = a * x + b * y + c * z + e;
@@ -139,18 +150,24 @@ struct PlaneMoments {
 // The k smallest values of a stream, in a max-heap of k: once it is full, a value above its top costs one
 // comparison. The low point references (mean of the N lowest) without copying or sorting the points.
 // The heap's storage is kept between uses (reset() allocates only on the first use).
-class LowestValues {
- public:
-  void reset(int k) {
+class LowestValues
+{
+public:
+  void reset(int k)
+  {
     k_ = static_cast<std::size_t>(std::max(k, 1));
     heap_.clear();
     heap_.reserve(k_);
   }
-  void add(float v) {
-    if (heap_.size() < k_) {
+  void add(float v)
+  {
+    if (heap_.size() < k_)
+    {
       heap_.push_back(v);  // within the reserved capacity
       std::push_heap(heap_.begin(), heap_.end());
-    } else if (v < heap_.front()) {
+    }
+    else if (v < heap_.front())
+    {
       std::pop_heap(heap_.begin(), heap_.end());
       heap_.back() = v;
       std::push_heap(heap_.begin(), heap_.end());
@@ -160,7 +177,7 @@ class LowestValues {
   // Mean of the min(k, values added) smallest values; not empty().
   float mean() const;
 
- private:
+private:
   std::vector<float> heap_;
   std::size_t k_ = 1;
 };

@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
-namespace steering_extensions {
+namespace lidar_local_corrector
+{
+namespace steering_extensions
+{
 
 // `label` followed by `value` at 3 significant digits: the numbers in a decision's reason.
 std::string withValue(const char* label, double value);
@@ -18,8 +20,9 @@ std::string withValue(const char* label, double value);
 // Side memory (side_reset_time > 0): while the same obstacle persists (the corridor not clear for
 // side_reset_time) the side chosen when it appeared is kept, so the paper's per-cloud rule cannot flip
 // the turn between clouds as S changes sign.
-class SideMemory {
- public:
+class SideMemory
+{
+public:
   // Forgets the kept side once the corridor has been clear for longer than reset_time, or when time is
   // not finite or went back (the next obstacle is then a new one).
   void expire(double now, double reset_time);
@@ -30,7 +33,7 @@ class SideMemory {
   void refresh(double now) { last_obstacle_time_ = now; }  // the kept obstacle is still there
   void forget() { kept_side_ = 0; }
 
- private:
+private:
   int kept_side_ = 0;                // side kept for the current obstacle (0: none)
   double last_obstacle_time_ = 0.0;  // when the corridor last held the obstacle [s]
 };

@@ -3,19 +3,22 @@
 
 #include <chrono>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-class StepTimer {
- public:
+class StepTimer
+{
+public:
   // Seconds since the previous endStep() (or construction); the next step starts now.
-  double endStep() {
+  double endStep()
+  {
     const auto now = std::chrono::steady_clock::now();
     const double seconds = std::chrono::duration<double>(now - start_).count();
     start_ = now;
     return seconds;
   }
 
- private:
+private:
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 

@@ -8,45 +8,56 @@
 #include <limits>
 #include <numeric>
 
-namespace lidar_local_corrector {
-namespace {
+namespace lidar_local_corrector
+{
+namespace
+{
 
 constexpr float kTwoPi = 6.28318530717958647692f;
-constexpr float kLutPerMetre = 20.0f;              // radial look-up buckets per metre (ring edges are re-checked)
+constexpr float kLutPerMetre = 20.0f;               // radial look-up buckets per metre (ring edges are re-checked)
 constexpr float kLayer = 0.1f, kLayerLow = -20.0f;  // z histogram of the ground height estimate [m]
 constexpr int kLayers = 400;                        // layers of that histogram
 constexpr int kOriginGridCells = 64;                // cells per side of the origin estimate's grid
 
 // atan2 in [0, 2 pi) with a 7th-order minimax polynomial (|error| < 1e-5 rad): sector lookup only.
-float fastAngle(float y, float x) {
+float fastAngle(float y, float x)
+{
   const float ax = std::abs(x), ay = std::abs(y);
   const float mx = std::max(ax, ay);
-  if (mx == 0.0f) return 0.0f;
+  if (mx == 0.0f)
+    return 0.0f;
   const float a = std::min(ax, ay) / mx, s = a * a;
   float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
-  if (ay > ax) r = 1.57079637f - r;
-  if (x < 0.0f) r = 3.14159274f - r;
-  if (y < 0.0f) r = kTwoPi - r;
+  if (ay > ax)
+    r = 1.57079637f - r;
+  if (x < 0.0f)
+    r = 3.14159274f - r;
+  if (y < 0.0f)
+    r = kTwoPi - r;
   return r >= kTwoPi ? 0.0f : r;
 }
 
 // Height of the plane's surface at (x, y); the plane is assumed not vertical.
-float planeZ(const GroundPlane& plane, float x, float y) {
+float planeZ(const GroundPlane& plane, float x, float y)
+{
   const float nz = std::max(plane.normal.z(), 1e-3f);
   return -(plane.normal.x() * x + plane.normal.y() * y + plane.offset) / nz;
 }
 
 }  // namespace
 
-void ZoneSegmenter::setLayout(const GroundSegmenterParams& p) {
+void ZoneSegmenter::setLayout(const GroundSegmenterParams& p)
+{
   ring_first_bin_.clear();
   ring_sectors_.clear();
   ring_inner_.clear();
   ring_outer_.clear();
   int bins = 0;
-  for (std::size_t z = 0; z < p.zone_rings.size(); ++z) {
+  for (std::size_t z = 0; z < p.zone_rings.size(); ++z)
+  {
     const float width = (p.zone_edges[z + 1] - p.zone_edges[z]) / static_cast<float>(p.zone_rings[z]);
-    for (int r = 0; r < p.zone_rings[z]; ++r) {
+    for (int r = 0; r < p.zone_rings[z]; ++r)
+    {
       ring_first_bin_.push_back(bins);
       ring_sectors_.push_back(p.zone_sectors[z]);
       ring_inner_.push_back(p.zone_edges[z] + width * static_cast<float>(r));
@@ -56,14 +67,17 @@ void ZoneSegmenter::setLayout(const GroundSegmenterParams& p) {
   }
   ring_first_bin_.push_back(bins);
   ring_sector_scale_.clear();
-  for (int sectors : ring_sectors_) ring_sector_scale_.push_back(static_cast<float>(sectors) / kTwoPi);
+  for (int sectors : ring_sectors_)
+    ring_sector_scale_.push_back(static_cast<float>(sectors) / kTwoPi);
   // ring_lut_[b]: the ring holding radius b / kLutPerMetre (its edge may fall inside the bucket).
   const int buckets = static_cast<int>(std::ceil(p.zone_edges.back() * kLutPerMetre)) + 1;
   ring_lut_.assign(static_cast<std::size_t>(buckets), 0);
   int ring = 0;
-  for (int b = 0; b < buckets; ++b) {
+  for (int b = 0; b < buckets; ++b)
+  {
     const float r = static_cast<float>(b) / kLutPerMetre;
-    while (ring + 1 < static_cast<int>(ring_outer_.size()) && r >= ring_outer_[ring]) ++ring;
+    while (ring + 1 < static_cast<int>(ring_outer_.size()) && r >= ring_outer_[ring])
+      ++ring;
     ring_lut_[b] = ring;
   }
   effective_.assign(static_cast<std::size_t>(bins), GroundPlane());
@@ -80,7 +94,8 @@ void ZoneSegmenter::setLayout(const GroundSegmenterParams& p) {
 
 bool ZoneSegmenter::segment(const GroundSegmenterParams& p, const std::vector<Eigen::Vector3f>& points,
                             const Eigen::Vector2f& sensor_origin, ParallelChunks& pool,
-                            std::vector<std::uint8_t>& is_ground, Segmentation& result) {
+                            std::vector<std::uint8_t>& is_ground, Segmentation& result)
+{
   pts_ = &points;
   is_ground_ = is_ground.data();
   StepTimer timer;
@@ -94,7 +109,8 @@ bool ZoneSegmenter::segment(const GroundSegmenterParams& p, const std::vector<Ei
   GroundPlane local;
   const bool found = fitLocalPlane(p, ground_z, ox, oy, local);
   result.timing.local_plane = timer.endStep();
-  if (!found) {
+  if (!found)
+  {
     result.reason = "no ground plane near the sensor (within local_plane_radius of the origin)";
     return false;
   }
@@ -113,26 +129,32 @@ bool ZoneSegmenter::segment(const GroundSegmenterParams& p, const std::vector<Ei
 // The guess, unless auto_origin is on and fewer than auto_origin_min_fraction of the points lie in the
 // first zone around it (a cloud not centred on its sensor): then the densest cell of a coarse grid,
 // refined by mean shift on the near rings (they are circles around the sensor).
-Eigen::Vector2f ZoneSegmenter::estimateOrigin(const GroundSegmenterParams& p, const Eigen::Vector2f& guess) {
+Eigen::Vector2f ZoneSegmenter::estimateOrigin(const GroundSegmenterParams& p, const Eigen::Vector2f& guess)
+{
   const std::vector<Eigen::Vector3f>& pts = *pts_;
   const float ox = guess.x(), oy = guess.y();
-  if (!p.auto_origin || pts.empty()) return guess;
+  if (!p.auto_origin || pts.empty())
+    return guess;
   const float r1 = p.zone_edges[1], r1_sq = r1 * r1;
   std::size_t near = 0;
-  for (const Eigen::Vector3f& q : pts) {
+  for (const Eigen::Vector3f& q : pts)
+  {
     const float dx = q.x() - ox, dy = q.y() - oy;
     near += dx * dx + dy * dy < r1_sq;
   }
-  if (static_cast<float>(near) >= p.auto_origin_min_fraction * static_cast<float>(pts.size())) return guess;
+  if (static_cast<float>(near) >= p.auto_origin_min_fraction * static_cast<float>(pts.size()))
+    return guess;
   Eigen::Vector2f lo(pts[0].x(), pts[0].y()), hi = lo;
-  for (const Eigen::Vector3f& q : pts) {
+  for (const Eigen::Vector3f& q : pts)
+  {
     lo = lo.cwiseMin(q.head<2>());
     hi = hi.cwiseMax(q.head<2>());
   }
   const int cells = kOriginGridCells;
   const Eigen::Vector2f cell = ((hi - lo) / cells).cwiseMax(Eigen::Vector2f(1e-3f, 1e-3f));
   origin_grid_.assign(cells * cells, 0);
-  for (const Eigen::Vector3f& q : pts) {
+  for (const Eigen::Vector3f& q : pts)
+  {
     const int cx = std::min(cells - 1, static_cast<int>((q.x() - lo.x()) / cell.x()));
     const int cy = std::min(cells - 1, static_cast<int>((q.y() - lo.y()) / cell.y()));
     ++origin_grid_[cy * cells + cx];
@@ -140,17 +162,21 @@ Eigen::Vector2f ZoneSegmenter::estimateOrigin(const GroundSegmenterParams& p, co
   const std::size_t stride = std::max<std::size_t>(1, pts.size() / 20000);  // a subsample suffices
   const int best = static_cast<int>(std::max_element(origin_grid_.begin(), origin_grid_.end()) - origin_grid_.begin());
   Eigen::Vector2f c = lo + Eigen::Vector2f((best % cells + 0.5f) * cell.x(), (best / cells + 0.5f) * cell.y());
-  for (int it = 0; it < 10; ++it) {
+  for (int it = 0; it < 10; ++it)
+  {
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     int n = 0;
-    for (std::size_t i = 0; i < pts.size(); i += stride) {
+    for (std::size_t i = 0; i < pts.size(); i += stride)
+    {
       const Eigen::Vector3f& q = pts[i];
-      if ((q.head<2>() - c).squaredNorm() < r1_sq) {
+      if ((q.head<2>() - c).squaredNorm() < r1_sq)
+      {
         sum += q.head<2>().cast<double>();
         ++n;
       }
     }
-    if (n == 0) break;
+    if (n == 0)
+      break;
     c = (sum / n).cast<float>();
   }
   return c;
@@ -161,7 +187,8 @@ Eigen::Vector2f ZoneSegmenter::estimateOrigin(const GroundSegmenterParams& p, co
 // the chunks before it: the order is the one of a single pass, whatever the number of threads. Points
 // nearer than min_range (the vehicle itself, and the (0, 0, 0) no-return points some drivers emit) and
 // beyond max_range are in no region: they stay non-ground.
-void ZoneSegmenter::binPoints(const GroundSegmenterParams& p, float ox, float oy, ParallelChunks& pool) {
+void ZoneSegmenter::binPoints(const GroundSegmenterParams& p, float ox, float oy, ParallelChunks& pool)
+{
   const std::vector<Eigen::Vector3f>& pts = *pts_;
   const std::size_t n = pts.size(), bins = bin_start_.size() - 1;
   bin_of_.resize(n);
@@ -174,18 +201,23 @@ void ZoneSegmenter::binPoints(const GroundSegmenterParams& p, float ox, float oy
     int* layers = chunk_layers_.data() + static_cast<std::size_t>(c) * kLayers;
     std::fill(counts, counts + bins, 0);
     std::fill(layers, layers + kLayers, 0);
-    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i) {
+    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i)
+    {
       const float dx = pts[i].x() - ox, dy = pts[i].y() - oy;
       const float r = std::sqrt(dx * dx + dy * dy);
       bin_of_[i] = -1;
-      if (r < r_lo || r >= r_hi) continue;
-      if (r <= p.local_plane_radius) {  // z layers near the sensor, for estimateGroundZ
+      if (r < r_lo || r >= r_hi)
+        continue;
+      if (r <= p.local_plane_radius)
+      {  // z layers near the sensor, for estimateGroundZ
         const int layer = static_cast<int>((pts[i].z() - kLayerLow) * (1.0f / kLayer));
-        if (layer >= 0 && layer < kLayers) ++layers[layer];
+        if (layer >= 0 && layer < kLayers)
+          ++layers[layer];
       }
       // Ring from the radial look-up table, corrected at a ring edge inside the bucket.
       int ring = ring_lut_[std::min(buckets - 1, static_cast<int>(r * kLutPerMetre))];
-      if (r >= ring_outer_[ring]) ++ring;
+      if (r >= ring_outer_[ring])
+        ++ring;
       const int sectors = ring_sectors_[ring];
       const int sector = std::min(sectors - 1, static_cast<int>(fastAngle(dy, dx) * ring_sector_scale_[ring]));
       bin_of_[i] = ring_first_bin_[ring] + sector;
@@ -195,9 +227,11 @@ void ZoneSegmenter::binPoints(const GroundSegmenterParams& p, float ox, float oy
   // Region offsets, and each chunk's write cursor in every region (the counts become the cursors).
   z_layers_.assign(kLayers, 0);
   bin_start_[0] = 0;
-  for (std::size_t b = 0; b < bins; ++b) {
+  for (std::size_t b = 0; b < bins; ++b)
+  {
     int offset = bin_start_[b];
-    for (int c = 0; c < chunks; ++c) {
+    for (int c = 0; c < chunks; ++c)
+    {
       int& count = chunk_bins_[static_cast<std::size_t>(c) * bins + b];
       const int points = count;
       count = offset;
@@ -206,28 +240,36 @@ void ZoneSegmenter::binPoints(const GroundSegmenterParams& p, float ox, float oy
     bin_start_[b + 1] = offset;
   }
   for (int c = 0; c < chunks; ++c)
-    for (int k = 0; k < kLayers; ++k) z_layers_[k] += chunk_layers_[static_cast<std::size_t>(c) * kLayers + k];
+    for (int k = 0; k < kLayers; ++k)
+      z_layers_[k] += chunk_layers_[static_cast<std::size_t>(c) * kLayers + k];
   binned_.resize(static_cast<std::size_t>(bin_start_.back()));
   pool.run(chunks, [&](int c, int) {
     int* cursor = chunk_bins_.data() + static_cast<std::size_t>(c) * bins;
     const int* region = bin_of_.data();  // locals: the stores below cannot move them
     const Eigen::Vector3f* in = pts.data();
     BinnedPoint* out = binned_.data();
-    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i) {
-      if (region[i] < 0) continue;
-      out[cursor[region[i]]++] = {in[i].x(), in[i].y(), in[i].z(), static_cast<std::int32_t>(i)};
+    for (std::size_t i = chunkBegin(n, chunks, c), end = chunkBegin(n, chunks, c + 1); i < end; ++i)
+    {
+      if (region[i] < 0)
+        continue;
+      out[cursor[region[i]]++] = { in[i].x(), in[i].y(), in[i].z(), static_cast<std::int32_t>(i) };
     }
   });
 }
 
 // The lowest 0.1 m layer holding auto_ground_min_fraction of the near points (sparse outliers below it).
-float ZoneSegmenter::estimateGroundZ(const GroundSegmenterParams& p) const {
-  if (!p.auto_ground_z) return p.ground_z_nominal;
+float ZoneSegmenter::estimateGroundZ(const GroundSegmenterParams& p) const
+{
+  if (!p.auto_ground_z)
+    return p.ground_z_nominal;
   int near = 0;
-  for (int count : z_layers_) near += count;
+  for (int count : z_layers_)
+    near += count;
   const int need = std::max(1, static_cast<int>(p.auto_ground_min_fraction * static_cast<float>(near)));
-  for (int k = 0; k + 1 < kLayers; ++k) {
-    if (z_layers_[k] + z_layers_[k + 1] >= need) return kLayerLow + kLayer * static_cast<float>(k + 1);
+  for (int k = 0; k + 1 < kLayers; ++k)
+  {
+    if (z_layers_[k] + z_layers_[k + 1] >= need)
+      return kLayerLow + kLayer * static_cast<float>(k + 1);
   }
   return p.ground_z_nominal;
 }
@@ -235,25 +277,32 @@ float ZoneSegmenter::estimateGroundZ(const GroundSegmenterParams& p) const {
 // GPF (least-squares fits, no RANSAC) on the points near the sensor, outliers below
 // ground_z - below_ground_margin and above ground_z + max_point_height excluded.
 bool ZoneSegmenter::fitLocalPlane(const GroundSegmenterParams& p, float ground_z, float ox, float oy,
-                                  GroundPlane& plane) {
+                                  GroundPlane& plane)
+{
   const float z_min = ground_z - p.below_ground_margin, z_max = ground_z + p.max_point_height;
   // The binned points of the rings that start inside local_plane_radius (contiguous in memory); only
   // the rings that reach beyond it (the last one) need the range of each point.
   int end_ring = 0, check_ring = 0;
-  while (end_ring < static_cast<int>(ring_inner_.size()) && ring_inner_[end_ring] < p.local_plane_radius) ++end_ring;
-  while (check_ring < end_ring && ring_outer_[check_ring] <= p.local_plane_radius) ++check_ring;
+  while (end_ring < static_cast<int>(ring_inner_.size()) && ring_inner_[end_ring] < p.local_plane_radius)
+    ++end_ring;
+  while (check_ring < end_ring && ring_outer_[check_ring] <= p.local_plane_radius)
+    ++check_ring;
   const int k_end = bin_start_[ring_first_bin_[end_ring]];
   const int k_check = bin_start_[ring_first_bin_[check_ring]];
   local_points_.resize(static_cast<std::size_t>(k_end));
   lowest_.reset(p.num_lpr);
   int n = 0;
-  for (int k = 0; k < k_end; ++k) {
+  for (int k = 0; k < k_end; ++k)
+  {
     const BinnedPoint& b = binned_[static_cast<std::size_t>(k)];
     const float z = b.z;
-    if (z < z_min || z > z_max) continue;
-    if (k >= k_check) {
+    if (z < z_min || z > z_max)
+      continue;
+    if (k >= k_check)
+    {
       const float dx = b.x - ox, dy = b.y - oy;
-      if (std::sqrt(dx * dx + dy * dy) > p.local_plane_radius) continue;  // as binPoints measures it
+      if (std::sqrt(dx * dx + dy * dy) > p.local_plane_radius)
+        continue;  // as binPoints measures it
     }
     local_points_.x[n] = b.x;
     local_points_.y[n] = b.y;
@@ -262,16 +311,20 @@ bool ZoneSegmenter::fitLocalPlane(const GroundSegmenterParams& p, float ground_z
     lowest_.add(z);
   }
   local_points_.resize(static_cast<std::size_t>(n));
-  if (n < 3) return false;
+  if (n < 3)
+    return false;
   const float lpr = lowest_.mean();
   const Eigen::Vector3f pivot(ox, oy, lpr);
   GroundPlane horizontal;  // height above it = z: the seeds are the points below lpr + seed_threshold
   PlaneMoments moments(pivot);
   moments.addBand(local_points_, 0, n, horizontal, -std::numeric_limits<float>::infinity(), lpr + p.seed_threshold);
-  for (int it = 0; it < p.num_iterations; ++it) {
-    if (!moments.fit(plane)) return false;
+  for (int it = 0; it < p.num_iterations; ++it)
+  {
+    if (!moments.fit(plane))
+      return false;
     moments = PlaneMoments(pivot);
-    moments.addBand(local_points_, 0, n, plane, -p.distance_threshold, p.distance_threshold);  // |n.x + d| < tau (eq. 3)
+    moments.addBand(local_points_, 0, n, plane, -p.distance_threshold,
+                    p.distance_threshold);  // |n.x + d| < tau (eq. 3)
     plane.inliers = moments.n;
   }
   return plane.valid && moments.n >= 3;
@@ -279,19 +332,23 @@ bool ZoneSegmenter::fitLocalPlane(const GroundSegmenterParams& p, float ground_z
 
 // The regions of one azimuth wedge, ring by ring outwards: each region's reference is its inner
 // neighbour (the region of the ring inside at the same azimuth), the local plane for the first ring.
-void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, float ox,
-                             float oy, SlotScratch& scratch) {
+void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, float ox, float oy,
+                             SlotScratch& scratch)
+{
   const int rings = static_cast<int>(ring_sectors_.size());
-  for (int ring = 0; ring < rings; ++ring) {
+  for (int ring = 0; ring < rings; ++ring)
+  {
     const int sectors = ring_sectors_[ring], per_wedge = sectors / wedges_;
     const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
-    for (int s = wedge * per_wedge; s < (wedge + 1) * per_wedge; ++s) {
+    for (int s = wedge * per_wedge; s < (wedge + 1) * per_wedge; ++s)
+    {
       const float angle = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(sectors);
       const float cx = ox + rc * std::cos(angle), cy = oy + rc * std::sin(angle);
       const GroundPlane* ref = &local;
       float spacing = 0.0f;  // distance from the reference region's centre [m] (0: the local plane
                              // was fitted over the first ring itself)
-      if (ring > 0) {
+      if (ring > 0)
+      {
         spacing = rc - 0.5f * (ring_inner_[ring - 1] + ring_outer_[ring - 1]);
         const int inner = ring_sectors_[ring - 1];
         const int is = std::min(inner - 1, static_cast<int>(angle / kTwoPi * static_cast<float>(inner)));
@@ -307,10 +364,12 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
 // the region into the thread's scratch (structure of arrays, in L1); then one pass per step (LPR, seed
 // fit, refits, labels), no sort.
 void ZoneSegmenter::fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy,
-                              float spacing, SlotScratch& scratch, int wedge) {
+                              float spacing, SlotScratch& scratch, int wedge)
+{
   const int first = bin_start_[bin], count = bin_start_[bin + 1] - first;
   effective_[bin] = ref;
-  if (count == 0) return;
+  if (count == 0)
+    return;
   ++wedge_total_[wedge];
   const float bend = p.max_grade_change * spacing;
   const float floor = -std::min(p.below_ground_margin, p.max_height_drop + bend);  // deeper: never seeds
@@ -319,49 +378,60 @@ void ZoneSegmenter::fitRegion(const GroundSegmenterParams& p, int bin, const Gro
   region.resize(static_cast<std::size_t>(count));
   lowest.reset(p.region_num_lpr);
   int candidates = 0;  // points above the floor: below-ground outliers and pit floors never seed
-  for (int j = 0; j < count; ++j) {
+  for (int j = 0; j < count; ++j)
+  {
     const Eigen::Vector3f q = binned_[static_cast<std::size_t>(first + j)].point();
     region.set(static_cast<std::size_t>(j), q);
     const float h = ref.height(q);
-    if (h > floor) {
+    if (h > floor)
+    {
       lowest.add(h);
       ++candidates;
     }
   }
   bool accepted = false, labelled = false;  // labelled: is_ground_ already holds this plane's band
   GroundPlane plane;
-  if (candidates >= p.region_min_points) {
+  if (candidates >= p.region_min_points)
+  {
     const Eigen::Vector3f pivot = region.point(0);
     PlaneMoments moments(pivot);
     moments.addBand(region, 0, count, ref, floor, lowest.mean() + p.region_seed_threshold);  // the seeds
-    for (int it = 0; it < p.region_num_iterations && moments.fit(plane); ++it) {
-      if (it + 1 == p.region_num_iterations) {  // the last plane labels instead of seeding a next fit
+    for (int it = 0; it < p.region_num_iterations && moments.fit(plane); ++it)
+    {
+      if (it + 1 == p.region_num_iterations)
+      {  // the last plane labels instead of seeding a next fit
         plane.inliers = labelRegion(p, first, region, count, plane);
         labelled = true;
-      } else {
+      }
+      else
+      {
         moments = PlaneMoments(pivot);
         moments.addBand(region, 0, count, plane, -p.region_below_threshold, p.region_distance_threshold);
         plane.inliers = moments.n;
       }
     }
     const float jump = planeZ(plane, cx, cy) - planeZ(ref, cx, cy);
-    accepted = plane.valid && plane.inliers >= 3 &&
-               std::acos(std::min(1.0f, plane.normal.z())) <= p.max_region_tilt &&
+    accepted = plane.valid && plane.inliers >= 3 && std::acos(std::min(1.0f, plane.normal.z())) <= p.max_region_tilt &&
                std::acos(std::min(1.0f, plane.normal.dot(ref.normal))) <= p.max_normal_change &&
                jump <= p.max_height_jump + bend && jump >= -(p.max_height_drop + bend);
-    if (!accepted) ++wedge_rejected_[wedge];
+    if (!accepted)
+      ++wedge_rejected_[wedge];
   }
-  if (accepted) effective_[bin] = plane;
-  if (accepted && labelled) return;
+  if (accepted)
+    effective_[bin] = plane;
+  if (accepted && labelled)
+    return;
   labelRegion(p, first, region, count, effective_[bin]);
 }
 
 // Labels a region's points (region: the scratch copy of binned_[first, first + count)) by their height
 // above plane (the ground band of eq. 3, asymmetric); returns how many are ground.
 int ZoneSegmenter::labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
-                               const GroundPlane& plane) {
+                               const GroundPlane& plane)
+{
   int ground = 0;
-  for (int j = 0; j < count; ++j) {
+  for (int j = 0; j < count; ++j)
+  {
     const float h = plane.height(region.point(static_cast<std::size_t>(j)));
     const bool in = h < p.region_distance_threshold && h > -p.region_below_threshold;
     is_ground_[static_cast<std::size_t>(binned_[static_cast<std::size_t>(first + j)].index)] = in;

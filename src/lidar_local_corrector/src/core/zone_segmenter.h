@@ -12,10 +12,12 @@
 #include <cstdint>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-class ZoneSegmenter {
- public:
+class ZoneSegmenter
+{
+public:
   // Rings, regions, wedges and per-thread scratch for params (zone_edges, zone_rings, zone_sectors,
   // num_threads); allocates. Call before segment() and whenever those parameters change.
   void setLayout(const GroundSegmenterParams& params);
@@ -29,17 +31,19 @@ class ZoneSegmenter {
                const Eigen::Vector2f& sensor_origin, ParallelChunks& pool, std::vector<std::uint8_t>& is_ground,
                Segmentation& result);
 
- private:
-  struct SlotScratch {    // per thread of the pool
+private:
+  struct SlotScratch
+  {                       // per thread of the pool
     LowestValues lowest;  // a region's LPR
     SoaPoints region;     // a region's points, structure of arrays for PlaneMoments
   };
   // A point sorted into its region: one 16-byte record, so the counting sort writes one stream per
   // region (not four: x, y, z, index), the cost of the sort on a cold cache.
-  struct BinnedPoint {
+  struct BinnedPoint
+  {
     float x, y, z;
     std::int32_t index;  // into the points
-    Eigen::Vector3f point() const { return {x, y, z}; }
+    Eigen::Vector3f point() const { return { x, y, z }; }
   };
 
   Eigen::Vector2f estimateOrigin(const GroundSegmenterParams& p, const Eigen::Vector2f& guess);
@@ -48,8 +52,8 @@ class ZoneSegmenter {
   bool fitLocalPlane(const GroundSegmenterParams& p, float ground_z, float ox, float oy, GroundPlane& plane);
   void fitWedge(const GroundSegmenterParams& p, int wedge, const GroundPlane& local, float ox, float oy,
                 SlotScratch& scratch);
-  void fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy,
-                 float spacing, SlotScratch& scratch, int wedge);
+  void fitRegion(const GroundSegmenterParams& p, int bin, const GroundPlane& ref, float cx, float cy, float spacing,
+                 SlotScratch& scratch, int wedge);
   int labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
                   const GroundPlane& plane);
 
@@ -58,23 +62,23 @@ class ZoneSegmenter {
   std::uint8_t* is_ground_ = nullptr;
 
   // Layout (setLayout): rings of every zone, outwards; a region is a sector of a ring.
-  std::vector<int> ring_first_bin_;       // first region of each ring (size rings + 1)
-  std::vector<int> ring_sectors_;         // sectors of each ring
+  std::vector<int> ring_first_bin_;             // first region of each ring (size rings + 1)
+  std::vector<int> ring_sectors_;               // sectors of each ring
   std::vector<float> ring_inner_, ring_outer_;  // radii of each ring [m]
-  std::vector<float> ring_sector_scale_;  // sectors / 2 pi of each ring
-  std::vector<int> ring_lut_;             // radial bucket -> ring
-  int wedges_ = 1;                        // azimuth wedges of the regions: gcd of the ring sector counts
+  std::vector<float> ring_sector_scale_;        // sectors / 2 pi of each ring
+  std::vector<int> ring_lut_;                   // radial bucket -> ring
+  int wedges_ = 1;                              // azimuth wedges of the regions: gcd of the ring sector counts
   std::vector<SlotScratch> slot_scratch_;
 
   // Per call, reused between calls (cleared, never shrunk).
-  std::vector<int> bin_of_;               // region of each point (-1: outside the zones)
-  std::vector<int> bin_start_;            // counting sort offsets (size regions + 1)
-  std::vector<BinnedPoint> binned_;       // the points sorted by region (contiguous per region)
-  std::vector<GroundPlane> effective_;    // plane used to label each region
-  SoaPoints local_points_;                // candidates of the local plane
-  LowestValues lowest_;                   // the local plane's LPR
-  std::vector<int> origin_grid_;          // point counts of the origin estimate's grid
-  std::vector<int> z_layers_;             // z histogram near the sensor (filled by binPoints)
+  std::vector<int> bin_of_;             // region of each point (-1: outside the zones)
+  std::vector<int> bin_start_;          // counting sort offsets (size regions + 1)
+  std::vector<BinnedPoint> binned_;     // the points sorted by region (contiguous per region)
+  std::vector<GroundPlane> effective_;  // plane used to label each region
+  SoaPoints local_points_;              // candidates of the local plane
+  LowestValues lowest_;                 // the local plane's LPR
+  std::vector<int> origin_grid_;        // point counts of the origin estimate's grid
+  std::vector<int> z_layers_;           // z histogram near the sensor (filled by binPoints)
   // Per chunk of a parallel pass: region counts then write cursors (chunks x regions), z layers
   // (chunks x layers); per wedge: regions fitted and rejected.
   std::vector<int> chunk_bins_, chunk_layers_;

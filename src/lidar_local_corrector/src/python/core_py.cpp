@@ -19,153 +19,237 @@
 namespace py = pybind11;
 using namespace lidar_local_corrector;
 
-namespace {
+namespace
+{
 
 template <typename Params>
 using FieldTable = std::map<std::string, std::function<void(Params&, py::handle)>>;
 
-#define FIELD(name) {#name, [](auto& p, py::handle v) { p.name = v.cast<decltype(p.name)>(); }}
+#define FIELD(name)                                                           \
+  {                                                                           \
+#name, [](auto& p, py::handle v) { p.name = v.cast<decltype(p.name)>(); } \
+  }
 
-const FieldTable<GroundSegmenterParams>& segmenterFields() {
-  static const FieldTable<GroundSegmenterParams> table = {
-      FIELD(num_lpr), FIELD(seed_threshold), FIELD(distance_threshold), FIELD(num_iterations),
-      FIELD(ransac_max_iterations), FIELD(ransac_threshold), FIELD(min_points), FIELD(ground_z_nominal),
-      FIELD(auto_ground_z), FIELD(auto_ground_min_fraction), FIELD(below_ground_margin), FIELD(min_range),
-      FIELD(max_range), FIELD(max_point_height), FIELD(auto_origin), FIELD(auto_origin_min_fraction),
-      FIELD(zone_edges), FIELD(zone_rings), FIELD(zone_sectors),
-      FIELD(region_num_lpr), FIELD(region_seed_threshold), FIELD(region_distance_threshold),
-      FIELD(region_below_threshold), FIELD(region_num_iterations), FIELD(region_min_points),
-      FIELD(max_region_tilt), FIELD(max_height_jump), FIELD(max_height_drop), FIELD(max_grade_change),
-      FIELD(max_normal_change), FIELD(local_plane_radius), FIELD(num_threads)};
+const FieldTable<GroundSegmenterParams>& segmenterFields()
+{
+  static const FieldTable<GroundSegmenterParams> table = { FIELD(num_lpr),
+                                                           FIELD(seed_threshold),
+                                                           FIELD(distance_threshold),
+                                                           FIELD(num_iterations),
+                                                           FIELD(ransac_max_iterations),
+                                                           FIELD(ransac_threshold),
+                                                           FIELD(min_points),
+                                                           FIELD(ground_z_nominal),
+                                                           FIELD(auto_ground_z),
+                                                           FIELD(auto_ground_min_fraction),
+                                                           FIELD(below_ground_margin),
+                                                           FIELD(min_range),
+                                                           FIELD(max_range),
+                                                           FIELD(max_point_height),
+                                                           FIELD(auto_origin),
+                                                           FIELD(auto_origin_min_fraction),
+                                                           FIELD(zone_edges),
+                                                           FIELD(zone_rings),
+                                                           FIELD(zone_sectors),
+                                                           FIELD(region_num_lpr),
+                                                           FIELD(region_seed_threshold),
+                                                           FIELD(region_distance_threshold),
+                                                           FIELD(region_below_threshold),
+                                                           FIELD(region_num_iterations),
+                                                           FIELD(region_min_points),
+                                                           FIELD(max_region_tilt),
+                                                           FIELD(max_height_jump),
+                                                           FIELD(max_height_drop),
+                                                           FIELD(max_grade_change),
+                                                           FIELD(max_normal_change),
+                                                           FIELD(local_plane_radius),
+                                                           FIELD(num_threads) };
   return table;
 }
 
-const FieldTable<SlopeMonitorParams>& slopeFields() {
-  static const FieldTable<SlopeMonitorParams> table = {FIELD(window_size), FIELD(k_warn), FIELD(k_crit),
-      FIELD(min_warn_margin), FIELD(min_crit_margin), FIELD(min_samples), FIELD(max_slope)};
+const FieldTable<SlopeMonitorParams>& slopeFields()
+{
+  static const FieldTable<SlopeMonitorParams> table = { FIELD(window_size),     FIELD(k_warn),
+                                                        FIELD(k_crit),          FIELD(min_warn_margin),
+                                                        FIELD(min_crit_margin), FIELD(min_samples),
+                                                        FIELD(max_slope) };
   return table;
 }
 
-const FieldTable<ObstacleSteeringParams>& steeringFields() {
-  static const FieldTable<ObstacleSteeringParams> table = {FIELD(lookahead_distance),
-      FIELD(corridor_half_width), FIELD(min_obstacle_height), FIELD(min_obstacle_points), FIELD(tau_skew),
-      FIELD(omega_base), FIELD(omega_max), FIELD(v_nominal), FIELD(v_avoid), FIELD(v_max),
-      FIELD(escape_distance), FIELD(escape_omega_gain), FIELD(tie_side), FIELD(avoid_only_on_warn),
-      FIELD(halt_duration), FIELD(backup_duration), FIELD(backup_speed), FIELD(side_reset_time),
-      FIELD(avoid_corridor_margin), FIELD(clearance_width)};
+const FieldTable<ObstacleSteeringParams>& steeringFields()
+{
+  static const FieldTable<ObstacleSteeringParams> table = { FIELD(lookahead_distance),
+                                                            FIELD(corridor_half_width),
+                                                            FIELD(min_obstacle_height),
+                                                            FIELD(min_obstacle_points),
+                                                            FIELD(tau_skew),
+                                                            FIELD(omega_base),
+                                                            FIELD(omega_max),
+                                                            FIELD(v_nominal),
+                                                            FIELD(v_avoid),
+                                                            FIELD(v_max),
+                                                            FIELD(escape_distance),
+                                                            FIELD(escape_omega_gain),
+                                                            FIELD(tie_side),
+                                                            FIELD(avoid_only_on_warn),
+                                                            FIELD(halt_duration),
+                                                            FIELD(backup_duration),
+                                                            FIELD(backup_speed),
+                                                            FIELD(side_reset_time),
+                                                            FIELD(avoid_corridor_margin),
+                                                            FIELD(clearance_width) };
   return table;
 }
 
-const FieldTable<ObstacleMemoryParams>& memoryFields() {
-  static const FieldTable<ObstacleMemoryParams> table = {FIELD(duration), FIELD(radius), FIELD(resolution),
-      FIELD(min_height)};
+const FieldTable<ObstacleMemoryParams>& memoryFields()
+{
+  static const FieldTable<ObstacleMemoryParams> table = { FIELD(duration), FIELD(radius), FIELD(resolution),
+                                                          FIELD(min_height) };
   return table;
 }
 #undef FIELD
 
 // LocalCorrector's keyword parameters: the names of the nodelet's ROS parameters (cfg/LocalCorrector.cfg,
 // config/*.yaml), each with the core field it sets and reads.
-struct CorrectorField {
+struct CorrectorField
+{
   std::function<void(LocalCorrectorParams&, py::handle)> set;
   std::function<py::object(const LocalCorrectorParams&)> get;
 };
-#define CORRECTOR_FIELD(name, member)                                                              \
-  {name, {[](LocalCorrectorParams& p, py::handle v) { p.member = v.cast<decltype(p.member)>(); }, \
-          [](const LocalCorrectorParams& p) { return py::cast(p.member); }}}
+#define CORRECTOR_FIELD(name, member)                                                         \
+  {                                                                                           \
+    name,                                                                                     \
+    {                                                                                         \
+      [](LocalCorrectorParams& p, py::handle v) { p.member = v.cast<decltype(p.member)>(); }, \
+          [](const LocalCorrectorParams& p) { return py::cast(p.member); }                    \
+    }                                                                                         \
+  }
 
-const std::map<std::string, CorrectorField>& correctorFields() {
+const std::map<std::string, CorrectorField>& correctorFields()
+{
   static const std::map<std::string, CorrectorField> table = {
-      CORRECTOR_FIELD("window_size", slope.window_size), CORRECTOR_FIELD("k_warn", slope.k_warn),
-      CORRECTOR_FIELD("k_crit", slope.k_crit), CORRECTOR_FIELD("min_warn_margin", slope.min_warn_margin),
-      CORRECTOR_FIELD("min_crit_margin", slope.min_crit_margin), CORRECTOR_FIELD("min_samples", slope.min_samples),
-      CORRECTOR_FIELD("max_slope", slope.max_slope),
-      CORRECTOR_FIELD("lookahead_distance", steering.lookahead_distance),
-      CORRECTOR_FIELD("corridor_half_width", steering.corridor_half_width),
-      CORRECTOR_FIELD("min_obstacle_height", steering.min_obstacle_height),
-      CORRECTOR_FIELD("min_obstacle_points", steering.min_obstacle_points),
-      CORRECTOR_FIELD("tau_skew", steering.tau_skew), CORRECTOR_FIELD("omega_base", steering.omega_base),
-      CORRECTOR_FIELD("omega_max", steering.omega_max), CORRECTOR_FIELD("v_nominal", steering.v_nominal),
-      CORRECTOR_FIELD("v_avoid", steering.v_avoid), CORRECTOR_FIELD("v_max", steering.v_max),
-      CORRECTOR_FIELD("escape_distance", steering.escape_distance),
-      CORRECTOR_FIELD("escape_omega_gain", steering.escape_omega_gain),
-      CORRECTOR_FIELD("tie_side", steering.tie_side), CORRECTOR_FIELD("avoid_only_on_warn", steering.avoid_only_on_warn),
-      CORRECTOR_FIELD("halt_duration", steering.halt_duration),
-      CORRECTOR_FIELD("backup_duration", steering.backup_duration),
-      CORRECTOR_FIELD("backup_speed", steering.backup_speed),
-      CORRECTOR_FIELD("side_reset_time", steering.side_reset_time),
-      CORRECTOR_FIELD("avoid_corridor_margin", steering.avoid_corridor_margin),
-      CORRECTOR_FIELD("clearance_width", steering.clearance_width),
-      CORRECTOR_FIELD("memory_duration_s", memory.duration), CORRECTOR_FIELD("memory_radius_m", memory.radius),
-      CORRECTOR_FIELD("memory_resolution_m", memory.resolution)};
+    CORRECTOR_FIELD("window_size", slope.window_size),
+    CORRECTOR_FIELD("k_warn", slope.k_warn),
+    CORRECTOR_FIELD("k_crit", slope.k_crit),
+    CORRECTOR_FIELD("min_warn_margin", slope.min_warn_margin),
+    CORRECTOR_FIELD("min_crit_margin", slope.min_crit_margin),
+    CORRECTOR_FIELD("min_samples", slope.min_samples),
+    CORRECTOR_FIELD("max_slope", slope.max_slope),
+    CORRECTOR_FIELD("lookahead_distance", steering.lookahead_distance),
+    CORRECTOR_FIELD("corridor_half_width", steering.corridor_half_width),
+    CORRECTOR_FIELD("min_obstacle_height", steering.min_obstacle_height),
+    CORRECTOR_FIELD("min_obstacle_points", steering.min_obstacle_points),
+    CORRECTOR_FIELD("tau_skew", steering.tau_skew),
+    CORRECTOR_FIELD("omega_base", steering.omega_base),
+    CORRECTOR_FIELD("omega_max", steering.omega_max),
+    CORRECTOR_FIELD("v_nominal", steering.v_nominal),
+    CORRECTOR_FIELD("v_avoid", steering.v_avoid),
+    CORRECTOR_FIELD("v_max", steering.v_max),
+    CORRECTOR_FIELD("escape_distance", steering.escape_distance),
+    CORRECTOR_FIELD("escape_omega_gain", steering.escape_omega_gain),
+    CORRECTOR_FIELD("tie_side", steering.tie_side),
+    CORRECTOR_FIELD("avoid_only_on_warn", steering.avoid_only_on_warn),
+    CORRECTOR_FIELD("halt_duration", steering.halt_duration),
+    CORRECTOR_FIELD("backup_duration", steering.backup_duration),
+    CORRECTOR_FIELD("backup_speed", steering.backup_speed),
+    CORRECTOR_FIELD("side_reset_time", steering.side_reset_time),
+    CORRECTOR_FIELD("avoid_corridor_margin", steering.avoid_corridor_margin),
+    CORRECTOR_FIELD("clearance_width", steering.clearance_width),
+    CORRECTOR_FIELD("memory_duration_s", memory.duration),
+    CORRECTOR_FIELD("memory_radius_m", memory.radius),
+    CORRECTOR_FIELD("memory_resolution_m", memory.resolution)
+  };
   return table;
 }
 #undef CORRECTOR_FIELD
 
-const FieldTable<LocalCorrectorParams>& correctorSetters() {
+const FieldTable<LocalCorrectorParams>& correctorSetters()
+{
   static const FieldTable<LocalCorrectorParams> table = [] {
     FieldTable<LocalCorrectorParams> t;
-    for (const auto& f : correctorFields()) t[f.first] = f.second.set;
+    for (const auto& f : correctorFields())
+      t[f.first] = f.second.set;
     return t;
   }();
   return table;
 }
 
-py::dict correctorParamsDict(const LocalCorrectorParams& p) {
+py::dict correctorParamsDict(const LocalCorrectorParams& p)
+{
   py::dict d;
-  for (const auto& f : correctorFields()) d[py::str(f.first)] = f.second.get(p);
+  for (const auto& f : correctorFields())
+    d[py::str(f.first)] = f.second.get(p);
   return d;
 }
 
 // The plane dict of segment() (normal, offset; valid and reason when present) -> the core's plane.
-CorrectorPlane correctorPlane(const py::dict& plane) {
+CorrectorPlane correctorPlane(const py::dict& plane)
+{
   if (!plane.contains("normal") || !plane.contains("offset"))
     throw py::value_error("plane must be a dict with 'normal' (3 numbers) and 'offset' [m], as segment() returns");
   CorrectorPlane out;
   out.normal = plane["normal"].cast<Eigen::Vector3f>();
   out.offset = plane["offset"].cast<double>();
-  if (plane.contains("valid")) out.valid = plane["valid"].cast<bool>();
-  if (plane.contains("reason")) out.reason = plane["reason"].cast<std::string>();
+  if (plane.contains("valid"))
+    out.valid = plane["valid"].cast<bool>();
+  if (plane.contains("reason"))
+    out.reason = plane["reason"].cast<std::string>();
   return out;
 }
 
 template <typename Params>
-Params fromKwargs(Params p, const FieldTable<Params>& table, const py::kwargs& kwargs, const char* what) {
-  for (const auto& item : kwargs) {
+Params fromKwargs(Params p, const FieldTable<Params>& table, const py::kwargs& kwargs, const char* what)
+{
+  for (const auto& item : kwargs)
+  {
     const std::string key = item.first.cast<std::string>();
     auto it = table.find(key);
-    if (it == table.end()) {
+    if (it == table.end())
+    {
       std::string names;
-      for (const auto& f : table) names += (names.empty() ? "" : ", ") + f.first;
+      for (const auto& f : table)
+        names += (names.empty() ? "" : ", ") + f.first;
       throw py::type_error(std::string(what) + ": unknown parameter '" + key + "'; accepted: " + names);
     }
-    try {
+    try
+    {
       it->second(p, item.second);
-    } catch (const py::cast_error&) {
+    }
+    catch (const py::cast_error&)
+    {
       throw py::type_error(std::string(what) + ": parameter '" + key + "' has the wrong type");
     }
   }
   return p;
 }
 
-GroundSegmenterParams segmenterParams(const std::string& mode, const py::kwargs& kwargs) {
+GroundSegmenterParams segmenterParams(const std::string& mode, const py::kwargs& kwargs)
+{
   GroundSegmenterParams p;
-  try {
+  try
+  {
     p.mode = parseSegmentationMode(mode);
-  } catch (const std::invalid_argument& e) {
+  }
+  catch (const std::invalid_argument& e)
+  {
     throw py::value_error(e.what());
   }
   return fromKwargs(p, segmenterFields(), kwargs, "segment");
 }
 
 // Float32 [n, k >= 3] array (first three columns x, y, z); other dtypes / layouts are converted.
-py::array_t<float, py::array::c_style | py::array::forcecast> asPoints(const py::array& points) {
+py::array_t<float, py::array::c_style | py::array::forcecast> asPoints(const py::array& points)
+{
   if (points.ndim() != 2 || points.shape(1) < 3)
-    throw py::value_error("points must be a 2-D array [n, k >= 3] with x, y, z in the first three columns "
-                          "(got ndim=" + std::to_string(points.ndim()) + ")");
+    throw py::value_error(
+        "points must be a 2-D array [n, k >= 3] with x, y, z in the first three columns "
+        "(got ndim=" +
+        std::to_string(points.ndim()) + ")");
   return py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(points);
 }
 
-py::dict planeDict(const Segmentation& s) {
+py::dict planeDict(const Segmentation& s)
+{
   py::dict d;
   d["normal"] = py::make_tuple(s.plane.normal.x(), s.plane.normal.y(), s.plane.normal.z());
   d["offset"] = s.plane.offset;
@@ -189,7 +273,8 @@ py::dict planeDict(const Segmentation& s) {
 }
 
 // sensor_origin: the sensor's (x, y) in the points' frame [m], an input of every call.
-py::tuple runSegment(GroundSegmenter& seg, const py::array& points, const Eigen::Vector2f& sensor_origin) {
+py::tuple runSegment(GroundSegmenter& seg, const py::array& points, const Eigen::Vector2f& sensor_origin)
+{
   auto pts = asPoints(points);
   const std::size_t n = static_cast<std::size_t>(pts.shape(0));
   const std::size_t k = static_cast<std::size_t>(pts.shape(1));
@@ -201,23 +286,28 @@ py::tuple runSegment(GroundSegmenter& seg, const py::array& points, const Eigen:
   py::array_t<bool> mask(static_cast<py::ssize_t>(n));
   bool* m = mask.mutable_data();
   std::fill(m, m + n, false);
-  for (int i : s->ground) m[i] = true;
+  for (int i : s->ground)
+    m[i] = true;
   return py::make_tuple(mask, planeDict(*s));
 }
 
-std::vector<ObstaclePoint> asObstaclePoints(const py::array& points) {
+std::vector<ObstaclePoint> asObstaclePoints(const py::array& points)
+{
   auto pts = asPoints(points);
   auto a = pts.unchecked<2>();
   std::vector<ObstaclePoint> out(static_cast<std::size_t>(a.shape(0)));
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) out[static_cast<std::size_t>(i)] = {a(i, 0), a(i, 1), a(i, 2)};
+  for (py::ssize_t i = 0; i < a.shape(0); ++i)
+    out[static_cast<std::size_t>(i)] = { a(i, 0), a(i, 1), a(i, 2) };
   return out;
 }
 
 // Obstacle points -> float32 [n, 3] (x, y, h), the layout decide() and update() take.
-py::array_t<float> obstacleArray(const std::vector<ObstaclePoint>& points) {
-  py::array_t<float> out({static_cast<py::ssize_t>(points.size()), static_cast<py::ssize_t>(3)});
+py::array_t<float> obstacleArray(const std::vector<ObstaclePoint>& points)
+{
+  py::array_t<float> out({ static_cast<py::ssize_t>(points.size()), static_cast<py::ssize_t>(3) });
   auto a = out.mutable_unchecked<2>();
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  for (std::size_t i = 0; i < points.size(); ++i)
+  {
     const auto r = static_cast<py::ssize_t>(i);
     a(r, 0) = points[i].x;
     a(r, 1) = points[i].y;
@@ -228,10 +318,14 @@ py::array_t<float> obstacleArray(const std::vector<ObstaclePoint>& points) {
 
 // Keyword params of a core class, with the core's validation errors as ValueError.
 template <typename Core, typename Params>
-std::unique_ptr<Core> makeCore(const FieldTable<Params>& table, const py::kwargs& kw, const char* what) {
-  try {
+std::unique_ptr<Core> makeCore(const FieldTable<Params>& table, const py::kwargs& kw, const char* what)
+{
+  try
+  {
     return std::make_unique<Core>(fromKwargs(Params(), table, kw, what));
-  } catch (const std::invalid_argument& e) {
+  }
+  catch (const std::invalid_argument& e)
+  {
     throw py::value_error(e.what());
   }
 }
@@ -240,28 +334,36 @@ std::unique_ptr<Core> makeCore(const FieldTable<Params>& table, const py::kwargs
 
 // pybind11 before 2.12 reads NumPy 1's array descriptors: under NumPy 2 its arrays come back with wrong
 // strides (a segment() mask of all True or all False), silently. Refuse to load there instead.
-void requireSupportedNumpy() {
+void requireSupportedNumpy()
+{
 #if PYBIND11_VERSION_MAJOR == 2 && PYBIND11_VERSION_MINOR < 12
   const std::string version = py::module_::import("numpy").attr("__version__").cast<std::string>();
-  if (!version.empty() && version[0] != '0' && version[0] != '1') {
-    throw py::import_error("lidar_local_corrector.core is built with pybind11 " PYBIND11_TOSTRING(PYBIND11_VERSION_MAJOR)
-                           "." PYBIND11_TOSTRING(PYBIND11_VERSION_MINOR) ", which does not support NumPy " + version +
-                           " (this interpreter's); run with Debian's /usr/bin/python3 (NumPy 1), as the workspace's "
-                           "scripts do");
+  if (!version.empty() && version[0] != '0' && version[0] != '1')
+  {
+    throw py::import_error(
+        "lidar_local_corrector.core is built with pybind11 " PYBIND11_TOSTRING(
+            PYBIND11_VERSION_MAJOR) "." PYBIND11_TOSTRING(PYBIND11_VERSION_MINOR) ", which does not support NumPy " +
+        version +
+        " (this interpreter's); run with Debian's /usr/bin/python3 (NumPy 1), as the workspace's "
+        "scripts do");
   }
 #endif
 }
 
-PYBIND11_MODULE(core, m) {
+PYBIND11_MODULE(core, m)
+{
   requireSupportedNumpy();
   m.doc() = "LiDAR local corrector core: ground segmentation, slope monitor, obstacle steering (C++)";
 
   py::class_<GroundSegmenter>(m, "GroundSegmenter",
                               "Reusable segmenter (keeps its buffers between calls); mode 'paper' or 'robust'.")
       .def(py::init([](const std::string& mode, const py::kwargs& kw) {
-             try {
+             try
+             {
                return std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
-             } catch (const std::invalid_argument& e) {
+             }
+             catch (const std::invalid_argument& e)
+             {
                throw py::value_error(e.what());
              }
            }),
@@ -270,21 +372,24 @@ PYBIND11_MODULE(core, m) {
            "points [n, k>=3] (x, y, z first), sensor_origin (x, y) of the sensor in their frame [m] -> "
            "(ground_mask bool [n], plane dict)");
 
-  m.def("segment",
-        [](const py::array& points, const std::string& mode, const Eigen::Vector2f& sensor_origin,
-           const py::kwargs& kw) {
-          std::unique_ptr<GroundSegmenter> seg;
-          try {
-            seg = std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
-          } catch (const std::invalid_argument& e) {
-            throw py::value_error(e.what());
-          }
-          return runSegment(*seg, points, sensor_origin);
-        },
-        py::arg("points"), py::arg("mode") = "paper", py::arg("sensor_origin") = Eigen::Vector2f::Zero().eval(),
-        "Segment points [n, k>=3] (float32/float64, x, y, z first), the sensor at sensor_origin (x, y) in their "
-        "frame [m]; returns (ground_mask bool [n], plane dict with normal, offset, inliers, valid, ok, reason, "
-        "regions_total, regions_rejected, origin: the sensor origin used).");
+  m.def(
+      "segment",
+      [](const py::array& points, const std::string& mode, const Eigen::Vector2f& sensor_origin, const py::kwargs& kw) {
+        std::unique_ptr<GroundSegmenter> seg;
+        try
+        {
+          seg = std::make_unique<GroundSegmenter>(segmenterParams(mode, kw));
+        }
+        catch (const std::invalid_argument& e)
+        {
+          throw py::value_error(e.what());
+        }
+        return runSegment(*seg, points, sensor_origin);
+      },
+      py::arg("points"), py::arg("mode") = "paper", py::arg("sensor_origin") = Eigen::Vector2f::Zero().eval(),
+      "Segment points [n, k>=3] (float32/float64, x, y, z first), the sensor at sensor_origin (x, y) in their "
+      "frame [m]; returns (ground_mask bool [n], plane dict with normal, offset, inliers, valid, ok, reason, "
+      "regions_total, regions_rejected, origin: the sensor origin used).");
 
   py::enum_<SlopeState>(m, "SlopeState")
       .value("NOMINAL", SlopeState::NOMINAL)
@@ -304,13 +409,17 @@ PYBIND11_MODULE(core, m) {
 
   py::class_<SlopeMonitor>(m, "SlopeMonitor", "Sliding-window slope monitor; keyword args = SlopeMonitorParams")
       .def(py::init([](const py::kwargs& kw) {
-        try {
+        try
+        {
           return std::make_unique<SlopeMonitor>(fromKwargs(SlopeMonitorParams(), slopeFields(), kw, "SlopeMonitor"));
-        } catch (const std::invalid_argument& e) {
+        }
+        catch (const std::invalid_argument& e)
+        {
           throw py::value_error(e.what());
         }
       }))
-      .def("update", [](SlopeMonitor& s, const Eigen::Vector3f& n) { return s.update(n); }, py::arg("normal"))
+      .def(
+          "update", [](SlopeMonitor& s, const Eigen::Vector3f& n) { return s.update(n); }, py::arg("normal"))
       .def("reset", &SlopeMonitor::reset)
       .def_static("slope_of", &SlopeMonitor::slopeOf, py::arg("normal"), "arccos(n.z/|n|) [rad] (eq. 4)");
 
@@ -350,20 +459,22 @@ PYBIND11_MODULE(core, m) {
       .def_readonly("reason", &SteeringDecision::reason);
 
   py::class_<ObstacleSteering>(m, "ObstacleSteering", "Pit/bump steering; keyword args = ObstacleSteeringParams")
-      .def(py::init([](const py::kwargs& kw) {
-        return makeCore<ObstacleSteering>(steeringFields(), kw, "ObstacleSteering");
-      }))
-      .def("decide",
-           [](ObstacleSteering& s, const py::array& points, const SlopeReading& slope, double now) {
-             return s.decide(asObstaclePoints(points), slope, now);
-           },
-           py::arg("points"), py::arg("slope") = SlopeReading(), py::arg("now") = 0.0,
-           "points [n, 3] of (x forward, y left, h above ground) in base_link [m]")
+      .def(py::init(
+          [](const py::kwargs& kw) { return makeCore<ObstacleSteering>(steeringFields(), kw, "ObstacleSteering"); }))
+      .def(
+          "decide",
+          [](ObstacleSteering& s, const py::array& points, const SlopeReading& slope, double now) {
+            return s.decide(asObstaclePoints(points), slope, now);
+          },
+          py::arg("points"), py::arg("slope") = SlopeReading(), py::arg("now") = 0.0,
+          "points [n, 3] of (x forward, y left, h above ground) in base_link [m]")
       .def("reset", &ObstacleSteering::reset, "leaves any emergency sequence and forgets the kept side");
 
   py::class_<Pose2D>(m, "Pose2D", "Vehicle pose in the memory's fixed frame (odom): x, y [m], yaw [rad]")
-      .def(py::init([](double x, double y, double yaw) { return Pose2D{x, y, yaw}; }), py::arg("x") = 0.0,
-           py::arg("y") = 0.0, py::arg("yaw") = 0.0)
+      .def(py::init([](double x, double y, double yaw) {
+             return Pose2D{ x, y, yaw };
+           }),
+           py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0)
       .def_readwrite("x", &Pose2D::x)
       .def_readwrite("y", &Pose2D::y)
       .def_readwrite("yaw", &Pose2D::yaw);
@@ -371,19 +482,19 @@ PYBIND11_MODULE(core, m) {
   py::class_<ObstacleMemory>(m, "ObstacleMemory",
                              "Short-term memory of obstacle points in a fixed frame, as the LocalCorrector "
                              "nodelet keeps it; keyword args = ObstacleMemoryParams (duration 0: off)")
-      .def(py::init([](const py::kwargs& kw) {
-        return makeCore<ObstacleMemory>(memoryFields(), kw, "ObstacleMemory");
-      }))
-      .def("update",
-           [](ObstacleMemory& mem, const py::array& points, const Pose2D& pose, double now) {
-             std::vector<ObstaclePoint> merged;
-             mem.update(asObstaclePoints(points), pose, now, merged);
-             return obstacleArray(merged);
-           },
-           py::arg("points"), py::arg("pose"), py::arg("now"),
-           "points [n, 3] (x, y, h) in base_link of the vehicle at pose (fixed frame) at time now [s] -> "
-           "the merged points [m, 3]: the current ones + the remembered ones moved into base_link; feed "
-           "them to ObstacleSteering.decide like the nodelet does")
+      .def(
+          py::init([](const py::kwargs& kw) { return makeCore<ObstacleMemory>(memoryFields(), kw, "ObstacleMemory"); }))
+      .def(
+          "update",
+          [](ObstacleMemory& mem, const py::array& points, const Pose2D& pose, double now) {
+            std::vector<ObstaclePoint> merged;
+            mem.update(asObstaclePoints(points), pose, now, merged);
+            return obstacleArray(merged);
+          },
+          py::arg("points"), py::arg("pose"), py::arg("now"),
+          "points [n, 3] (x, y, h) in base_link of the vehicle at pose (fixed frame) at time now [s] -> "
+          "the merged points [m, 3]: the current ones + the remembered ones moved into base_link; feed "
+          "them to ObstacleSteering.decide like the nodelet does")
       .def("clear", &ObstacleMemory::clear)
       .def("size", &ObstacleMemory::size, py::arg("now"), "cells holding a point younger than duration");
 
@@ -405,31 +516,34 @@ PYBIND11_MODULE(core, m) {
                              "The LocalCorrector nodelet's pipeline (heights above the plane, slope monitor, "
                              "obstacle memory, steering, output checks); keyword args = the nodelet's ROS "
                              "parameters (cfg/LocalCorrector.cfg, memory_resolution_m)")
-      .def(py::init([](const py::kwargs& kw) {
-        return makeCore<LocalCorrector>(correctorSetters(), kw, "LocalCorrector");
-      }))
-      .def("decide",
-           [](LocalCorrector& c, const py::array& points, const py::dict& plane, const py::object& pose,
-              double stamp, const py::object& now) {
-             auto pts = asPoints(points);
-             CorrectorInput in;
-             in.points = CloudView::fromXyzArray(pts.data(), static_cast<std::size_t>(pts.shape(0)),
-                                                 static_cast<std::size_t>(pts.shape(1)));
-             in.plane = correctorPlane(plane);
-             if (!pose.is_none()) in.pose = pose.cast<Pose2D>();
-             in.stamp = stamp;
-             in.now = now.is_none() ? stamp : now.cast<double>();
-             return c.decide(in);  // a copy: the core reuses its decision
-           },
-           py::arg("points"), py::arg("plane"), py::arg("pose") = py::none(), py::arg("stamp") = 0.0,
-           py::arg("now") = py::none(),
-           "points [n, k>=3]: the obstacle points' x, y, z in base_link [m]; plane: segment()'s dict "
-           "(normal, offset, valid, reason); pose: Pose2D in the memory's fixed frame or None (no memory "
-           "for this cloud); stamp: the cloud's time [s]; now: the decision clock [s] (default stamp)")
-      .def("points", [](const LocalCorrector& c) { return obstacleArray(c.points()); },
-           "the last decision's points [m, 3] (x, y, h): the cloud's finite ones + the remembered")
+      .def(py::init(
+          [](const py::kwargs& kw) { return makeCore<LocalCorrector>(correctorSetters(), kw, "LocalCorrector"); }))
+      .def(
+          "decide",
+          [](LocalCorrector& c, const py::array& points, const py::dict& plane, const py::object& pose, double stamp,
+             const py::object& now) {
+            auto pts = asPoints(points);
+            CorrectorInput in;
+            in.points = CloudView::fromXyzArray(pts.data(), static_cast<std::size_t>(pts.shape(0)),
+                                                static_cast<std::size_t>(pts.shape(1)));
+            in.plane = correctorPlane(plane);
+            if (!pose.is_none())
+              in.pose = pose.cast<Pose2D>();
+            in.stamp = stamp;
+            in.now = now.is_none() ? stamp : now.cast<double>();
+            return c.decide(in);  // a copy: the core reuses its decision
+          },
+          py::arg("points"), py::arg("plane"), py::arg("pose") = py::none(), py::arg("stamp") = 0.0,
+          py::arg("now") = py::none(),
+          "points [n, k>=3]: the obstacle points' x, y, z in base_link [m]; plane: segment()'s dict "
+          "(normal, offset, valid, reason); pose: Pose2D in the memory's fixed frame or None (no memory "
+          "for this cloud); stamp: the cloud's time [s]; now: the decision clock [s] (default stamp)")
+      .def(
+          "points", [](const LocalCorrector& c) { return obstacleArray(c.points()); },
+          "the last decision's points [m, 3] (x, y, h): the cloud's finite ones + the remembered")
       .def_property_readonly("last_slope", &LocalCorrector::lastSlope)
-      .def("params", [](const LocalCorrector& c) { return correctorParamsDict(c.params()); },
-           "the parameters in force, by ROS name")
+      .def(
+          "params", [](const LocalCorrector& c) { return correctorParamsDict(c.params()); },
+          "the parameters in force, by ROS name")
       .def("reset", &LocalCorrector::reset);
 }

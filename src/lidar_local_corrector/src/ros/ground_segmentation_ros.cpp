@@ -7,25 +7,29 @@
 
 #include <stdexcept>
 
-namespace lidar_local_corrector {
-namespace {
+namespace lidar_local_corrector
+{
+namespace
+{
 
 template <typename T>
-std::vector<T> vectorParam(const ros::NodeHandle& pnh, const std::string& name,
-                           const std::vector<T>& fallback) {
+std::vector<T> vectorParam(const ros::NodeHandle& pnh, const std::string& name, const std::vector<T>& fallback)
+{
   std::vector<double> raw;
-  if (!pnh.getParam(name, raw)) return fallback;
+  if (!pnh.getParam(name, raw))
+    return fallback;
   return std::vector<T>(raw.begin(), raw.end());
 }
 
-std::vector<int> intVectorParam(const ros::NodeHandle& pnh, const std::string& name,
-                                const std::vector<int>& fallback) {
+std::vector<int> intVectorParam(const ros::NodeHandle& pnh, const std::string& name, const std::vector<int>& fallback)
+{
   std::vector<int> raw;
   return pnh.getParam(name, raw) ? raw : fallback;
 }
 
 // Copies the reconfigurable fields of config into params (everything else is kept).
-void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p) {
+void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p)
+{
   p.mode = parseSegmentationMode(c.mode);
   p.num_lpr = c.num_lpr;
   p.seed_threshold = static_cast<float>(c.seed_threshold);
@@ -57,22 +61,26 @@ void applyConfig(const GroundSegmentationConfig& c, GroundSegmenterParams& p) {
 // The message to fill: the last one when nobody holds it any more (its buffer is reused: no allocation,
 // no zero fill of a 1 MB cloud), else a new one. Only this node hands it out, so a message that is unique
 // stays so; subscribers get it read-only (ConstPtr).
-boost::shared_ptr<sensor_msgs::PointCloud2> reusable(boost::shared_ptr<sensor_msgs::PointCloud2>& last) {
-  if (!last || !last.unique()) last = boost::make_shared<sensor_msgs::PointCloud2>();
+boost::shared_ptr<sensor_msgs::PointCloud2> reusable(boost::shared_ptr<sensor_msgs::PointCloud2>& last)
+{
+  if (!last || !last.unique())
+    last = boost::make_shared<sensor_msgs::PointCloud2>();
   return last;
 }
 
 }  // namespace
 
 GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_, nh), reconfigure_(pnh) {
+    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_, nh), reconfigure_(pnh)
+{
   pnh_.param("target_frame", ros_params_.target_frame, ros_params_.target_frame);
   pnh_.param("tf_timeout_s", ros_params_.tf_timeout_s, ros_params_.tf_timeout_s);
   pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
   pnh_.param("queue_size", ros_params_.queue_size, ros_params_.queue_size);
   pnh_.param("cpu_dma_latency_us", ros_params_.cpu_dma_latency_us, ros_params_.cpu_dma_latency_us);
   const std::string latency_error = cpu_latency_.request(ros_params_.cpu_dma_latency_us);
-  if (!latency_error.empty()) ROS_WARN("GroundSegmentation: no CPU latency request: %s", latency_error.c_str());
+  if (!latency_error.empty())
+    ROS_WARN("GroundSegmentation: no CPU latency request: %s", latency_error.c_str());
   if (cpu_latency_.held())
     ROS_INFO("GroundSegmentation: CPU wake-up latency held at <= %d us (PM QoS)", ros_params_.cpu_dma_latency_us);
   params_.zone_edges = vectorParam<float>(pnh_, "zone_edges", params_.zone_edges);
@@ -93,61 +101,76 @@ GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle
   reconfigure_.setCallback([this](Config& config, uint32_t level) { onReconfigure(config, level); });
   sub_ = nh_.subscribe("points", static_cast<uint32_t>(std::max(1, ros_params_.queue_size)),
                        &GroundSegmentationRos::onCloud, this, ros::TransportHints().tcpNoDelay());
-  ROS_INFO("GroundSegmentation: mode %s, clouds on %s -> %s, %s, %s in frame %s",
-           toString(params_.mode).c_str(), sub_.getTopic().c_str(), ground_pub_.getTopic().c_str(),
-           obstacle_pub_.getTopic().c_str(), plane_pub_.getTopic().c_str(), ros_params_.target_frame.c_str());
+  ROS_INFO("GroundSegmentation: mode %s, clouds on %s -> %s, %s, %s in frame %s", toString(params_.mode).c_str(),
+           sub_.getTopic().c_str(), ground_pub_.getTopic().c_str(), obstacle_pub_.getTopic().c_str(),
+           plane_pub_.getTopic().c_str(), ros_params_.target_frame.c_str());
 }
 
-void GroundSegmentationRos::onReconfigure(Config& config, uint32_t /*level*/) {
+void GroundSegmentationRos::onReconfigure(Config& config, uint32_t /*level*/)
+{
   std::lock_guard<std::mutex> lock(mutex_);
   GroundSegmenterParams candidate = params_;
   std::string error;
-  try {
+  try
+  {
     applyConfig(config, candidate);
     error = validate(candidate);
-  } catch (const std::exception& e) {
+  }
+  catch (const std::exception& e)
+  {
     error = e.what();
   }
-  if (!error.empty()) {
-    if (!segmenter_) {  // no valid parameters yet: every cloud gets an invalid plane (the corrector stops)
-      while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
+  if (!error.empty())
+  {
+    if (!segmenter_)
+    {  // no valid parameters yet: every cloud gets an invalid plane (the corrector stops)
+      while (!error.empty() && (error.back() == ' ' || error.back() == ';'))
+        error.pop_back();
       config_error_ = "invalid parameters (" + error + "); fix the YAML config (private parameters of " +
                       pnh_.getNamespace() + ") or reconfigure";
       ROS_ERROR("GroundSegmentation: %s", config_error_.c_str());
       return;
     }
-    ROS_ERROR("GroundSegmentation: rejected reconfiguration (%s); keeping the previous parameters",
-              error.c_str());
+    ROS_ERROR("GroundSegmentation: rejected reconfiguration (%s); keeping the previous parameters", error.c_str());
     config = config_;  // the server publishes the parameters in force
     return;
   }
   params_ = candidate;
   config_ = config;
   config_error_.clear();
-  if (!segmenter_) {
+  if (!segmenter_)
+  {
     segmenter_ = std::make_unique<GroundSegmenter>(params_);
-  } else {
+  }
+  else
+  {
     segmenter_->setParams(params_);
   }
 }
 
-bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform) {
-  if (header.frame_id.empty()) {
+bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform)
+{
+  if (header.frame_id.empty())
+  {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s,
                       "GroundSegmentation: cloud without header.frame_id: skipped; "
                       "set the driver's frame_id");
     return false;
   }
-  if (header.frame_id == ros_params_.target_frame) {
+  if (header.frame_id == ros_params_.target_frame)
+  {
     transform.setIdentity();
     return true;
   }
-  try {
+  try
+  {
     const auto stamped = tf_buffer_.lookupTransform(ros_params_.target_frame, header.frame_id, header.stamp,
                                                     ros::Duration(ros_params_.tf_timeout_s));
     transform = tf2::transformToEigen(stamped).cast<float>();
     return true;
-  } catch (const tf2::TransformException& e) {
+  }
+  catch (const tf2::TransformException& e)
+  {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s,
                       "GroundSegmentation: no transform %s -> %s (%s): cloud skipped; publish the TF "
                       "(e.g. a static_transform_publisher for the sensor mount)",
@@ -156,58 +179,68 @@ bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eige
   }
 }
 
-void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
+void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
+{
   const double received = ros::WallTime::now().toSec();
   std_msgs::Header header = msg->header;
   header.frame_id = ros_params_.target_frame;
   const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(*msg);
-  if (!layout.valid) {
+  if (!layout.valid)
+  {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: unusable cloud on %s: %s",
                       sub_.getTopic().c_str(), layout.error.c_str());
     publishInvalid(header, layout.error, received, 0);
     return;
   }
   Eigen::Affine3f transform;
-  if (!lookupTransform(msg->header, transform)) return;
+  if (!lookupTransform(msg->header, transform))
+    return;
 
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!segmenter_) {
+  if (!segmenter_)
+  {
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %s", config_error_.c_str());
     publishInvalid(header, config_error_, received, 0);
     return;
   }
   const Segmentation* result = nullptr;
-  try {
+  try
+  {
     // float32 clouds are read in place, other layouts converted first; the segmenter transforms them
     // and centres its zones on the sensor (the transform's translation).
     result = &segmenter_->segment(ros_wrap::viewOrConvert(*msg, layout, cloud_), transform);
-  } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
+  }
+  catch (const std::exception& e)
+  {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: segmenter failed: %s", e.what());
     publishInvalid(header, std::string("segmenter failed: ") + e.what(), received, 0);
     return;
   }
   const Segmentation& seg = *result;
   const size_t total = static_cast<size_t>(msg->width) * msg->height, finite = segmenter_->points().size();
-  if (finite < total) {
+  if (finite < total)
+  {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: %zu of %zu points are NaN/inf: ignored",
                       total - finite, total);
   }
   const SegmentationTiming& t = seg.timing;
-  ROS_DEBUG_NAMED("timing", "GroundSegmentation: %zu points, %.2f ms from arrival: collect %.2f, bin %.2f, "
-                  "local plane %.2f, regions %.2f, finish %.2f ms", total,
-                  1e3 * (ros::WallTime::now().toSec() - received), 1e3 * t.collect, 1e3 * t.bin,
+  ROS_DEBUG_NAMED("timing",
+                  "GroundSegmentation: %zu points, %.2f ms from arrival: collect %.2f, bin %.2f, "
+                  "local plane %.2f, regions %.2f, finish %.2f ms",
+                  total, 1e3 * (ros::WallTime::now().toSec() - received), 1e3 * t.collect, 1e3 * t.bin,
                   1e3 * t.local_plane, 1e3 * t.regions, 1e3 * t.finish);
-  if (!seg.ok) {
-    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: cloud not segmented: %s",
-                      seg.reason.c_str());
+  if (!seg.ok)
+  {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "GroundSegmentation: cloud not segmented: %s", seg.reason.c_str());
     publishInvalid(header, seg.reason, received, finite);
     return;
   }
   publish(header, seg, received);
 }
 
-void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const std::string& reason,
-                                           double received, size_t finite_points) {
+void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
+                                           size_t finite_points)
+{
   auto empty = boost::make_shared<sensor_msgs::PointCloud2>();
   ros_wrap::fillXyzMessage(pcl::PointCloud<pcl::PointXYZ>(), header, *empty);
   auto plane = boost::make_shared<lidar_local_corrector::GroundPlaneStamped>();
@@ -224,8 +257,8 @@ void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const
   plane_pub_.publish(plane);
 }
 
-void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmentation& seg,
-                                    double received) {
+void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmentation& seg, double received)
+{
   auto plane = boost::make_shared<lidar_local_corrector::GroundPlaneStamped>();
   plane->header = header;
   plane->normal.x = seg.plane.normal.x();
@@ -239,7 +272,8 @@ void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmen
   plane->valid = seg.plane.valid;
   plane->reason = seg.plane.valid ? "" : "no ground plane could be fitted";
   plane->received_wall_time = received;
-  if (ground_pub_.getNumSubscribers() > 0) {
+  if (ground_pub_.getNumSubscribers() > 0)
+  {
     auto ground = reusable(ground_msg_);
     ros_wrap::fillXyzMessage(segmenter_->points(), segmenter_->groundFlags(), true, header, *ground);
     ground_pub_.publish(ground);

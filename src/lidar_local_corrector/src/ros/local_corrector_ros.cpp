@@ -14,12 +14,15 @@
 #include <limits>
 #include <stdexcept>
 
-namespace lidar_local_corrector {
-namespace {
+namespace lidar_local_corrector
+{
+namespace
+{
 
 // Every reconfigurable parameter, by the name it has in cfg/LocalCorrector.cfg and config/*.yaml: the
 // core's field of the same name (the memory's carry their unit in the ROS name).
-void applyConfig(const LocalCorrectorConfig& c, LocalCorrectorParams& p, LocalCorrectorRosParams& r) {
+void applyConfig(const LocalCorrectorConfig& c, LocalCorrectorParams& p, LocalCorrectorRosParams& r)
+{
   p.slope.window_size = c.window_size;
   p.slope.k_warn = c.k_warn;
   p.slope.k_crit = c.k_crit;
@@ -53,34 +56,50 @@ void applyConfig(const LocalCorrectorConfig& c, LocalCorrectorParams& p, LocalCo
   r.stop_when_blind = c.stop_when_blind;
 }
 
-uint8_t toStateAction(SteeringDecision::Action action) {
-  switch (action) {
-    case SteeringDecision::AVOID: return CorrectorState::AVOID;
-    case SteeringDecision::ESCAPE: return CorrectorState::ESCAPE;
-    case SteeringDecision::EMERGENCY_HALT: return CorrectorState::EMERGENCY_HALT;
-    case SteeringDecision::EMERGENCY_BACKUP: return CorrectorState::EMERGENCY_BACKUP;
+uint8_t toStateAction(SteeringDecision::Action action)
+{
+  switch (action)
+  {
+    case SteeringDecision::AVOID:
+      return CorrectorState::AVOID;
+    case SteeringDecision::ESCAPE:
+      return CorrectorState::ESCAPE;
+    case SteeringDecision::EMERGENCY_HALT:
+      return CorrectorState::EMERGENCY_HALT;
+    case SteeringDecision::EMERGENCY_BACKUP:
+      return CorrectorState::EMERGENCY_BACKUP;
     case SteeringDecision::NONE:
-    default: return CorrectorState::NONE;
+    default:
+      return CorrectorState::NONE;
   }
 }
 
-const char* actionName(uint8_t action) {
-  switch (action) {
-    case CorrectorState::NONE: return "NONE";
-    case CorrectorState::AVOID: return "AVOID";
-    case CorrectorState::ESCAPE: return "ESCAPE";
-    case CorrectorState::EMERGENCY_HALT: return "EMERGENCY_HALT";
-    case CorrectorState::EMERGENCY_BACKUP: return "EMERGENCY_BACKUP";
-    case CorrectorState::BLIND: return "BLIND";
-    default: return "UNKNOWN";
+const char* actionName(uint8_t action)
+{
+  switch (action)
+  {
+    case CorrectorState::NONE:
+      return "NONE";
+    case CorrectorState::AVOID:
+      return "AVOID";
+    case CorrectorState::ESCAPE:
+      return "ESCAPE";
+    case CorrectorState::EMERGENCY_HALT:
+      return "EMERGENCY_HALT";
+    case CorrectorState::EMERGENCY_BACKUP:
+      return "EMERGENCY_BACKUP";
+    case CorrectorState::BLIND:
+      return "BLIND";
+    default:
+      return "UNKNOWN";
   }
 }
 
 }  // namespace
 
 LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), diagnostics_(nh, pnh, pnh.getNamespace()),
-      reconfigure_(pnh) {
+    : nh_(nh), pnh_(pnh), diagnostics_(nh, pnh, pnh.getNamespace()), reconfigure_(pnh)
+{
   pnh_.param("frame_id", ros_params_.frame_id, ros_params_.frame_id);
   pnh_.param("sync_queue_size", ros_params_.sync_queue_size, ros_params_.sync_queue_size);
   pnh_.param("check_rate_hz", ros_params_.check_rate_hz, ros_params_.check_rate_hz);
@@ -88,11 +107,13 @@ LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   pnh_.param("memory_frame", ros_params_.memory_frame, ros_params_.memory_frame);
   pnh_.param("memory_tf_timeout_s", ros_params_.memory_tf_timeout_s, ros_params_.memory_tf_timeout_s);
   pnh_.param("memory_resolution_m", core_params_.memory.resolution, core_params_.memory.resolution);
-  if (!ros_params_.memory_frame.empty()) {
+  if (!ros_params_.memory_frame.empty())
+  {
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
   }
-  if (!(ros_params_.check_rate_hz > 0.0)) {
+  if (!(ros_params_.check_rate_hz > 0.0))
+  {
     throw std::invalid_argument("LocalCorrector: check_rate_hz must be > 0 (Hz), got " +
                                 std::to_string(ros_params_.check_rate_hz));
   }
@@ -112,29 +133,31 @@ LocalCorrectorRos::LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh)
       cloud_sub_, plane_sub_, queue);
   sync_->registerCallback(
       boost::bind(&LocalCorrectorRos::onInput, this, boost::placeholders::_1, boost::placeholders::_2));
-  check_timer_ =
-      nh_.createTimer(ros::Duration(1.0 / ros_params_.check_rate_hz), &LocalCorrectorRos::onCheck, this);
-  ROS_INFO("LocalCorrector: %s + %s -> %s, %s, %s; BLIND after %.2f s without input",
-           cloud_sub_.getTopic().c_str(), plane_sub_.getTopic().c_str(), cmd_pub_.getTopic().c_str(),
-           override_pub_.getTopic().c_str(), state_pub_.getTopic().c_str(), ros_params_.stale_timeout_s);
+  check_timer_ = nh_.createTimer(ros::Duration(1.0 / ros_params_.check_rate_hz), &LocalCorrectorRos::onCheck, this);
+  ROS_INFO("LocalCorrector: %s + %s -> %s, %s, %s; BLIND after %.2f s without input", cloud_sub_.getTopic().c_str(),
+           plane_sub_.getTopic().c_str(), cmd_pub_.getTopic().c_str(), override_pub_.getTopic().c_str(),
+           state_pub_.getTopic().c_str(), ros_params_.stale_timeout_s);
 }
 
-void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
+void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/)
+{
   std::lock_guard<std::mutex> lock(mutex_);
   LocalCorrectorParams params = core_params_;
   LocalCorrectorRosParams ros_params = ros_params_;
   applyConfig(config, params, ros_params);
   std::string error = validate(params);
-  if (!error.empty()) {
-    if (!corrector_) {  // no valid parameters yet: BLIND until a valid reconfiguration
-      while (!error.empty() && (error.back() == ' ' || error.back() == ';')) error.pop_back();
+  if (!error.empty())
+  {
+    if (!corrector_)
+    {  // no valid parameters yet: BLIND until a valid reconfiguration
+      while (!error.empty() && (error.back() == ' ' || error.back() == ';'))
+        error.pop_back();
       config_error_ = "invalid parameters (" + error + "); fix the YAML config (private parameters of " +
                       pnh_.getNamespace() + ") or reconfigure";
       ROS_ERROR("LocalCorrector: %s", config_error_.c_str());
       return;
     }
-    ROS_ERROR("LocalCorrector: rejected reconfiguration (%s); keeping the previous parameters",
-              error.c_str());
+    ROS_ERROR("LocalCorrector: rejected reconfiguration (%s); keeping the previous parameters", error.c_str());
     config = config_;  // the server publishes the parameters in force
     return;
   }
@@ -142,20 +165,24 @@ void LocalCorrectorRos::onReconfigure(Config& config, uint32_t /*level*/) {
   ros_params_ = ros_params;
   config_ = config;
   config_error_.clear();
-  if (!corrector_) {
+  if (!corrector_)
+  {
     corrector_ = std::make_unique<LocalCorrector>(core_params_);
-  } else {
+  }
+  else
+  {
     corrector_->setParams(core_params_);
   }
 }
 
-void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
-                                const GroundPlaneStampedConstPtr& plane) {
+void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud, const GroundPlaneStampedConstPtr& plane)
+{
   std::lock_guard<std::mutex> lock(mutex_);
   last_input_ = ros::Time::now();
   ++inputs_;
   std_msgs::Header header = plane->header;
-  if (!corrector_) {
+  if (!corrector_)
+  {
     publishBlind(header, config_error_);
     return;
   }
@@ -164,9 +191,11 @@ void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
   input.plane.offset = plane->offset;
   input.plane.valid = plane->valid;
   input.plane.reason = plane->reason;
-  if (plane->valid) {  // the message checks (an invalid plane is BLIND whatever the cloud: the core says so)
+  if (plane->valid)
+  {  // the message checks (an invalid plane is BLIND whatever the cloud: the core says so)
     std::string error;
-    if (!readCloud(*cloud, input, error)) {
+    if (!readCloud(*cloud, input, error))
+    {
       publishBlind(header, error);
       return;
     }
@@ -174,9 +203,12 @@ void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
   }
   input.stamp = cloud->header.stamp.toSec();
   input.now = ros::Time::now().toSec();
-  try {
+  try
+  {
     publishDecision(header, *plane, corrector_->decide(input));
-  } catch (const std::exception& e) {  // never let an exception out of a nodelet callback
+  }
+  catch (const std::exception& e)
+  {  // never let an exception out of a nodelet callback
     ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: decision failed: %s", e.what());
     publishBlind(header, std::string("decision failed: ") + e.what());
   }
@@ -184,17 +216,20 @@ void LocalCorrectorRos::onInput(const sensor_msgs::PointCloud2ConstPtr& cloud,
 
 // The obstacle cloud as the core's view (in place, or converted into cloud_); false with the reason when
 // it is in another frame or has no usable x/y/z.
-bool LocalCorrectorRos::readCloud(const sensor_msgs::PointCloud2& cloud, CorrectorInput& input,
-                                  std::string& error) {
-  if (cloud.header.frame_id != ros_params_.frame_id) {
+bool LocalCorrectorRos::readCloud(const sensor_msgs::PointCloud2& cloud, CorrectorInput& input, std::string& error)
+{
+  if (cloud.header.frame_id != ros_params_.frame_id)
+  {
     error = "obstacle cloud in frame '" + cloud.header.frame_id + "', expected '" + ros_params_.frame_id +
             "'; set GroundSegmentation's target_frame and LocalCorrector's frame_id to the same frame";
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", error.c_str());
     return false;
   }
-  if (static_cast<size_t>(cloud.width) * cloud.height == 0) return true;  // no obstacle: an empty view
+  if (static_cast<size_t>(cloud.width) * cloud.height == 0)
+    return true;  // no obstacle: an empty view
   const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(cloud);
-  if (!layout.valid) {
+  if (!layout.valid)
+  {
     ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: %s", layout.error.c_str());
     error = "unusable obstacle cloud (no x/y/z fields)";
     return false;
@@ -205,24 +240,30 @@ bool LocalCorrectorRos::readCloud(const sensor_msgs::PointCloud2& cloud, Correct
 
 // The vehicle pose in memory_frame at the cloud's stamp for the obstacle memory; without it (no TF,
 // memory off) NaN, and only the current cloud counts.
-Pose2D LocalCorrectorRos::memoryPose(const std_msgs::Header& header) {
+Pose2D LocalCorrectorRos::memoryPose(const std_msgs::Header& header)
+{
   Pose2D pose;
   pose.x = std::numeric_limits<double>::quiet_NaN();
-  if (!tf_buffer_ || !(core_params_.memory.duration > 0.0)) return pose;
-  try {
+  if (!tf_buffer_ || !(core_params_.memory.duration > 0.0))
+    return pose;
+  try
+  {
     // The pose at the cloud's stamp when it is there (waiting at most memory_tf_timeout_s), else the latest
     // one: odometry a few ms older than the cloud moves the memory by millimetres, while waiting for it
     // would add that delay to every command.
     const ros::Duration wait(ros_params_.memory_tf_timeout_s);
     const bool exact = tf_buffer_->canTransform(ros_params_.memory_frame, header.frame_id, header.stamp, wait);
-    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
-        ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
+    const geometry_msgs::TransformStamped t =
+        tf_buffer_->lookupTransform(ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
     const auto& q = t.transform.rotation;
     pose.x = t.transform.translation.x;
     pose.y = t.transform.translation.y;
     pose.yaw = tf2::getYaw(tf2::Quaternion(q.x, q.y, q.z, q.w));
-  } catch (const tf2::TransformException& e) {
-    ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: obstacle memory off for this cloud, no "
+  }
+  catch (const tf2::TransformException& e)
+  {
+    ROS_WARN_THROTTLE(ros_params_.warn_period_s,
+                      "LocalCorrector: obstacle memory off for this cloud, no "
                       "transform %s -> %s (%s); check the odometry TF or set memory_frame to \"\"",
                       ros_params_.memory_frame.c_str(), header.frame_id.c_str(), e.what());
   }
@@ -230,16 +271,20 @@ Pose2D LocalCorrectorRos::memoryPose(const std_msgs::Header& header) {
 }
 
 void LocalCorrectorRos::publishDecision(const std_msgs::Header& header, const GroundPlaneStamped& plane,
-                                        const CorrectorDecision& decision) {
-  switch (decision.status) {
-    case CorrectorDecision::DECIDED: break;
+                                        const CorrectorDecision& decision)
+{
+  switch (decision.status)
+  {
+    case CorrectorDecision::DECIDED:
+      break;
     case CorrectorDecision::NO_PLANE:
       ROS_WARN_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: no ground plane in the cloud: %s",
                         plane.reason.c_str());
       publishBlind(header, decision.blind_reason);
       return;
     case CorrectorDecision::NON_FINITE_COMMAND:
-      ROS_ERROR_THROTTLE(ros_params_.warn_period_s, "LocalCorrector: the core returned a non-finite command "
+      ROS_ERROR_THROTTLE(ros_params_.warn_period_s,
+                         "LocalCorrector: the core returned a non-finite command "
                          "(v %f, omega %f): this is a bug in ObstacleSteering; stopping",
                          decision.steering.v, decision.steering.omega);
       publishBlind(header, decision.blind_reason);
@@ -259,9 +304,11 @@ void LocalCorrectorRos::publishDecision(const std_msgs::Header& header, const Gr
   publish(state);
 }
 
-namespace {
+namespace
+{
 
-void fillSlope(const SlopeReading& slope, CorrectorState& s) {
+void fillSlope(const SlopeReading& slope, CorrectorState& s)
+{
   s.slope = slope.theta;
   s.slope_mean = slope.mean;
   s.slope_std = slope.std;
@@ -273,7 +320,8 @@ void fillSlope(const SlopeReading& slope, CorrectorState& s) {
 
 }  // namespace
 
-void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecision& d, StateMsg& s) const {
+void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecision& d, StateMsg& s) const
+{
   fillSlope(slope, s);
   s.obstacle = d.obstacle;
   s.corridor_points = static_cast<uint32_t>(std::max(0, d.num_points));
@@ -301,7 +349,8 @@ void LocalCorrectorRos::fillState(const SlopeReading& slope, const SteeringDecis
   s.reason = d.reason;
 }
 
-void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::string& reason) {
+void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::string& reason)
+{
   auto state = boost::make_shared<StateMsg>();
   state->header = header;
   state->header.frame_id = ros_params_.frame_id;
@@ -315,7 +364,8 @@ void LocalCorrectorRos::publishBlind(const std_msgs::Header& header, const std::
   publish(state);
 }
 
-void LocalCorrectorRos::publish(const boost::shared_ptr<StateMsg>& state) {
+void LocalCorrectorRos::publish(const boost::shared_ptr<StateMsg>& state)
+{
   auto cmd = boost::make_shared<geometry_msgs::Twist>();
   cmd->linear.x = state->linear_velocity;
   cmd->angular.z = state->angular_velocity;
@@ -324,11 +374,13 @@ void LocalCorrectorRos::publish(const boost::shared_ptr<StateMsg>& state) {
   cmd_pub_.publish(cmd);
   override_pub_.publish(override_flag);
   state_pub_.publish(state);
-  if (marker_pub_.getNumSubscribers() > 0) publishMarkers(*state);
+  if (marker_pub_.getNumSubscribers() > 0)
+    publishMarkers(*state);
   last_state_ = state;
 }
 
-void LocalCorrectorRos::publishMarkers(const StateMsg& state) {
+void LocalCorrectorRos::publishMarkers(const StateMsg& state)
+{
   auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
   CorridorGeometry corridor;
   corridor.lookahead = core_params_.steering.lookahead_distance;
@@ -339,13 +391,16 @@ void LocalCorrectorRos::publishMarkers(const StateMsg& state) {
   marker_pub_.publish(markers);
 }
 
-void LocalCorrectorRos::onCheck(const ros::TimerEvent& /*event*/) {
+void LocalCorrectorRos::onCheck(const ros::TimerEvent& /*event*/)
+{
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const ros::Time now = ros::Time::now();
-    if (now < last_input_) last_input_ = now;  // time went backwards (bag loop, simulator reset)
+    if (now < last_input_)
+      last_input_ = now;  // time went backwards (bag loop, simulator reset)
     const double age = (now - last_input_).toSec();
-    if (age > ros_params_.stale_timeout_s) {
+    if (age > ros_params_.stale_timeout_s)
+    {
       ROS_WARN_THROTTLE(ros_params_.warn_period_s,
                         "LocalCorrector: no obstacle_points/ground_plane pair for %.2f s "
                         "(stale_timeout_s %.2f): "
@@ -362,20 +417,27 @@ void LocalCorrectorRos::onCheck(const ros::TimerEvent& /*event*/) {
   diagnostics_.update();
 }
 
-void LocalCorrectorRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+void LocalCorrectorRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!last_state_) {
+  if (!last_state_)
+  {
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no decision yet");
     return;
   }
   const StateMsg& s = *last_state_;
   using diagnostic_msgs::DiagnosticStatus;
   uint8_t level = DiagnosticStatus::OK;
-  if (s.action == StateMsg::BLIND) {
+  if (s.action == StateMsg::BLIND)
+  {
     level = DiagnosticStatus::ERROR;
-  } else if (s.action != StateMsg::NONE && s.action != StateMsg::AVOID) {
+  }
+  else if (s.action != StateMsg::NONE && s.action != StateMsg::AVOID)
+  {
     level = DiagnosticStatus::WARN;
-  } else if (s.slope_state != StateMsg::NOMINAL) {
+  }
+  else if (s.slope_state != StateMsg::NOMINAL)
+  {
     level = DiagnosticStatus::WARN;
   }
   status.summaryf(level, "%s: %s", actionName(s.action), s.reason.c_str());

@@ -7,19 +7,21 @@
 
 #include <memory>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
-class GroundSegmentationNodelet : public nodelet::Nodelet {
-  void onInit() override {
+class GroundSegmentationNodelet : public nodelet::Nodelet
+{
+  void onInit() override
+  {
     impl_ = std::make_unique<GroundSegmentationRos>(getMTNodeHandle(), getMTPrivateNodeHandle());
   }
   std::unique_ptr<GroundSegmentationRos> impl_;
 };
 
-class LocalCorrectorNodelet : public nodelet::Nodelet {
-  void onInit() override {
-    impl_ = std::make_unique<LocalCorrectorRos>(getMTNodeHandle(), getMTPrivateNodeHandle());
-  }
+class LocalCorrectorNodelet : public nodelet::Nodelet
+{
+  void onInit() override { impl_ = std::make_unique<LocalCorrectorRos>(getMTNodeHandle(), getMTPrivateNodeHandle()); }
   std::unique_ptr<LocalCorrectorRos> impl_;
 };
 

@@ -4,18 +4,15 @@ die: it publishes BLIND (stop) with the reason naming the parameter, and resumes
 dynamic reconfiguration."""
 import os
 import sys
-import time
 import unittest
 
 import dynamic_reconfigure.client
 import rospy
 import rostest
 
-from lidar_local_corrector.msg import CorrectorState
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import synthetic_clouds as sc  # noqa: E402
-from bad_input_test import SCENE, SENSOR_FRAME, SENSOR_HEIGHT, WAIT_S, BadInputTest, Collector  # noqa: E402
+from bad_input_test import WAIT_S, BadInputTest  # noqa: E402
 
 
 class InvalidParamsTest(unittest.TestCase):

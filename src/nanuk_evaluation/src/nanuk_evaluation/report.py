@@ -38,8 +38,10 @@ LOG = logging.getLogger(__name__)
 PAPER_TABLE = {
     ("paper", "non_rough"): {"avoidance_rate": None, "average_slope_deg": 0.7, "time_to_goal_s": 43, "deviation_max_m": 0.0},
     ("paper", "obstacle"): {"avoidance_rate": 95, "average_slope_deg": 2.7, "time_to_goal_s": 77, "deviation_max_m": 4.25},
-    ("baseline", "non_rough"): {"avoidance_rate": None, "average_slope_deg": 0.7, "time_to_goal_s": 43, "deviation_max_m": 0.0},
-    ("baseline", "obstacle"): {"avoidance_rate": 0, "average_slope_deg": 8.0, "time_to_goal_s": "Stuck", "deviation_max_m": "Stuck"},
+    ("baseline", "non_rough"): {"avoidance_rate": None, "average_slope_deg": 0.7, "time_to_goal_s": 43,
+                                "deviation_max_m": 0.0},
+    ("baseline", "obstacle"): {"avoidance_rate": 0, "average_slope_deg": 8.0, "time_to_goal_s": "Stuck",
+                               "deviation_max_m": "Stuck"},
 }
 PAPER_COLUMNS = [("paper", "non_rough"), ("paper", "obstacle"), ("baseline", "non_rough"), ("baseline", "obstacle")]
 METHOD_TITLES = {"paper": "Our approach", "fused": "Fused", "baseline": "Baseline"}

@@ -69,7 +69,8 @@ def plot_trajectories(rows: list[dict], trial_dirs: dict[str, Path], out: Path) 
                 ax.plot(rec["path"][:, 0], rec["path"][:, 1], "k--", lw=1, label="global path")
             p = rec["poses"]
             ax.plot(p[:, 1], p[:, 2], color=COLOURS.get(r["method"], "k"), lw=1.6,
-                    label=f"{METHOD_TITLES.get(r['method'], r['method'])} ({'goal' if r['reached_goal'] else r['end_reason']})")
+                    label=f"{METHOD_TITLES.get(r['method'], r['method'])} "
+                          f"({'goal' if r['reached_goal'] else r['end_reason']})")
         ax.set_title(f"{terrain_label(terrain)}, seed {seed} (hazards in red)")
         ax.set_xlabel("x (m, east)")
         ax.set_ylabel("y (m, north)")

@@ -253,7 +253,8 @@ class WheelOdometry:
                  + (p.slip_noise_ratio * self.slip) ** 2 + 1e-6)
         if p.heading_source == "gyro":
             arw = p.gyro_arw_deg_per_sqrt_h * DEG / math.sqrt(HOUR)
-            var_w = (p.gyro_scale_error_std * self.omega) ** 2 + arw * arw / dt + (p.gyro_bias_std_deg_per_h * DEG / HOUR) ** 2
+            var_w = ((p.gyro_scale_error_std * self.omega) ** 2 + arw * arw / dt
+                     + (p.gyro_bias_std_deg_per_h * DEG / HOUR) ** 2)
         else:
             var_w = ((p.yaw_scale_error_std * self.omega) ** 2 + (p.yaw_drift_std_deg_per_m * DEG * v) ** 2
                      + p.yaw_noise_rad_per_sqrt_rad ** 2 * abs(self.omega) / dt

@@ -89,7 +89,8 @@ class Simulation:
         for xy, what in ((start[:2], "start"), (goal, "goal")):
             if not (terrain.x_west <= xy[0] <= terrain.x_east and terrain.y_south <= xy[1] <= terrain.y_north):
                 raise ValueError(f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) m is outside the terrain "
-                                 f"x [{terrain.x_west:.1f}, {terrain.x_east:.1f}] y [{terrain.y_south:.1f}, {terrain.y_north:.1f}]")
+                                 f"x [{terrain.x_west:.1f}, {terrain.x_east:.1f}] "
+                                 f"y [{terrain.y_south:.1f}, {terrain.y_north:.1f}]")
         if seed is not None:
             p.seed = int(seed)
         self.terrain, self.start, self.goal = terrain, tuple(start), tuple(goal)

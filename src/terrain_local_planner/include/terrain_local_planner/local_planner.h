@@ -24,47 +24,47 @@ namespace terrain_local_planner
 struct LocalPlannerParams
 {
   // Vehicle (src/nanuk_sim/urdf/nanuk.urdf: chassis 0.98 x 0.44 m, wheels 0.669 m apart outside).
-  double inflation_radius_m = 0.45;   ///< observed hazards grown by this, metres: half the vehicle width
-                                      ///< (0.335) plus the sweep of its front corners 15 deg off the path
-                                      ///< heading (0.49 sin 15 + 0.335 cos 15 = 0.45); at 0.335 a vehicle
-                                      ///< passing a mound on the tuning seeds grazed its hazard contour
-  double clearance_radius_m = 1.0;    ///< beyond the inflation, cells this close to an observed hazard cost
-                                      ///< extra (like costmap_2d's inflation decay): the path keeps its
-                                      ///< distance where there is room and still takes a narrow gap, metres
-  double clearance_cost = 2.0;        ///< extra cost at the inflation edge, falling linearly to 0 at
-                                      ///< clearance_radius_m, dimensionless (0 = off)
-  double footprint_front_m = 0.49;    ///< base_link to the vehicle's front, metres
+  double inflation_radius_m = 0.45;  ///< observed hazards grown by this, metres: half the vehicle width
+                                     ///< (0.335) plus the sweep of its front corners 15 deg off the path
+                                     ///< heading (0.49 sin 15 + 0.335 cos 15 = 0.45); at 0.335 a vehicle
+                                     ///< passing a mound on the tuning seeds grazed its hazard contour
+  double clearance_radius_m = 1.0;   ///< beyond the inflation, cells this close to an observed hazard cost
+                                     ///< extra (like costmap_2d's inflation decay): the path keeps its
+                                     ///< distance where there is room and still takes a narrow gap, metres
+  double clearance_cost = 2.0;       ///< extra cost at the inflation edge, falling linearly to 0 at
+                                     ///< clearance_radius_m, dimensionless (0 = off)
+  double footprint_front_m = 0.49;   ///< base_link to the vehicle's front, metres
   // Search.
-  double cost_weight = 1.0;           ///< k of the A* step cost length * (1 + k C), dimensionless (>= 0)
-  double start_snap_radius_m = 0.5;   ///< an impassable robot cell moves to the nearest traversable one
-                                      ///< within this, metres (e.g. inflation reaching under the vehicle)
-  double edge_margin_m = 0.5;         ///< goals stay this far inside the map edge, metres
-  double exit_band_m = 2.0;           ///< global-path points this far (arc length) before the exit, or before
-                                      ///< the path's end inside the map, are goals, metres
-  double exit_spread_m = 4.0;         ///< cells of the inset map edge this close to the exit point are goals
-                                      ///< too (a blocked exit can be left beside it), metres
-  double off_path_exit_penalty = 2.0; ///< their extra exit cost per metre from the exit point, dimensionless
+  double cost_weight = 1.0;             ///< k of the A* step cost length * (1 + k C), dimensionless (>= 0)
+  double start_snap_radius_m = 0.5;     ///< an impassable robot cell moves to the nearest traversable one
+                                        ///< within this, metres (e.g. inflation reaching under the vehicle)
+  double edge_margin_m = 0.5;           ///< goals stay this far inside the map edge, metres
+  double exit_band_m = 2.0;             ///< global-path points this far (arc length) before the exit, or before
+                                        ///< the path's end inside the map, are goals, metres
+  double exit_spread_m = 4.0;           ///< cells of the inset map edge this close to the exit point are goals
+                                        ///< too (a blocked exit can be left beside it), metres
+  double off_path_exit_penalty = 2.0;   ///< their extra exit cost per metre from the exit point, dimensionless
   double corridor_half_width_m = 10.0;  ///< the search stays within this of the global path, metres (0 =
                                         ///< off): a detour round a hazard is local; a barrier across the
                                         ///< whole corridor ends in BLOCKED instead of a drive along it
                                         ///< looking for its end (when the robot is farther from the path,
                                         ///< its own distance + 1 m)
   // Speed.
-  double max_speed_mps = 1.0;         ///< speed limit on open ground, m/s (vehicle: 1.0 m/s)
-  double decel_mps2 = 1.0;            ///< braking assumed for the limit, m/s^2 (vehicle limit 1.5)
-  double stop_margin_m = 0.2;         ///< left free in front of the vehicle after braking, metres
-  double slope_speed_factor = 0.4;    ///< speed factor at the traversability's max_tip_deg, falling
-                                      ///< linearly from 1 at 0 deg, dimensionless (0..1)
-  double slope_lookahead_m = 2.0;     ///< slopes this far along the path slow the vehicle, metres
-  double max_tip_deg = 25.0;          ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
+  double max_speed_mps = 1.0;       ///< speed limit on open ground, m/s (vehicle: 1.0 m/s)
+  double decel_mps2 = 1.0;          ///< braking assumed for the limit, m/s^2 (vehicle limit 1.5)
+  double stop_margin_m = 0.2;       ///< left free in front of the vehicle after braking, metres
+  double slope_speed_factor = 0.4;  ///< speed factor at the traversability's max_tip_deg, falling
+                                    ///< linearly from 1 at 0 deg, dimensionless (0..1)
+  double slope_lookahead_m = 2.0;   ///< slopes this far along the path slow the vehicle, metres
+  double max_tip_deg = 25.0;        ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
   // No path.
-  double stop_before_backout_s = 1.0; ///< stand still this long before backing out, seconds
-  double backout_distance_m = 1.0;    ///< back out this far along the driven track per attempt, metres
-  double backout_speed_mps = 0.3;     ///< backing-out speed, m/s
-  double backout_tolerance_m = 0.15;  ///< a track point this close counts as reached, metres
-  double blocked_after_s = 10.0;      ///< no path for this long: BLOCKED, seconds
-  double track_spacing_m = 0.1;       ///< driven-track points at least this far apart, metres
-  double track_length_m = 5.0;        ///< driven track kept, metres
+  double stop_before_backout_s = 1.0;  ///< stand still this long before backing out, seconds
+  double backout_distance_m = 1.0;     ///< back out this far along the driven track per attempt, metres
+  double backout_speed_mps = 0.3;      ///< backing-out speed, m/s
+  double backout_tolerance_m = 0.15;   ///< a track point this close counts as reached, metres
+  double blocked_after_s = 10.0;       ///< no path for this long: BLOCKED, seconds
+  double track_spacing_m = 0.1;        ///< driven-track points at least this far apart, metres
+  double track_length_m = 5.0;         ///< driven track kept, metres
 };
 
 enum class PlannerState : std::uint8_t
@@ -86,9 +86,9 @@ struct LocalPlan
   double free_distance_m = 0.0;       ///< path length from the robot over observed traversable cells, metres
   double max_slope_deg = 0.0;         ///< steepest cell within slope_lookahead_m along the path, degrees
   double cost = std::numeric_limits<double>::infinity();  ///< A* cost + exit cost, metres-equivalent
-  std::size_t expansions = 0;         ///< A* expansions
-  std::size_t goals = 0;              ///< exit goals given to the A*
-  std::string reason;                 ///< why there is no path ("" when OK)
+  std::size_t expansions = 0;                             ///< A* expansions
+  std::size_t goals = 0;                                  ///< exit goals given to the A*
+  std::string reason;                                     ///< why there is no path ("" when OK)
 };
 
 class LocalPlanner
@@ -140,15 +140,15 @@ private:
     int dr, dc;
     float cost;  // clearance cost at this offset
   };
-  std::vector<SoftCell> soft_disc_;        // offsets between the inflation and the clearance radius
-  double disc_res_ = 0.0;                  // resolution the discs were built for, metres
-  std::vector<float> extra_;               // clearance cost per cell (reused)
+  std::vector<SoftCell> soft_disc_;  // offsets between the inflation and the clearance radius
+  double disc_res_ = 0.0;            // resolution the discs were built for, metres
+  std::vector<float> extra_;         // clearance cost per cell (reused)
   std::vector<dem_global_planner::ExitGoal> goals_;
   PlannerState state_ = PlannerState::kNoPath;
-  bool episode_ = false;           // in an episode without a path (NO_PATH, BACKING_OUT or BLOCKED)
-  double no_path_since_ = 0.0;     // when the current episode began, seconds
-  double stopped_since_ = 0.0;     // when the vehicle last stopped (episode start or end of a back-out)
-  std::size_t backout_points_ = 0; // track points (newest first) the current back-out still drives to
+  bool episode_ = false;               // in an episode without a path (NO_PATH, BACKING_OUT or BLOCKED)
+  double no_path_since_ = 0.0;         // when the current episode began, seconds
+  double stopped_since_ = 0.0;         // when the vehicle last stopped (episode start or end of a back-out)
+  std::size_t backout_points_ = 0;     // track points (newest first) the current back-out still drives to
   std::deque<Eigen::Vector2d> track_;  // driven positions, oldest first
 };
 

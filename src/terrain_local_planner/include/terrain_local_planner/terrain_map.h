@@ -35,45 +35,45 @@ struct PointsView
 
 struct TerrainMapParams
 {
-  double resolution_m = 0.1;    ///< cell side, metres (> 0)
-  int size_cells = 300;         ///< cells per side of the square map, cells (even, >= 4): 30 m at 0.1 m
-  double keep_radius_m = 3.0;   ///< cells this close to the robot never age out (sensor blind zone and the
-                                ///< vehicle footprint; the simulated VLP-16 sees ground from 2.5 m), metres
-  double max_age_s = 30.0;      ///< other cells not seen for this long are cleared, seconds (<= 0: never)
-  int max_ground_weight = 200;  ///< the ground mean weighs new points at least 1 / this, points (>= 1):
-                                ///< a running mean that still follows a changed surface
-  double ray_margin_m = 0.03;   ///< added to a ray's height before it lowers an upper bound (range noise), metres
-  double ray_end_skip_m = 0.1;  ///< the last part of a ray before its return lowers no bound (the return's
-                                ///< own cell, grazing rays), metres (horizontal)
+  double resolution_m = 0.1;       ///< cell side, metres (> 0)
+  int size_cells = 300;            ///< cells per side of the square map, cells (even, >= 4): 30 m at 0.1 m
+  double keep_radius_m = 3.0;      ///< cells this close to the robot never age out (sensor blind zone and the
+                                   ///< vehicle footprint; the simulated VLP-16 sees ground from 2.5 m), metres
+  double max_age_s = 30.0;         ///< other cells not seen for this long are cleared, seconds (<= 0: never)
+  int max_ground_weight = 200;     ///< the ground mean weighs new points at least 1 / this, points (>= 1):
+                                   ///< a running mean that still follows a changed surface
+  double ray_margin_m = 0.03;      ///< added to a ray's height before it lowers an upper bound (range noise), metres
+  double ray_end_skip_m = 0.1;     ///< the last part of a ray before its return lowers no bound (the return's
+                                   ///< own cell, grazing rays), metres (horizontal)
   double ray_walk_height_m = 0.5;  ///< a ray is walked only where it is at most this far above its return
                                    ///< (higher it bounds nothing a vehicle cares about: pits that matter are
                                    ///< shallower than this below their rim; keeps the walk short), metres
   double max_ray_length_m = 40.0;  ///< no-return beams are walked this far from the sensor, metres
   double max_point_above_sensor_m = 0.5;  ///< returns higher than this above the sensor are ignored
                                           ///< (overhangs the vehicle passes under), metres
-  int ray_decimation = 1;       ///< walk the ray of every n-th return only (points are all binned), >= 1
+  int ray_decimation = 1;                 ///< walk the ray of every n-th return only (points are all binned), >= 1
 };
 
 /// What update() did, for diagnostics and benchmarks.
 struct UpdateStats
 {
-  std::size_t points_binned = 0;    ///< returns added to cells
-  std::size_t points_outside = 0;   ///< returns outside the map, too high or not finite (skipped)
-  std::size_t rays_walked = 0;      ///< rays (returns and no-return beams) walked over the grid
-  std::size_t cells_visited = 0;    ///< cells the rays crossed
-  std::size_t cells_expired = 0;    ///< cells cleared by age
+  std::size_t points_binned = 0;   ///< returns added to cells
+  std::size_t points_outside = 0;  ///< returns outside the map, too high or not finite (skipped)
+  std::size_t rays_walked = 0;     ///< rays (returns and no-return beams) walked over the grid
+  std::size_t cells_visited = 0;   ///< cells the rays crossed
+  std::size_t cells_expired = 0;   ///< cells cleared by age
 };
 
 /// One cell's state (a copy), as the tests and the binding read it.
 struct CellState
 {
-  float ground = 0.0f;          ///< mean height of the ground returns, metres (valid when ground_count > 0)
-  float obstacle_min_z = 0.0f;  ///< lowest obstacle return, metres (valid when count > ground_count)
-  float obstacle_max_z = 0.0f;  ///< highest obstacle return, metres (valid when count > ground_count)
-  float upper_bound = 0.0f;     ///< rays passed above the cell at this height, metres (+inf: no ray)
+  float ground = 0.0f;             ///< mean height of the ground returns, metres (valid when ground_count > 0)
+  float obstacle_min_z = 0.0f;     ///< lowest obstacle return, metres (valid when count > ground_count)
+  float obstacle_max_z = 0.0f;     ///< highest obstacle return, metres (valid when count > ground_count)
+  float upper_bound = 0.0f;        ///< rays passed above the cell at this height, metres (+inf: no ray)
   std::uint32_t ground_count = 0;  ///< ground returns
-  std::uint32_t count = 0;      ///< all returns (ground + obstacle)
-  double last_seen = 0.0;       ///< stamp of the last return or ray, seconds (-inf: never)
+  std::uint32_t count = 0;         ///< all returns (ground + obstacle)
+  double last_seen = 0.0;          ///< stamp of the last return or ray, seconds (-inf: never)
 };
 
 class TerrainMap

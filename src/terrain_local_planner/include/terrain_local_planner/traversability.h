@@ -31,31 +31,31 @@ namespace terrain_local_planner
 struct TraversabilityParams
 {
   // Vehicle limits (nanuk: src/nanuk_sim/urdf/nanuk.urdf, vehicle.py).
-  double max_step_m = 0.10;    ///< highest step the wheels climb, metres (wheel radius 0.165 m; the sim's
-                               ///< bumps are 0.25 m, pits 0.15 m deep)
-  double max_tip_deg = 25.0;   ///< steepest slope driven, degrees (the sim's slope hazard; the static
-                               ///< tip-over angle atan(track / 2 / CoG height) ~ 47 deg is the physical bound)
+  double max_step_m = 0.10;          ///< highest step the wheels climb, metres (wheel radius 0.165 m; the sim's
+                                     ///< bumps are 0.25 m, pits 0.15 m deep)
+  double max_tip_deg = 25.0;         ///< steepest slope driven, degrees (the sim's slope hazard; the static
+                                     ///< tip-over angle atan(track / 2 / CoG height) ~ 47 deg is the physical bound)
   double footprint_radius_m = 0.55;  ///< radius of the circle around the robot the vehicle covers, metres
                                      ///< (chassis 0.98 x 0.67 m with the wheels: half diagonal 0.59)
   double unknown_margin_m = 0.2;     ///< unobserved cells within footprint + stopping distance + this are
                                      ///< not traversable, metres (at rest the ring still holds whole cells)
   // Windows (half sides of squares centred on the cell; rounded to whole cells).
-  double plane_window_radius_m = 0.4;     ///< plane fit window half side, metres (vehicle-sized: 0.9 m square)
-  double step_window_radius_m = 0.1;      ///< step window half side, metres (one wheel contact: 0.3 m square)
-  double negative_window_radius_m = 0.3;  ///< neighbours a negative obstacle is compared with, metres
+  double plane_window_radius_m = 0.4;       ///< plane fit window half side, metres (vehicle-sized: 0.9 m square)
+  double step_window_radius_m = 0.1;        ///< step window half side, metres (one wheel contact: 0.3 m square)
+  double negative_window_radius_m = 0.3;    ///< neighbours a negative obstacle is compared with, metres
   double depression_window_radius_m = 1.0;  ///< a cell more than max_step_m below the least-squares plane of
                                             ///< the heights in this window (half side, metres; about the
                                             ///< vehicle's length) is a negative obstacle: a pit whose walls
                                             ///< are too gentle for the neighbour test; 0 = off
-  int min_plane_cells = 6;                ///< fewer ground cells in the window: no plane (slope 0), cells (>= 3)
+  int min_plane_cells = 6;                  ///< fewer ground cells in the window: no plane (slope 0), cells (>= 3)
   // Costs (dimensionless, added; the A* step cost is length * (1 + k * C)).
-  double slope_weight = 1.0;       ///< cost at slope = max_tip_deg
-  double step_weight = 1.0;        ///< cost at step = max_step_m
-  double roughness_weight = 1.0;   ///< cost at roughness = roughness_scale_m
-  double roughness_scale_m = 0.05; ///< roughness (RMS residual) that costs roughness_weight, metres (> 0)
-  double unknown_cost = 5.0;       ///< cost of an unobserved far cell without a prior (high, finite)
-  double supported_cost = 1.0;     ///< cost of an unobserved cell under the vehicle footprint
-  double prior_weight = 1.0;       ///< multiplies the prior's cost, dimensionless (>= 0)
+  double slope_weight = 1.0;        ///< cost at slope = max_tip_deg
+  double step_weight = 1.0;         ///< cost at step = max_step_m
+  double roughness_weight = 1.0;    ///< cost at roughness = roughness_scale_m
+  double roughness_scale_m = 0.05;  ///< roughness (RMS residual) that costs roughness_weight, metres (> 0)
+  double unknown_cost = 5.0;        ///< cost of an unobserved far cell without a prior (high, finite)
+  double supported_cost = 1.0;      ///< cost of an unobserved cell under the vehicle footprint
+  double prior_weight = 1.0;        ///< multiplies the prior's cost, dimensionless (>= 0)
 };
 
 /// Why a cell costs what it costs.
@@ -94,16 +94,16 @@ struct PriorGrid
 /// The result of one compute(): grids of size x size in the map window's order (row = y, col = x).
 struct TraversabilityGrid
 {
-  int size = 0;                 ///< cells per side
-  double resolution_m = 0.1;    ///< cell side, metres
-  double origin_x = 0.0;        ///< lower-left corner of cell (0, 0), metres (odom)
+  int size = 0;               ///< cells per side
+  double resolution_m = 0.1;  ///< cell side, metres
+  double origin_x = 0.0;      ///< lower-left corner of cell (0, 0), metres (odom)
   double origin_y = 0.0;
-  std::vector<float> cost;      ///< dimensionless, >= 0; +inf = not traversable
-  std::vector<CellClass> cls;   ///< why
-  std::vector<float> step_m;    ///< step height, metres (0 where unobserved)
-  std::vector<float> slope_deg; ///< plane slope, degrees (0 where no plane)
+  std::vector<float> cost;         ///< dimensionless, >= 0; +inf = not traversable
+  std::vector<CellClass> cls;      ///< why
+  std::vector<float> step_m;       ///< step height, metres (0 where unobserved)
+  std::vector<float> slope_deg;    ///< plane slope, degrees (0 where no plane)
   std::vector<float> roughness_m;  ///< RMS plane residual, metres
-  std::vector<float> height_m;  ///< g (ground or lowest obstacle return), NaN where unobserved
+  std::vector<float> height_m;     ///< g (ground or lowest obstacle return), NaN where unobserved
 
   std::size_t index(int row, int col) const { return static_cast<std::size_t>(row) * size + col; }
   /// Cell holding odom (x, y); false outside.
@@ -120,31 +120,32 @@ public:
   /// vehicle needs to stop from its current speed (v^2 / 2a); unobserved cells within footprint_radius_m
   /// + this + unknown_margin_m of the map's robot position are not traversable. prior may be null. The returned reference
   /// stays valid until the next call (buffers are reused).
-  const TraversabilityGrid& compute(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior = nullptr);
+  const TraversabilityGrid& compute(const TerrainMap& map, double stopping_distance_m,
+                                    const PriorGrid* prior = nullptr);
 
   const TraversabilityParams& params() const { return params_; }
   const TraversabilityGrid& grid() const { return out_; }
 
 private:
-  void unwrap(const TerrainMap& map);   // map layers -> window-ordered g, top, floor
-  void buildTables();                   // summed-area tables of the plane fit sums
-  void fitPlanes();                     // slope, roughness, gradients per cell
-  void windowExtremes();                // step-window max(top) / min(g), negative-window max(g)
+  void unwrap(const TerrainMap& map);  // map layers -> window-ordered g, top, floor
+  void buildTables();                  // summed-area tables of the plane fit sums
+  void fitPlanes();                    // slope, roughness, gradients per cell
+  void windowExtremes();               // step-window max(top) / min(g), negative-window max(g)
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior);
   bool isNegative(int row, int col) const;
 
   TraversabilityParams params_;
   double tan_tip_ = 0.0;
   int plane_r_ = 0, step_r_ = 0, neg_r_ = 0, dep_r_ = 0;  // window half sides, cells (dep_r_ 0: off)
-  float z_ref_ = 0.0f;                        // height the summed-area tables are relative to, metres
+  float z_ref_ = 0.0f;                                    // height the summed-area tables are relative to, metres
   int n_ = 0;
-  std::vector<float> g_, gnd_, top_, floor_;  // window order; NaN = none (floor: +inf = none); gnd_: ground
-                                              // returns only (the reference a negative obstacle is below)
-  std::vector<double> sat_;                   // summed-area tables, (n+1)^2 x kSums, interleaved
-  std::vector<float> grad_x_, grad_y_;        // plane gradients dz/dx, dz/dy (0 without a plane)
+  std::vector<float> g_, gnd_, top_, floor_;          // window order; NaN = none (floor: +inf = none); gnd_: ground
+                                                      // returns only (the reference a negative obstacle is below)
+  std::vector<double> sat_;                           // summed-area tables, (n+1)^2 x kSums, interleaved
+  std::vector<float> grad_x_, grad_y_;                // plane gradients dz/dx, dz/dy (0 without a plane)
   std::vector<float> tmp_, max_top_, min_g_, max_g_;  // separable window filters
   std::vector<float> top_in_, g_in_, gnd_in_;         // their inputs, -inf / +inf for none
-  std::vector<float> neg_offsets_;            // allowance per negative-window offset, metres
+  std::vector<float> neg_offsets_;                    // allowance per negative-window offset, metres
   TraversabilityGrid out_;
 };
 

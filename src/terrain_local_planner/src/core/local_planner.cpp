@@ -94,7 +94,8 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.slope_speed_factor >= 0.0 && p.slope_speed_factor <= 1.0, "slope_speed_factor must be in [0, 1]");
   require(p.max_tip_deg > 0.0, "max_tip_deg must be > 0 (degrees)");
   require(p.stop_before_backout_s >= 0.0 && p.blocked_after_s >= 0.0, "the no-path times must be >= 0 (seconds)");
-  require(p.backout_distance_m >= 0.0 && p.backout_speed_mps >= 0.0, "backout_distance_m and backout_speed_mps must be >= 0");
+  require(p.backout_distance_m >= 0.0 && p.backout_speed_mps >= 0.0,
+          "backout_distance_m and backout_speed_mps must be >= 0");
   require(p.backout_tolerance_m > 0.0, "backout_tolerance_m must be > 0 (metres)");
   require(p.track_spacing_m > 0.0 && p.track_length_m >= 0.0, "track_spacing_m must be > 0 and track_length_m >= 0");
 }
@@ -221,8 +222,8 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
       // Drop samples that fell out of the band (keeps it short on long paths).
       if (band.size() > 64 && band.front().s < s - params_.exit_band_m)
       {
-        const auto keep = std::find_if(band.begin(), band.end(),
-                                       [&](const Sample& x) { return x.s >= s - params_.exit_band_m; });
+        const auto keep =
+            std::find_if(band.begin(), band.end(), [&](const Sample& x) { return x.s >= s - params_.exit_band_m; });
         band.erase(band.begin(), keep);
       }
       return true;
@@ -404,7 +405,8 @@ double LocalPlanner::limitToCorridor(const TraversabilityGrid& grid, const Eigen
   for (std::size_t j = 1; j < global_path.size(); ++j)
   {
     const Eigen::Vector2d a = global_path[j - 1], b = global_path[j];
-    if ((a.array() < lo.array() && b.array() < lo.array()).any() || (a.array() > hi.array() && b.array() > hi.array()).any())
+    if ((a.array() < lo.array() && b.array() < lo.array()).any() ||
+        (a.array() > hi.array() && b.array() > hi.array()).any())
       continue;
     const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * res))));
     for (int k = 0; k <= steps; ++k)
@@ -431,11 +433,13 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
                              const std::vector<Eigen::Vector2d>& global_path)
 {
   if (grid.size <= 0 || grid.cost.size() != static_cast<std::size_t>(grid.size) * grid.size)
-    throw std::invalid_argument("LocalPlanner::plan: the traversability grid is empty; run Traversability::compute first");
+    throw std::invalid_argument(
+        "LocalPlanner::plan: the traversability grid is empty; run Traversability::compute first");
   int row = 0, col = 0;
   if (!grid.cellOf(robot.x(), robot.y(), row, col))
-    throw std::invalid_argument("LocalPlanner::plan: the robot lies outside the traversability grid; call "
-                                "TerrainMap::moveTo(robot) before Traversability::compute");
+    throw std::invalid_argument(
+        "LocalPlanner::plan: the robot lies outside the traversability grid; call "
+        "TerrainMap::moveTo(robot) before Traversability::compute");
   if (astar_.params().resolution_m != grid.resolution_m)
   {
     dem_global_planner::AStarParams ap;

@@ -95,9 +95,11 @@ void TerrainMap::moveTo(double x, double y)
   {
     // Global columns that leave the window: [old, old + dc) when moving +x, [old + n + dc, old + n) when -x.
     // Their storage columns are exactly those the entering columns take.
-    for (long long g = dc > 0 ? origin_col_ : origin_col_ + n_ + dc; g < (dc > 0 ? origin_col_ + dc : origin_col_ + n_); ++g)
+    for (long long g = dc > 0 ? origin_col_ : origin_col_ + n_ + dc; g < (dc > 0 ? origin_col_ + dc : origin_col_ + n_);
+         ++g)
       clearStorageColumn(wrap(g));
-    for (long long g = dr > 0 ? origin_row_ : origin_row_ + n_ + dr; g < (dr > 0 ? origin_row_ + dr : origin_row_ + n_); ++g)
+    for (long long g = dr > 0 ? origin_row_ : origin_row_ + n_ + dr; g < (dr > 0 ? origin_row_ + dr : origin_row_ + n_);
+         ++g)
       clearStorageRow(wrap(g));
   }
   origin_col_ = col;

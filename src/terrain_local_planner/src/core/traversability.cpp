@@ -14,7 +14,20 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 // Plane-fit sums per cell, in this order in the summed-area tables.
-enum Sum { kN, kX, kY, kZ, kXX, kXY, kYY, kXZ, kYZ, kZZ, kSums };
+enum Sum
+{
+  kN,
+  kX,
+  kY,
+  kZ,
+  kXX,
+  kXY,
+  kYY,
+  kXZ,
+  kYZ,
+  kZZ,
+  kSums
+};
 
 void require(bool ok, const std::string& what)
 {
@@ -22,7 +35,10 @@ void require(bool ok, const std::string& what)
     throw std::invalid_argument("TraversabilityParams: " + what);
 }
 
-int cellsOf(double metres, double res) { return static_cast<int>(std::lround(metres / res)); }
+int cellsOf(double metres, double res)
+{
+  return static_cast<int>(std::lround(metres / res));
+}
 
 // Separable 2-D window extreme over an n x n grid (square window of half side r, clipped at the edges):
 // out = max (take_max) or min of `in` over the window. `in` holds no NaN (callers use -inf / +inf for
@@ -66,7 +82,9 @@ void slide2d(const std::vector<float>& in, std::vector<float>& tmp, std::vector<
 inline void windowSums(const double* sat, int n, int row, int col, int radius, double* s)
 {
   const std::size_t stride = static_cast<std::size_t>(n + 1) * kSums;
-  const auto at = [&](int r, int c) { return sat + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c) * kSums; };
+  const auto at = [&](int r, int c) {
+    return sat + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c) * kSums;
+  };
   const int r0 = std::max(0, row - radius), r1 = std::min(n, row + radius + 1);
   const int c0 = std::max(0, col - radius), c1 = std::min(n, col + radius + 1);
   const double *a = at(r1, c1), *b = at(r0, c1), *d = at(r1, c0), *e = at(r0, c0);
@@ -156,7 +174,8 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     plane_r_ = std::max(1, cellsOf(params_.plane_window_radius_m, res));
     step_r_ = std::max(1, cellsOf(params_.step_window_radius_m, res));
     neg_r_ = std::max(1, cellsOf(params_.negative_window_radius_m, res));
-    dep_r_ = params_.depression_window_radius_m > 0.0 ? std::max(1, cellsOf(params_.depression_window_radius_m, res)) : 0;
+    dep_r_ =
+        params_.depression_window_radius_m > 0.0 ? std::max(1, cellsOf(params_.depression_window_radius_m, res)) : 0;
     neg_offsets_.clear();
     for (int dr = -neg_r_; dr <= neg_r_; ++dr)
       for (int dc = -neg_r_; dc <= neg_r_; ++dc)
@@ -328,7 +347,9 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
       const float floor = floor_[w];
       // Quick reject: no neighbour's g is above the negative window's maximum of g.
       const bool below_neighbour = floor < max_g_[w] - static_cast<float>(step_max) && isNegative(r, c);
-      const bool depression = dep_r_ > 0 && floor < kInfF && floor < planeHeight(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells, z_ref_) - static_cast<float>(step_max);
+      const bool depression = dep_r_ > 0 && floor < kInfF &&
+                              floor < planeHeight(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells, z_ref_) -
+                                          static_cast<float>(step_max);
       if (below_neighbour || depression)
       {
         cls = CellClass::kNegative;
@@ -351,8 +372,8 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
         {
           cls = CellClass::kUnknownFar;
           float p = 0.0f;
-          const bool has = prior != nullptr &&
-                           prior->sample(out_.origin_x + (c + 0.5) * res, out_.origin_y + (r + 0.5) * res, p);
+          const bool has =
+              prior != nullptr && prior->sample(out_.origin_x + (c + 0.5) * res, out_.origin_y + (r + 0.5) * res, p);
           cost = has ? (std::isfinite(p) ? static_cast<float>(params_.prior_weight * p) : kInfF)
                      : static_cast<float>(params_.unknown_cost);
         }

@@ -25,33 +25,53 @@ namespace
 template <typename Params>
 using FieldTable = std::map<std::string, std::function<void(Params&, py::handle)>>;
 
-#define FIELD(name) { #name, [](auto& p, py::handle v) { p.name = v.cast<decltype(p.name)>(); } }
+#define FIELD(name)                                                           \
+  {                                                                           \
+#name, [](auto& p, py::handle v) { p.name = v.cast<decltype(p.name)>(); } \
+  }
 
 const FieldTable<TerrainMapParams>& mapFields()
 {
-  static const FieldTable<TerrainMapParams> t = { FIELD(resolution_m), FIELD(size_cells), FIELD(keep_radius_m),
-    FIELD(max_age_s), FIELD(max_ground_weight), FIELD(ray_margin_m), FIELD(ray_end_skip_m), FIELD(ray_walk_height_m),
-    FIELD(max_ray_length_m), FIELD(max_point_above_sensor_m), FIELD(ray_decimation) };
+  static const FieldTable<TerrainMapParams> t = { FIELD(resolution_m),      FIELD(size_cells),
+                                                  FIELD(keep_radius_m),     FIELD(max_age_s),
+                                                  FIELD(max_ground_weight), FIELD(ray_margin_m),
+                                                  FIELD(ray_end_skip_m),    FIELD(ray_walk_height_m),
+                                                  FIELD(max_ray_length_m),  FIELD(max_point_above_sensor_m),
+                                                  FIELD(ray_decimation) };
   return t;
 }
 
 const FieldTable<TraversabilityParams>& travFields()
 {
-  static const FieldTable<TraversabilityParams> t = { FIELD(max_step_m), FIELD(max_tip_deg), FIELD(footprint_radius_m),
-    FIELD(unknown_margin_m), FIELD(plane_window_radius_m), FIELD(step_window_radius_m), FIELD(negative_window_radius_m), FIELD(depression_window_radius_m),
-    FIELD(min_plane_cells), FIELD(slope_weight), FIELD(step_weight), FIELD(roughness_weight), FIELD(roughness_scale_m),
-    FIELD(unknown_cost), FIELD(supported_cost), FIELD(prior_weight) };
+  static const FieldTable<TraversabilityParams> t = { FIELD(max_step_m),
+                                                      FIELD(max_tip_deg),
+                                                      FIELD(footprint_radius_m),
+                                                      FIELD(unknown_margin_m),
+                                                      FIELD(plane_window_radius_m),
+                                                      FIELD(step_window_radius_m),
+                                                      FIELD(negative_window_radius_m),
+                                                      FIELD(depression_window_radius_m),
+                                                      FIELD(min_plane_cells),
+                                                      FIELD(slope_weight),
+                                                      FIELD(step_weight),
+                                                      FIELD(roughness_weight),
+                                                      FIELD(roughness_scale_m),
+                                                      FIELD(unknown_cost),
+                                                      FIELD(supported_cost),
+                                                      FIELD(prior_weight) };
   return t;
 }
 
 const FieldTable<LocalPlannerParams>& plannerFields()
 {
-  static const FieldTable<LocalPlannerParams> t = { FIELD(inflation_radius_m), FIELD(clearance_radius_m), FIELD(clearance_cost), FIELD(footprint_front_m),
-    FIELD(cost_weight), FIELD(start_snap_radius_m), FIELD(edge_margin_m), FIELD(exit_band_m), FIELD(exit_spread_m), FIELD(corridor_half_width_m),
-    FIELD(off_path_exit_penalty), FIELD(max_speed_mps), FIELD(decel_mps2), FIELD(stop_margin_m),
-    FIELD(slope_speed_factor), FIELD(slope_lookahead_m), FIELD(max_tip_deg), FIELD(stop_before_backout_s),
-    FIELD(backout_distance_m), FIELD(backout_speed_mps), FIELD(backout_tolerance_m), FIELD(blocked_after_s),
-    FIELD(track_spacing_m), FIELD(track_length_m) };
+  static const FieldTable<LocalPlannerParams> t = {
+    FIELD(inflation_radius_m),  FIELD(clearance_radius_m),    FIELD(clearance_cost),        FIELD(footprint_front_m),
+    FIELD(cost_weight),         FIELD(start_snap_radius_m),   FIELD(edge_margin_m),         FIELD(exit_band_m),
+    FIELD(exit_spread_m),       FIELD(corridor_half_width_m), FIELD(off_path_exit_penalty), FIELD(max_speed_mps),
+    FIELD(decel_mps2),          FIELD(stop_margin_m),         FIELD(slope_speed_factor),    FIELD(slope_lookahead_m),
+    FIELD(max_tip_deg),         FIELD(stop_before_backout_s), FIELD(backout_distance_m),    FIELD(backout_speed_mps),
+    FIELD(backout_tolerance_m), FIELD(blocked_after_s),       FIELD(track_spacing_m),       FIELD(track_length_m)
+  };
   return t;
 }
 #undef FIELD
@@ -126,8 +146,10 @@ py::dict layers(const TerrainMap& map)
   const auto& count = map.countLayer();
   py::dict d;
   d["ground"] = windowLayer<float>(map, [&](std::size_t i) { return gc[i] > 0 ? map.groundLayer()[i] : nan; });
-  d["obstacle_min_z"] = windowLayer<float>(map, [&](std::size_t i) { return count[i] > gc[i] ? map.obstacleMinZLayer()[i] : nan; });
-  d["obstacle_max_z"] = windowLayer<float>(map, [&](std::size_t i) { return count[i] > gc[i] ? map.obstacleMaxZLayer()[i] : nan; });
+  d["obstacle_min_z"] =
+      windowLayer<float>(map, [&](std::size_t i) { return count[i] > gc[i] ? map.obstacleMinZLayer()[i] : nan; });
+  d["obstacle_max_z"] =
+      windowLayer<float>(map, [&](std::size_t i) { return count[i] > gc[i] ? map.obstacleMaxZLayer()[i] : nan; });
   d["upper_bound"] = windowLayer<float>(map, [&](std::size_t i) { return map.upperBoundLayer()[i]; });
   d["ground_count"] = windowLayer<std::uint32_t>(map, [&](std::size_t i) { return gc[i]; });
   d["count"] = windowLayer<std::uint32_t>(map, [&](std::size_t i) { return count[i]; });
@@ -249,7 +271,8 @@ PYBIND11_MODULE(core, m)
           "Add a cloud (odom, float [n, 3] ground and obstacle returns, sensor origin xyz, stamp in s, optional "
           "unit directions of beams without return); returns counters.")
       .def("assume_ground", &TerrainMap::assumeGround, py::arg("x"), py::arg("y"), py::arg("z"), py::arg("radius_m"),
-           py::arg("stamp"), "Start-up: ground at z in the empty cells within radius_m of (x, y); returns cells filled.")
+           py::arg("stamp"),
+           "Start-up: ground at z in the empty cells within radius_m of (x, y); returns cells filled.")
       .def("clear", &TerrainMap::clear)
       .def("layers", &layers, "Window-ordered numpy layers [row = y, col = x] and the origin.")
       .def_property_readonly("size", &TerrainMap::size)
@@ -270,8 +293,12 @@ PYBIND11_MODULE(core, m)
               keep = FloatArray::ensure(prior);
               if (!keep || keep.ndim() != 2)
                 throw py::value_error("prior must be a 2-D float array [rows = y, cols = x] of costs");
-              pg = PriorGrid{ keep.data(), static_cast<int>(keep.shape(0)), static_cast<int>(keep.shape(1)),
-                              prior_origin[0], prior_origin[1], prior_resolution_m };
+              pg = PriorGrid{ keep.data(),
+                              static_cast<int>(keep.shape(0)),
+                              static_cast<int>(keep.shape(1)),
+                              prior_origin[0],
+                              prior_origin[1],
+                              prior_resolution_m };
             }
             {
               py::gil_scoped_release release;
@@ -296,13 +323,16 @@ PYBIND11_MODULE(core, m)
           "(layers=False: None, the grid stays readable with grid()).")
       .def("grid", [](const Traversability& t) { return gridDict(t.grid()); });
 
-  m.attr("CELL_CLASSES") = py::make_tuple("FREE", "STEP", "SLOPE", "NEGATIVE", "UNKNOWN_NEAR", "UNKNOWN_FAR", "SUPPORTED");
+  m.attr("CELL_CLASSES") =
+      py::make_tuple("FREE", "STEP", "SLOPE", "NEGATIVE", "UNKNOWN_NEAR", "UNKNOWN_FAR", "SUPPORTED");
 
-  py::class_<LocalPlanner>(m, "LocalPlanner", "A* local planner with the no-path state machine (LocalPlannerParams as keywords).")
+  py::class_<LocalPlanner>(m, "LocalPlanner",
+                           "A* local planner with the no-path state machine (LocalPlannerParams as keywords).")
       .def(py::init([](const py::kwargs& kw) { return make<LocalPlanner>(plannerFields(), kw, "LocalPlanner"); }))
       .def(
           "plan",
-          [](LocalPlanner& p, const Traversability& t, std::array<double, 2> robot, double now, const py::object& global_path) {
+          [](LocalPlanner& p, const Traversability& t, std::array<double, 2> robot, double now,
+             const py::object& global_path) {
             const std::vector<Eigen::Vector2d> path = asPath(global_path);
             LocalPlan out;
             {

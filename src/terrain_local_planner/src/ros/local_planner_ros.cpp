@@ -120,7 +120,7 @@ double wrapAngle(double a)
 }  // namespace
 
 LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-  : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_), diagnostics_(nh, pnh)
+    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_), diagnostics_(nh, pnh)
 {
   readParams(pnh_, p_, map_params_, trav_params_, planner_params_);
   map_ = std::make_unique<TerrainMap>(map_params_);
@@ -159,7 +159,8 @@ LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     diagnostics_.update();
   });
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<terrain_local_planner::LocalPlannerConfig>>(pnh_);
-  reconfigure_->setCallback([this](terrain_local_planner::LocalPlannerConfig& c, uint32_t level) { onReconfigure(c, level); });
+  reconfigure_->setCallback(
+      [this](terrain_local_planner::LocalPlannerConfig& c, uint32_t level) { onReconfigure(c, level); });
   ROS_INFO("local_planner: %dx%d map at %.2f m in %s; step <= %.2f m, slope <= %.0f deg", map_params_.size_cells,
            map_params_.size_cells, map_params_.resolution_m, p_.odom_frame.c_str(), trav_params_.max_step_m,
            trav_params_.max_tip_deg);
@@ -282,12 +283,12 @@ const PriorGrid* LocalPlannerRos::prior(const Eigen::Vector2d& robot)
                                     prior_grid_.origin_y + (r + 0.5) * p_.prior_resolution_m, 0.0);
       const Eigen::Vector3d m = map_T_odom * odom_pt;
       const auto cell = bundle_->cellAt(m.x(), m.y());
-      float v = std::numeric_limits<float>::quiet_NaN();   // outside the bundle: no prior (unknown_cost)
+      float v = std::numeric_limits<float>::quiet_NaN();  // outside the bundle: no prior (unknown_cost)
       if (cell && bundle_->insideRegion(*cell))
       {
         v = bundle_->grid().at(*cell);
         if (!std::isfinite(v))
-          v = std::numeric_limits<float>::infinity();   // the DEM says untraversable
+          v = std::numeric_limits<float>::infinity();  // the DEM says untraversable
       }
       prior_cost_[static_cast<std::size_t>(r) * n + c] = v;
     }
@@ -487,11 +488,10 @@ void LocalPlannerRos::publishMap(const ros::Time& stamp)
   cloud->header.stamp = stamp;
   cloud->header.frame_id = p_.odom_frame;
   sensor_msgs::PointCloud2Modifier mod(*cloud);
-  mod.setPointCloud2Fields(8, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32,
-                           "z", 1, sensor_msgs::PointField::FLOAT32, "cost", 1, sensor_msgs::PointField::FLOAT32,
-                           "class", 1, sensor_msgs::PointField::FLOAT32, "step", 1, sensor_msgs::PointField::FLOAT32,
-                           "slope_deg", 1, sensor_msgs::PointField::FLOAT32, "roughness", 1,
-                           sensor_msgs::PointField::FLOAT32);
+  mod.setPointCloud2Fields(8, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32, "z",
+                           1, sensor_msgs::PointField::FLOAT32, "cost", 1, sensor_msgs::PointField::FLOAT32, "class", 1,
+                           sensor_msgs::PointField::FLOAT32, "step", 1, sensor_msgs::PointField::FLOAT32, "slope_deg",
+                           1, sensor_msgs::PointField::FLOAT32, "roughness", 1, sensor_msgs::PointField::FLOAT32);
   std::size_t observed = 0;
   for (float h : g.height_m)
     observed += std::isfinite(h) ? 1 : 0;

@@ -10,10 +10,7 @@ namespace terrain_local_planner
 {
 class LocalPlannerNodelet : public nodelet::Nodelet
 {
-  void onInit() override
-  {
-    impl_ = std::make_unique<LocalPlannerRos>(getMTNodeHandle(), getMTPrivateNodeHandle());
-  }
+  void onInit() override { impl_ = std::make_unique<LocalPlannerRos>(getMTNodeHandle(), getMTPrivateNodeHandle()); }
   std::unique_ptr<LocalPlannerRos> impl_;
 };
 }  // namespace terrain_local_planner

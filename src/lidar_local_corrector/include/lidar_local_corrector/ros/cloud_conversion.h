@@ -14,15 +14,18 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
-namespace ros_wrap {
+namespace lidar_local_corrector
+{
+namespace ros_wrap
+{
 
 // Where x, y and z sit in a PointCloud2 point, and how to read them.
-struct XyzLayout {
-  bool valid = false;          // all three fields found with a readable numeric type
-  std::string error;           // why the layout is unusable, in words, with the fix
-  uint32_t offset[3] = {0, 0, 0};  // byte offsets of x, y, z inside a point
-  uint8_t datatype[3] = {0, 0, 0};  // sensor_msgs::PointField datatype of x, y, z
+struct XyzLayout
+{
+  bool valid = false;                 // all three fields found with a readable numeric type
+  std::string error;                  // why the layout is unusable, in words, with the fix
+  uint32_t offset[3] = { 0, 0, 0 };   // byte offsets of x, y, z inside a point
+  uint8_t datatype[3] = { 0, 0, 0 };  // sensor_msgs::PointField datatype of x, y, z
 };
 
 // Finds x, y, z in msg.fields and checks that every point fits inside the data buffer.
@@ -39,8 +42,8 @@ CloudView viewOrConvert(const sensor_msgs::PointCloud2& msg, const XyzLayout& la
 // Builds a PointCloud2 (fields x, y, z float32, unorganised, dense) of the points whose flag equals
 // `selected` (points and flags aligned, as GroundSegmenter::points() and groundFlags()), stamped with
 // header. msg.data keeps its capacity: a reused message allocates only when it grows.
-void fillXyzMessage(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& flags,
-                    bool selected, const std_msgs::Header& header, sensor_msgs::PointCloud2& msg);
+void fillXyzMessage(const std::vector<Eigen::Vector3f>& points, const std::vector<uint8_t>& flags, bool selected,
+                    const std_msgs::Header& header, sensor_msgs::PointCloud2& msg);
 
 // Same, for every point of cloud.
 void fillXyzMessage(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std_msgs::Header& header,

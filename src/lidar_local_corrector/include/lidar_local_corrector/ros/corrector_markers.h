@@ -8,13 +8,15 @@
 
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 // The corridor ahead as ObstacleSteering selects it (base_link).
-struct CorridorGeometry {
-  double lookahead = 4.0;   // 0 <= x <= lookahead (m)
-  double half_width = 0.75; // |y| <= half_width (m)
-  double min_height = 0.15; // |h| >= min_height counts as obstacle (m)
+struct CorridorGeometry
+{
+  double lookahead = 4.0;    // 0 <= x <= lookahead (m)
+  double half_width = 0.75;  // |y| <= half_width (m)
+  double min_height = 0.15;  // |h| >= min_height counts as obstacle (m)
 };
 
 // Fills markers (namespaces "direction", "corridor", "obstacle", "action") in state.header.frame_id.

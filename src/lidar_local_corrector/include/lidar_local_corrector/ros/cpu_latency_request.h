@@ -7,11 +7,14 @@
 
 #include <string>
 
-namespace lidar_local_corrector {
-namespace ros_wrap {
+namespace lidar_local_corrector
+{
+namespace ros_wrap
+{
 
-class CpuLatencyRequest {
- public:
+class CpuLatencyRequest
+{
+public:
   CpuLatencyRequest() = default;
   ~CpuLatencyRequest();
   CpuLatencyRequest(const CpuLatencyRequest&) = delete;
@@ -22,7 +25,7 @@ class CpuLatencyRequest {
   std::string request(int max_latency_us);
   bool held() const { return fd_ >= 0; }
 
- private:
+private:
   void release();
   int fd_ = -1;
 };

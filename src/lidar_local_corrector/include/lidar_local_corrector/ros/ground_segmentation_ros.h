@@ -17,10 +17,12 @@
 #include <mutex>
 #include <string>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 // Start-up parameters of the wrapper (private namespace; not reconfigurable).
-struct GroundSegmentationRosParams {
+struct GroundSegmentationRosParams
+{
   std::string target_frame = "base_link";  // frame of the outputs; the cloud is transformed into it
   double tf_timeout_s = 0.05;              // longest wait for the sensor -> target transform (s)
   double warn_period_s = 5.0;              // throttle period of the bad-input warnings (s)
@@ -28,26 +30,26 @@ struct GroundSegmentationRosParams {
   int cpu_dma_latency_us = -1;             // PM QoS bound on CPU wake-up latency while running (us); -1 off
 };
 
-class GroundSegmentationRos {
- public:
+class GroundSegmentationRos
+{
+public:
   // nh: topics (points, ground_points, obstacle_points, ground_plane); pnh: parameters.
   GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh);
 
- private:
+private:
   using Config = lidar_local_corrector::GroundSegmentationConfig;
 
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg);
   void onReconfigure(Config& config, uint32_t level);
   bool lookupTransform(const std_msgs::Header& header, Eigen::Affine3f& transform);
-  void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received,
-                      size_t finite_points);
+  void publishInvalid(const std_msgs::Header& header, const std::string& reason, double received, size_t finite_points);
   void publish(const std_msgs::Header& header, const Segmentation& seg, double received);
 
   ros::NodeHandle nh_, pnh_;
   GroundSegmentationRosParams ros_params_;
   GroundSegmenterParams params_;
   std::unique_ptr<GroundSegmenter> segmenter_;  // null until a valid configuration arrives
-  std::mutex mutex_;  // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
+  std::mutex mutex_;                            // segmenter_, params_ and cloud_ (cloud callback vs reconfigure)
   ros_wrap::CpuLatencyRequest cpu_latency_;
   boost::shared_ptr<sensor_msgs::PointCloud2> ground_msg_, obstacle_msg_;  // last published, reused when free
   pcl::PointCloud<pcl::PointXYZ> cloud_;  // reused conversion buffer of layouts not read in place (sensor frame)
@@ -56,7 +58,7 @@ class GroundSegmentationRos {
   tf2_ros::TransformListener tf_listener_;
   ros::Subscriber sub_;
   ros::Publisher ground_pub_, obstacle_pub_, plane_pub_;
-  Config config_;  // last accepted configuration (a rejected one is reverted to it)
+  Config config_;             // last accepted configuration (a rejected one is reverted to it)
   std::string config_error_;  // why no configuration was accepted yet ("" once one was)
   dynamic_reconfigure::Server<Config> reconfigure_;
 };

@@ -24,10 +24,12 @@
 #include <string>
 #include <vector>
 
-namespace lidar_local_corrector {
+namespace lidar_local_corrector
+{
 
 // Start-up parameters of the wrapper (private namespace).
-struct LocalCorrectorRosParams {
+struct LocalCorrectorRosParams
+{
   std::string frame_id = "base_link";  // frame of the markers and of BLIND states
   int sync_queue_size = 5;             // exact-time pairing queue of cloud / plane messages (count)
   double check_rate_hz = 20.0;         // rate of the stale-input check and diagnostics (Hz)
@@ -40,12 +42,13 @@ struct LocalCorrectorRosParams {
   double memory_tf_timeout_s = 0.0;    // longest wait for the transform at the cloud's stamp, else the latest (s)
 };
 
-class LocalCorrectorRos {
- public:
+class LocalCorrectorRos
+{
+public:
   // nh: topics (obstacle_points, ground_plane, corrector/*); pnh: parameters.
   LocalCorrectorRos(ros::NodeHandle nh, ros::NodeHandle pnh);
 
- private:
+private:
   using Config = lidar_local_corrector::LocalCorrectorConfig;
   using StateMsg = lidar_local_corrector::CorrectorState;
 
@@ -67,14 +70,14 @@ class LocalCorrectorRos {
   LocalCorrectorRosParams ros_params_;
   LocalCorrectorParams core_params_;
   std::unique_ptr<LocalCorrector> corrector_;  // null until a valid configuration arrives
-  std::mutex mutex_;  // everything below (input callback vs timer vs reconfigure)
+  std::mutex mutex_;                           // everything below (input callback vs timer vs reconfigure)
 
-  pcl::PointCloud<pcl::PointXYZ> cloud_;     // reused conversion buffer
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;            // null when memory_frame is ""
+  pcl::PointCloud<pcl::PointXYZ> cloud_;        // reused conversion buffer
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;  // null when memory_frame is ""
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  ros::Time last_input_;                     // ROS time of the last input pair (start-up time before one)
-  boost::shared_ptr<StateMsg> last_state_;   // last published state (diagnostics)
-  size_t inputs_ = 0;                        // input pairs received (count)
+  ros::Time last_input_;                    // ROS time of the last input pair (start-up time before one)
+  boost::shared_ptr<StateMsg> last_state_;  // last published state (diagnostics)
+  size_t inputs_ = 0;                       // input pairs received (count)
 
   message_filters::Subscriber<sensor_msgs::PointCloud2> cloud_sub_;
   message_filters::Subscriber<GroundPlaneStamped> plane_sub_;
@@ -82,7 +85,7 @@ class LocalCorrectorRos {
   ros::Publisher cmd_pub_, override_pub_, state_pub_, marker_pub_;
   ros::Timer check_timer_;
   diagnostic_updater::Updater diagnostics_;
-  Config config_;  // last accepted configuration (a rejected one is reverted to it)
+  Config config_;             // last accepted configuration (a rejected one is reverted to it)
   std::string config_error_;  // why no configuration was accepted yet ("" once one was)
   dynamic_reconfigure::Server<Config> reconfigure_;
 };

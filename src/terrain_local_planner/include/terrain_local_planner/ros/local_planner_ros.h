@@ -34,23 +34,23 @@ namespace terrain_local_planner
 // Start-up parameters of the wrapper (private namespace).
 struct LocalPlannerRosParams
 {
-  std::string odom_frame = "odom";     // fixed frame of the map and of local_path (frame id)
+  std::string odom_frame = "odom";        // fixed frame of the map and of local_path (frame id)
   std::string robot_frame = "base_link";  // the vehicle (frame id)
-  std::string sensor_frame = "lidar";  // the LiDAR: its origin is where every ray starts (frame id)
-  double tf_timeout_s = 0.05;          // longest wait for TF odom <- cloud frame at the cloud's stamp (s)
-  double base_height_m = 0.165;        // base_link above the ground it stands on (m; wheel radius)
-  double assume_ground_radius_m = 2.5; // at the first cloud, unobserved cells this close are taken as the
-                                       // ground the vehicle stands on (the sensor's blind zone), m; 0 = off
-  int sync_queue_size = 5;             // exact-time pairing queue of the two clouds (count)
-  double map_rate_hz = 2.0;            // local_map and local_map/cells publications per second (Hz)
-  double lethal_cost_scale = 3.0;      // a finite cost of this maps to 99 in local_map (dimensionless)
-  double reverse_gain = 1.5;           // backing out: yaw rate per rad of heading error of the rear (1/s)
-  double stale_timeout_s = 0.5;        // no cloud pair for this long: diagnostics ERROR (s)
-  double expected_rate_hz = 10.0;      // cloud rate the frequency diagnostic expects (Hz)
-  std::string prior_bundle;            // DEM cost-map bundle dir (preprocess_dem): far unobserved cells take
-                                       // its cost; "" = none (unknown_cost)
-  std::string map_frame = "map";       // the bundle's frame (TF odom <- map places it) (frame id)
-  double prior_resolution_m = 0.5;     // the prior is resampled into odom at this cell size (m)
+  std::string sensor_frame = "lidar";     // the LiDAR: its origin is where every ray starts (frame id)
+  double tf_timeout_s = 0.05;             // longest wait for TF odom <- cloud frame at the cloud's stamp (s)
+  double base_height_m = 0.165;           // base_link above the ground it stands on (m; wheel radius)
+  double assume_ground_radius_m = 2.5;    // at the first cloud, unobserved cells this close are taken as the
+                                          // ground the vehicle stands on (the sensor's blind zone), m; 0 = off
+  int sync_queue_size = 5;                // exact-time pairing queue of the two clouds (count)
+  double map_rate_hz = 2.0;               // local_map and local_map/cells publications per second (Hz)
+  double lethal_cost_scale = 3.0;         // a finite cost of this maps to 99 in local_map (dimensionless)
+  double reverse_gain = 1.5;              // backing out: yaw rate per rad of heading error of the rear (1/s)
+  double stale_timeout_s = 0.5;           // no cloud pair for this long: diagnostics ERROR (s)
+  double expected_rate_hz = 10.0;         // cloud rate the frequency diagnostic expects (Hz)
+  std::string prior_bundle;               // DEM cost-map bundle dir (preprocess_dem): far unobserved cells take
+                                          // its cost; "" = none (unknown_cost)
+  std::string map_frame = "map";          // the bundle's frame (TF odom <- map places it) (frame id)
+  double prior_resolution_m = 0.5;        // the prior is resampled into odom at this cell size (m)
 };
 
 class LocalPlannerRos
