@@ -72,5 +72,6 @@ backout_distance_m: 1.0      # back out this far along the driven track per atte
 backout_speed_mps: 0.3       # backing-out speed (m/s)
 backout_tolerance_m: 0.15    # a track point this close is reached (m)
 blocked_after_s: 10.0        # no path for this long: BLOCKED (s)
+resume_free_distance_m: 5.0  # BLOCKED ends on a path observed free this far, not on one through the unknown (m)
 track_spacing_m: 0.1         # driven-track points at least this far apart (m)
 track_length_m: 5.0          # driven track kept (m)

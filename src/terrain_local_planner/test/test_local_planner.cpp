@@ -292,3 +292,30 @@ TEST(LocalPlanner, ThePathStaysInTheCorridorAndARobotOutsideItCanReturn)
   for (const auto& q : back.path)
     EXPECT_LE(std::abs(q.y()), 7.0 * 1.09 + 0.1);
 }
+
+TEST(LocalPlanner, BlockedResumesOnAnObservedFreeWayNotOnOneThroughTheUnknown)
+{
+  // Blocked by a wall across the map; then the wall's cells age out of view into the unknown (finite
+  // cost): a path exists again, but only through unobserved cells 1.5 m ahead, so BLOCKED holds. When the
+  // same cells are observed free, it resumes.
+  TraversabilityGrid closed = openGrid();
+  for (double y = -9.95; y < 10.0; y += 0.1)
+    setCell(closed, 1.55, y, CellClass::kStep, kInf);
+  LocalPlanner planner;
+  const double blocked_at = planner.params().blocked_after_s + 0.1;
+  planner.plan(closed, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(planner.plan(closed, Eigen::Vector2d(0.0, 0.0), blocked_at, kStraightEast).state, PlannerState::kBlocked);
+  TraversabilityGrid aged = openGrid();
+  for (double y = -9.95; y < 10.0; y += 0.1)
+    setCell(aged, 1.55, y, CellClass::kUnknownFar, 5.0f);
+  const LocalPlan held = planner.plan(aged, Eigen::Vector2d(0.0, 0.0), blocked_at + 1.0, kStraightEast);
+  EXPECT_EQ(held.state, PlannerState::kBlocked) << "a way through the unknown 1.5 m ahead";
+  EXPECT_EQ(held.speed_limit_mps, 0.0);
+  EXPECT_NE(held.reason.find("resume_free_distance_m"), std::string::npos) << held.reason;
+  const LocalPlan resumed = planner.plan(openGrid(), Eigen::Vector2d(0.0, 0.0), blocked_at + 2.0, kStraightEast);
+  EXPECT_EQ(resumed.state, PlannerState::kOk) << resumed.reason;
+  EXPECT_GT(resumed.speed_limit_mps, 0.0);
+  // Not BLOCKED: a path through unknown far cells is planned as before (the unknown costs finite).
+  LocalPlanner fresh;
+  EXPECT_EQ(fresh.plan(aged, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kOk);
+}

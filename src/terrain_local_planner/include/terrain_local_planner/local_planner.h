@@ -58,13 +58,17 @@ struct LocalPlannerParams
   double slope_lookahead_m = 2.0;   ///< slopes this far along the path slow the vehicle, metres
   double max_tip_deg = 25.0;        ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
   // No path.
-  double stop_before_backout_s = 1.0;  ///< stand still this long before backing out, seconds
-  double backout_distance_m = 1.0;     ///< back out this far along the driven track per attempt, metres
-  double backout_speed_mps = 0.3;      ///< backing-out speed, m/s
-  double backout_tolerance_m = 0.15;   ///< a track point this close counts as reached, metres
-  double blocked_after_s = 10.0;       ///< no path for this long: BLOCKED, seconds
-  double track_spacing_m = 0.1;        ///< driven-track points at least this far apart, metres
-  double track_length_m = 5.0;         ///< driven track kept, metres
+  double stop_before_backout_s = 1.0;   ///< stand still this long before backing out, seconds
+  double backout_distance_m = 1.0;      ///< back out this far along the driven track per attempt, metres
+  double backout_speed_mps = 0.3;       ///< backing-out speed, m/s
+  double backout_tolerance_m = 0.15;    ///< a track point this close counts as reached, metres
+  double blocked_after_s = 10.0;        ///< no path for this long: BLOCKED, seconds
+  double resume_free_distance_m = 5.0;  ///< BLOCKED ends on a path observed free for this far (or to its
+                                        ///< end), metres: not on one through cells that aged out of view
+                                        ///< into the unknown (they cost finite), which would drive the
+                                        ///< vehicle back to the barrier it stopped before
+  double track_spacing_m = 0.1;         ///< driven-track points at least this far apart, metres
+  double track_length_m = 5.0;          ///< driven track kept, metres
 };
 
 enum class PlannerState : std::uint8_t
@@ -126,6 +130,7 @@ private:
                         const std::vector<Eigen::Vector2d>& global_path);
   void limitSpeed(const TraversabilityGrid& grid, LocalPlan& plan) const;
   void recordTrack(const Eigen::Vector2d& robot);
+  bool observedFree(const LocalPlan& plan) const;  // free_distance_m covers resume_free_distance_m (or the path)
   LocalPlan noPath(const Eigen::Vector2d& robot, double now, std::string reason);
   void backOut(const Eigen::Vector2d& robot, double now, LocalPlan& out);
 

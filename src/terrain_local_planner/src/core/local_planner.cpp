@@ -87,6 +87,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.start_snap_radius_m >= 0.0, "start_snap_radius_m must be >= 0 (metres)");
   require(p.edge_margin_m >= 0.0, "edge_margin_m must be >= 0 (metres)");
   require(p.exit_band_m >= 0.0 && p.exit_spread_m >= 0.0, "exit_band_m and exit_spread_m must be >= 0 (metres)");
+  require(p.resume_free_distance_m >= 0.0, "resume_free_distance_m must be >= 0 (metres)");
   require(p.corridor_half_width_m >= 0.0, "corridor_half_width_m must be >= 0 (metres; 0 = off)");
   require(p.off_path_exit_penalty >= 0.0, "off_path_exit_penalty must be >= 0");
   require(p.max_speed_mps > 0.0 && p.decel_mps2 > 0.0, "max_speed_mps and decel_mps2 must be > 0");
@@ -315,6 +316,14 @@ void LocalPlanner::limitSpeed(const TraversabilityGrid& grid, LocalPlan& out) co
   out.speed_limit_mps = std::min(params_.max_speed_mps, std::sqrt(2.0 * params_.decel_mps2 * room)) * factor;
 }
 
+bool LocalPlanner::observedFree(const LocalPlan& plan) const
+{
+  double length = 0.0;
+  for (std::size_t i = 1; i < plan.path.size(); ++i)
+    length += (plan.path[i] - plan.path[i - 1]).norm();
+  return plan.free_distance_m >= std::min(params_.resume_free_distance_m, length) - 1e-9;
+}
+
 void LocalPlanner::recordTrack(const Eigen::Vector2d& robot)
 {
   if (!track_.empty() && (track_.back() - robot).norm() < params_.track_spacing_m)
@@ -479,9 +488,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
     return noPath(robot, now, why.str());
   }
   LocalPlan out;
-  out.state = state_ = PlannerState::kOk;
-  episode_ = false;
-  backout_points_ = 0;
+  out.state = PlannerState::kOk;
   out.cost = r.total_cost;
   out.expansions = r.expansions;
   out.goals = goals_.size();
@@ -489,6 +496,11 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   for (const auto& c : r.path)
     out.path.push_back(cellCentre(grid, c.row, c.col));
   limitSpeed(grid, out);
+  if (state_ == PlannerState::kBlocked && !observedFree(out))
+    return noPath(robot, now, "BLOCKED: the path found is not observed free for resume_free_distance_m");
+  out.state = state_ = PlannerState::kOk;
+  episode_ = false;
+  backout_points_ = 0;
   recordTrack(robot);
   return out;
 }

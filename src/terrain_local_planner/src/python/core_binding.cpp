@@ -64,14 +64,31 @@ const FieldTable<TraversabilityParams>& travFields()
 
 const FieldTable<LocalPlannerParams>& plannerFields()
 {
-  static const FieldTable<LocalPlannerParams> t = {
-    FIELD(inflation_radius_m),  FIELD(clearance_radius_m),    FIELD(clearance_cost),        FIELD(footprint_front_m),
-    FIELD(cost_weight),         FIELD(start_snap_radius_m),   FIELD(edge_margin_m),         FIELD(exit_band_m),
-    FIELD(exit_spread_m),       FIELD(corridor_half_width_m), FIELD(off_path_exit_penalty), FIELD(max_speed_mps),
-    FIELD(decel_mps2),          FIELD(stop_margin_m),         FIELD(slope_speed_factor),    FIELD(slope_lookahead_m),
-    FIELD(max_tip_deg),         FIELD(stop_before_backout_s), FIELD(backout_distance_m),    FIELD(backout_speed_mps),
-    FIELD(backout_tolerance_m), FIELD(blocked_after_s),       FIELD(track_spacing_m),       FIELD(track_length_m)
-  };
+  static const FieldTable<LocalPlannerParams> t = { FIELD(inflation_radius_m),
+                                                    FIELD(clearance_radius_m),
+                                                    FIELD(clearance_cost),
+                                                    FIELD(footprint_front_m),
+                                                    FIELD(cost_weight),
+                                                    FIELD(start_snap_radius_m),
+                                                    FIELD(edge_margin_m),
+                                                    FIELD(exit_band_m),
+                                                    FIELD(exit_spread_m),
+                                                    FIELD(corridor_half_width_m),
+                                                    FIELD(resume_free_distance_m),
+                                                    FIELD(off_path_exit_penalty),
+                                                    FIELD(max_speed_mps),
+                                                    FIELD(decel_mps2),
+                                                    FIELD(stop_margin_m),
+                                                    FIELD(slope_speed_factor),
+                                                    FIELD(slope_lookahead_m),
+                                                    FIELD(max_tip_deg),
+                                                    FIELD(stop_before_backout_s),
+                                                    FIELD(backout_distance_m),
+                                                    FIELD(backout_speed_mps),
+                                                    FIELD(backout_tolerance_m),
+                                                    FIELD(blocked_after_s),
+                                                    FIELD(track_spacing_m),
+                                                    FIELD(track_length_m) };
   return t;
 }
 #undef FIELD

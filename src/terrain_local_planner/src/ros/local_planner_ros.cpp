@@ -91,6 +91,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "backout_speed_mps", l.backout_speed_mps);
   param(pnh, "backout_tolerance_m", l.backout_tolerance_m);
   param(pnh, "blocked_after_s", l.blocked_after_s);
+  param(pnh, "resume_free_distance_m", l.resume_free_distance_m);
   param(pnh, "track_spacing_m", l.track_spacing_m);
   param(pnh, "track_length_m", l.track_length_m);
   auto positive = [](double v, const char* name) {
