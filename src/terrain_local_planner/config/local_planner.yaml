@@ -32,7 +32,7 @@ max_ray_length_m: 40.0       # no-return beams are walked this far (m)
 max_point_above_sensor_m: 0.5  # returns higher than this above the sensor are ignored: overhangs (m)
 ray_decimation: 1            # walk the ray of every n-th return (count, >= 1)
 
-# --- Traversability (vehicle limits from nanuk_sim's urdf/nanuk.urdf) ---
+# --- Traversability (vehicle limits from nanuk_description's urdf/nanuk.urdf) ---
 max_step_m: 0.10             # highest step the wheels climb (m; wheel radius 0.165 m)
 max_tip_deg: 25.0            # steepest slope driven (deg)
 footprint_radius_m: 0.55     # circle around base_link the vehicle covers (m)

@@ -23,7 +23,7 @@ namespace terrain_local_planner
 {
 struct LocalPlannerParams
 {
-  // Vehicle (src/nanuk_sim/urdf/nanuk.urdf: chassis 0.98 x 0.44 m, wheels 0.669 m apart outside).
+  // Vehicle (src/nanuk_description/urdf/nanuk.urdf: chassis 0.98 x 0.44 m, wheels 0.669 m apart outside).
   double inflation_radius_m = 0.45;  ///< observed hazards grown by this, metres: half the vehicle width
                                      ///< (0.335) plus the sweep of its front corners 15 deg off the path
                                      ///< heading (0.49 sin 15 + 0.335 cos 15 = 0.45); at 0.335 a vehicle

@@ -30,7 +30,7 @@ namespace terrain_local_planner
 {
 struct TraversabilityParams
 {
-  // Vehicle limits (nanuk: src/nanuk_sim/urdf/nanuk.urdf, vehicle.py).
+  // Vehicle limits (nanuk: src/nanuk_description/urdf/nanuk.urdf, nanuk_description.dimensions).
   double max_step_m = 0.10;          ///< highest step the wheels climb, metres (wheel radius 0.165 m; the sim's
                                      ///< bumps are 0.25 m, pits 0.15 m deep)
   double max_tip_deg = 25.0;         ///< steepest slope driven, degrees (the sim's slope hazard; the static

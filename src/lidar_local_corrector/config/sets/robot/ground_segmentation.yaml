@@ -1,5 +1,5 @@
 # Parameter set robot, GroundSegmentation: for a real UGV with a real spinning LiDAR. Each value from the
-# vehicle (Husky-class, urdf/nanuk.urdf of nanuk_sim: wheel radius 0.165 m, ground clearance 0.13 m) or the
+# vehicle (Husky-class, urdf/nanuk.urdf of nanuk_description: wheel radius 0.165 m, ground clearance 0.13 m) or the
 # sensor (a VLP-16: range accuracy +-3 cm), not from the simulator's hazards. The thresholds the vehicle
 # does not constrain are the struct's defaults, measured on real labelled SemanticKITTI scans
 # (scripts/bench_segmentation).

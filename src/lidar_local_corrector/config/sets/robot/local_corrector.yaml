@@ -1,4 +1,4 @@
-# Parameter set robot, LocalCorrector: for a real UGV (Husky-class, nanuk_sim's urdf/nanuk.urdf: 1.0 x 0.67 m,
+# Parameter set robot, LocalCorrector: for a real UGV (Husky-class, nanuk_description's urdf/nanuk.urdf: 0.98 x 0.669 m,
 # wheel radius 0.165 m, ground clearance 0.13 m) with a VLP-16-class LiDAR about 0.5 m above base_link.
 # Each value with the reason it has, none from the simulator's hazards.
 lookahead_distance: 6.0      # (m) a VLP-16 0.5 m up meets flat ground from ~1.9 m (lowest beam, -15 deg) and
