@@ -197,15 +197,19 @@ def test_a_worker_killed_twice_fails_only_its_trial(scheduler: str, tmp_path: Pa
     assert not left, f"processes of the killed workers' trials survived: {left}"
 
 
-def test_ctrl_c_of_a_local_run_leaves_no_trial_process(tmp_path: Path):
-    out = tmp_path / "eval_int"
+@pytest.mark.parametrize("how", ["ctrl_c", "sigterm"])
+def test_ctrl_c_or_sigterm_of_a_local_run_leaves_no_trial_process(tmp_path: Path, how: str):
+    out = tmp_path / f"eval_{how}"
     proc = evaluate(["--terrains", "flat", "--seeds", "1", "--methods", "baseline", "--course-length", "30",
                      "--jobs", "1", "--out", str(out)], start_new_session=True)
     wait_for("the trial's roslaunch", lambda: roslaunch_of(out))
-    os.killpg(proc.pid, signal.SIGINT)   # what a terminal's Ctrl-C does: the whole foreground group
+    if how == "ctrl_c":
+        os.killpg(proc.pid, signal.SIGINT)   # what a terminal's Ctrl-C does: the whole foreground group
+    else:
+        os.kill(proc.pid, signal.SIGTERM)    # `kill PID` of a background run (which ignores SIGINT)
     rc, _, _ = finish(proc, 120)
     assert rc == 130
-    assert not trial_processes(out), "a trial process survived Ctrl-C"
+    assert not trial_processes(out), f"a trial process survived {how}"
     # The interrupted trial is not recorded as done (a rerun runs it).
     assert not any(r["status"] == "ok" for r in (rows_of(out) if (out / "trials.jsonl").exists() else []))
 
