@@ -54,7 +54,7 @@ def parse_value(text: str):
 def struct_fields(header: Path, struct: str) -> Dict[str, Tuple[str, object, str]]:
     """name -> (C++ type, default, unit) of every field of `struct`, read from its header."""
     text = header.read_text()
-    body = re.search(r"struct %s \{(.*?)\n\};" % struct, text, re.S).group(1)
+    body = re.search(r"struct %s\s*\{(.*?)\n\};" % struct, text, re.S).group(1)
     fields = {}
     for m in re.finditer(r"^  ([\w:<>]+) (\w+) = ([^;]+);\s*(?://\s*(?:\[([^\]]+)\])?)?", body, re.M):
         fields[m.group(2)] = (m.group(1), parse_value(m.group(3)), m.group(4) or "")
