@@ -30,9 +30,6 @@ def test_local_planner_inflation_is_the_front_corners_reach_at_15_deg():
     assert LOCAL_PLANNER["inflation_radius_m"] == pytest.approx(reach, abs=YAML_PRECISION_M)
 
 
-@pytest.mark.xfail(strict=True, reason="local_planner.yaml footprint_radius_m is 0.55 m, the URDF's footprint "
-                   "reaches 0.593 m from base_link (hypot(0.49, 0.3345)); the lead decides the value "
-                   "(a behaviour change of the fused method): remove this marker with it")
 def test_local_planner_footprint_radius_is_the_circle_covering_the_footprint():
     assert LOCAL_PLANNER["footprint_radius_m"] == pytest.approx(VEHICLE.half_diagonal_m, abs=YAML_PRECISION_M)
 

@@ -35,7 +35,7 @@ ray_decimation: 1            # walk the ray of every n-th return (count, >= 1)
 # --- Traversability (vehicle limits from nanuk_description's urdf/nanuk.urdf) ---
 max_step_m: 0.10             # highest step the wheels climb (m; wheel radius 0.165 m)
 max_tip_deg: 25.0            # steepest slope driven (deg)
-footprint_radius_m: 0.55     # circle around base_link the vehicle covers (m)
+footprint_radius_m: 0.59     # circle around base_link the vehicle covers: the URDF footprint's half diagonal (m)
 unknown_margin_m: 0.2        # unobserved cells within footprint + stopping distance + this: not traversable (m)
 plane_window_radius_m: 0.4   # plane fit window half side (m)
 step_window_radius_m: 0.1    # step window half side (m)

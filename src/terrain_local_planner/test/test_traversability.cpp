@@ -202,7 +202,7 @@ TEST(Traversability, UnobservedGroundNearTheRobotIsNotTraversable)
   map.update(PointsView{ pts.data(), pts.size() / 3, 3 }, PointsView(), Eigen::Vector3d(0, 0, 40.0), 0.0);
   Traversability trav;
   {
-    // At 1 m/s braking at 1 m/s^2: 0.5 m to stop; unobserved within 0.55 + 0.5 + 0.2 m is not traversable.
+    // At 1 m/s braking at 1 m/s^2: 0.5 m to stop; unobserved within 0.59 + 0.5 + 0.2 m is not traversable.
     const Lookup at{ trav.compute(map, 0.5) };
     EXPECT_EQ(at.cls(0.05, 0.05), CellClass::kSupported) << "under the vehicle";
     EXPECT_TRUE(std::isfinite(at.cost(0.05, 0.05)));

@@ -35,7 +35,7 @@ struct TraversabilityParams
                                      ///< bumps are 0.25 m, pits 0.15 m deep)
   double max_tip_deg = 25.0;         ///< steepest slope driven, degrees (the sim's slope hazard; the static
                                      ///< tip-over angle atan(track / 2 / CoG height) ~ 47 deg is the physical bound)
-  double footprint_radius_m = 0.55;  ///< radius of the circle around the robot the vehicle covers, metres
+  double footprint_radius_m = 0.59;  ///< radius of the circle around the robot the vehicle covers, metres
                                      ///< (chassis 0.98 x 0.67 m with the wheels: half diagonal 0.59)
   double unknown_margin_m = 0.2;     ///< unobserved cells within footprint + stopping distance + this are
                                      ///< not traversable, metres (at rest the ring still holds whole cells)
