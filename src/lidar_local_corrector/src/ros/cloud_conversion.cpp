@@ -49,6 +49,15 @@ void loadBytes(const uint8_t* src, size_t n, bool swap, uint8_t* dst)
     dst[i] = src[n - 1 - i];
 }
 
+// The scalar of type T in raw (host byte order), as a double.
+template <typename T>
+double scalarAs(const uint8_t* raw)
+{
+  T v;
+  std::memcpy(&v, raw, sizeof v);
+  return static_cast<double>(v);
+}
+
 // Reads one scalar of any PointField datatype as a double.
 double readScalar(const uint8_t* p, uint8_t datatype, bool swap)
 {
@@ -57,53 +66,21 @@ double readScalar(const uint8_t* p, uint8_t datatype, bool swap)
   switch (datatype)
   {
     case PointField::INT8:
-    {
-      int8_t v;
-      std::memcpy(&v, raw, 1);
-      return v;
-    }
+      return scalarAs<int8_t>(raw);
     case PointField::UINT8:
-    {
-      uint8_t v;
-      std::memcpy(&v, raw, 1);
-      return v;
-    }
+      return scalarAs<uint8_t>(raw);
     case PointField::INT16:
-    {
-      int16_t v;
-      std::memcpy(&v, raw, 2);
-      return v;
-    }
+      return scalarAs<int16_t>(raw);
     case PointField::UINT16:
-    {
-      uint16_t v;
-      std::memcpy(&v, raw, 2);
-      return v;
-    }
+      return scalarAs<uint16_t>(raw);
     case PointField::INT32:
-    {
-      int32_t v;
-      std::memcpy(&v, raw, 4);
-      return v;
-    }
+      return scalarAs<int32_t>(raw);
     case PointField::UINT32:
-    {
-      uint32_t v;
-      std::memcpy(&v, raw, 4);
-      return v;
-    }
+      return scalarAs<uint32_t>(raw);
     case PointField::FLOAT32:
-    {
-      float v;
-      std::memcpy(&v, raw, 4);
-      return v;
-    }
+      return scalarAs<float>(raw);
     case PointField::FLOAT64:
-    {
-      double v;
-      std::memcpy(&v, raw, 8);
-      return v;
-    }
+      return scalarAs<double>(raw);
     default:
       return std::nan("");
   }
