@@ -6,7 +6,9 @@ omega_max: 0.8             # clamp of paper eq. 14 on the adjuster's angular vel
 dead_band: 0.05            # |e_y| below which eq. 13 applies no correction (m)
 k_heading: 1.5             # gain on the heading error toward the look-ahead point (1/s)
 lookahead: 2.0             # arc length from the projection to the look-ahead point (m)
-goal_tolerance: 0.5        # distance to the path's last point that counts as reached (m)
+goal_tolerance: 0.25       # distance to the path's last point that counts as reached (m); below the task's
+                           # goal radius minus the localisation error
+goal_pass_tolerance: 0.5   # driven past the path's end this close to it also counts as reached (m)
 slow_down_radius: 3.0      # distance to the goal inside which the speed ramps down (m)
 min_speed_fraction: 0.2    # lowest share of linear_speed kept while ramping down (fraction, 0..1)
 turn_in_place_angle: 1.2   # heading error above which v = 0 and the vehicle only turns (rad)

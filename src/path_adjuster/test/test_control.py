@@ -60,12 +60,31 @@ def test_slow_down_and_goal_latch():
     assert goal_speed(1.5, p) == pytest.approx(0.4)
     assert goal_speed(0.1, p) == pytest.approx(0.8 * 0.2)
     f = follower()
-    cmd, state = f.update(39.7, 0.0, 0.0)
+    assert not f.update(39.7, 0.0, 0.0)[1].goal_reached     # 0.3 m short: outside the 0.25 m radius
+    cmd, state = f.update(39.8, 0.0, 0.0)
     assert state.goal_reached and cmd.linear == 0.0 and cmd.angular == 0.0
     cmd, state = f.update(37.0, 1.0, 0.0)        # pushed away afterwards: stays stopped
     assert state.goal_reached and cmd.linear == 0.0
     f.set_path(Polyline([(0, 0), (80, 0)]))      # a new path clears the latch
     assert not f.update(37.0, 0.0, 0.0)[1].goal_reached
+
+
+def test_goal_passed_beside_counts_within_pass_tolerance():
+    # a vehicle that passes the goal 0.4 m to its side never comes within 0.25 m; having passed it latches
+    f = follower()
+    assert not f.update(39.9, 0.4, 0.0)[1].goal_reached     # not yet past the end
+    assert f.update(40.05, 0.4, 0.0)[1].goal_reached
+    far = follower()                                         # passed 0.7 m beside: not reached, turns back
+    cmd, state = far.update(40.05, 0.7, 0.0)
+    assert not state.goal_reached and cmd.angular < 0.0
+    assert follower().update(40.3, 0.0, math.pi)[1].goal_reached     # 0.3 m beyond the end, on the line
+
+
+def test_single_point_path_reached_by_radius_only():
+    f = PathFollower(ControllerParams())
+    f.set_path(Polyline([(3.0, 0.0)]))
+    assert not f.update(3.3, 0.0, 0.0)[1].goal_reached
+    assert f.update(3.2, 0.0, 0.0)[1].goal_reached
 
 
 def unicycle(f: PathFollower, y0: float, distance: float, dt: float = 0.05):

@@ -33,7 +33,11 @@ class ControllerParams:
     dead_band: float = 0.05            # |e_y| below which eq. 13 applies no correction (m)
     k_heading: float = 1.5             # gain on the heading error toward the look-ahead point (1/s)
     lookahead: float = 2.0             # arc length from the projection to the look-ahead point L (m)
-    goal_tolerance: float = 0.5        # distance to the path's last point that counts as reached (m)
+    # Keep it below the task's goal radius minus the localisation error: the vehicle stops where its pose
+    # estimate is this close. In the simulator, 1 m success radius - up to ~0.7 m GNSS-corrected pose error.
+    goal_tolerance: float = 0.25       # distance to the path's last point that counts as reached (m)
+    goal_pass_tolerance: float = 0.5   # driven past the path's end (the goal behind, along the last segment)
+                                       # this close to it also counts: no circling a goal passed beside (m)
     slow_down_radius: float = 3.0      # distance to the goal inside which the speed ramps down (m)
     min_speed_fraction: float = 0.2    # lowest share of linear_speed kept while ramping down (0..1)
     turn_in_place_angle: float = 1.2   # heading error above which v = 0 and the vehicle only turns (rad)
@@ -43,7 +47,7 @@ class ControllerParams:
 
     def validate(self) -> None:
         """Raise ValueError naming the first parameter out of range."""
-        positive = ("linear_speed", "omega_max", "lookahead", "goal_tolerance", "slow_down_radius",
+        positive = ("linear_speed", "omega_max", "lookahead", "goal_tolerance", "goal_pass_tolerance", "slow_down_radius",
                     "turn_in_place_angle", "reacquire_distance")
         for name in positive:
             value = getattr(self, name)
@@ -104,6 +108,12 @@ def goal_speed(distance_to_goal: float, params: ControllerParams) -> float:
     return params.linear_speed * max(params.min_speed_fraction, share)
 
 
+def passed_end(path: Polyline, x: float, y: float) -> bool:
+    """True once (x, y) lies beyond the path's last point, along the direction of its last segment."""
+    (ax, ay), (bx, by) = path.points[-2] if path.segment_count else path.points[-1], path.points[-1]
+    return (x - bx) * (bx - ax) + (y - by) * (by - ay) > 0.0
+
+
 class PathFollower:
     """Follows one Polyline; keeps the last progress to window the projection search and latches the goal."""
 
@@ -146,7 +156,7 @@ class PathFollower:
         self._progress = proj.progress
         gx, gy = path.end
         d_goal = math.hypot(gx - x, gy - y)
-        if d_goal < p.goal_tolerance:
+        if d_goal < p.goal_tolerance or (d_goal < p.goal_pass_tolerance and passed_end(path, x, y)):
             self._goal_reached = True
         lx, ly = path.point_at(proj.progress + p.lookahead)
         heading_error = wrap_angle(math.atan2(ly - y, lx - x) - yaw) if (lx, ly) != (x, y) else 0.0
