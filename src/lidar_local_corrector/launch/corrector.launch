@@ -21,7 +21,7 @@
   <arg name="set_dir" value="$(find lidar_local_corrector)/config/sets/$(arg param_set)"/>
   <arg name="mode" default="" doc="paper | robust; empty: the value in segmentation_config"/>
   <arg name="target_frame" default="base_link" doc="frame of the outputs; the cloud is transformed into it"/>
-  <arg name="stale_timeout_s" default="" doc="BLIND after this long without input (s); empty: the config's"/>
+  <arg name="stale_timeout_s" default="" doc="BLIND (corrector) and stale (segmentation diagnostics) after this long without input (s); empty: the configs'"/>
   <arg name="num_threads" default="" doc="threads segmenting one cloud (count); empty: the config's"/>
   <arg name="with_local_corrector" default="true" doc="false: GroundSegmentation only (the fused method plans on its clouds instead)"/>
   <arg name="cpu_dma_latency_us" default="" doc="PM QoS bound on CPU wake-up latency while running (us; 0: idle CPUs poll; -1: off); empty: the config's"/>
@@ -40,6 +40,7 @@
       <param name="target_frame" value="$(arg target_frame)"/>
       <param if="$(eval cpu_dma_latency_us != '')" name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
       <param if="$(eval num_threads != '')" name="num_threads" value="$(arg num_threads)"/>
+      <param if="$(eval stale_timeout_s != '')" name="stale_timeout_s" value="$(arg stale_timeout_s)"/>
       <remap from="points" to="$(arg points)"/>
     </node>
     <node unless="$(arg nodelet)" pkg="lidar_local_corrector" type="ground_segmentation_node"
@@ -50,6 +51,7 @@
       <param name="target_frame" value="$(arg target_frame)"/>
       <param if="$(eval cpu_dma_latency_us != '')" name="cpu_dma_latency_us" value="$(arg cpu_dma_latency_us)"/>
       <param if="$(eval num_threads != '')" name="num_threads" value="$(arg num_threads)"/>
+      <param if="$(eval stale_timeout_s != '')" name="stale_timeout_s" value="$(arg stale_timeout_s)"/>
       <remap from="points" to="$(arg points)"/>
     </node>
 

@@ -71,13 +71,17 @@ boost::shared_ptr<sensor_msgs::PointCloud2> reusable(boost::shared_ptr<sensor_ms
 }  // namespace
 
 GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_, nh), reconfigure_(pnh)
+    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_, nh), reconfigure_(pnh), diagnostics_(nh, pnh, pnh.getNamespace())
 {
   pnh_.param("target_frame", ros_params_.target_frame, ros_params_.target_frame);
   pnh_.param("tf_timeout_s", ros_params_.tf_timeout_s, ros_params_.tf_timeout_s);
   pnh_.param("warn_period_s", ros_params_.warn_period_s, ros_params_.warn_period_s);
   pnh_.param("queue_size", ros_params_.queue_size, ros_params_.queue_size);
   pnh_.param("cpu_dma_latency_us", ros_params_.cpu_dma_latency_us, ros_params_.cpu_dma_latency_us);
+  pnh_.param("points_min_rate_hz", ros_params_.points_min_rate_hz, ros_params_.points_min_rate_hz);
+  pnh_.param("points_max_rate_hz", ros_params_.points_max_rate_hz, ros_params_.points_max_rate_hz);
+  pnh_.param("stale_timeout_s", ros_params_.stale_timeout_s, ros_params_.stale_timeout_s);
+  pnh_.param("max_cloud_delay_s", ros_params_.max_cloud_delay_s, ros_params_.max_cloud_delay_s);
   const std::string latency_error = cpu_latency_.request(ros_params_.cpu_dma_latency_us);
   if (!latency_error.empty())
     ROS_WARN("GroundSegmentation: no CPU latency request: %s", latency_error.c_str());
@@ -99,11 +103,74 @@ GroundSegmentationRos::GroundSegmentationRos(ros::NodeHandle nh, ros::NodeHandle
   plane_pub_ = nh_.advertise<lidar_local_corrector::GroundPlaneStamped>("ground_plane", 1);
   // Loads the YAML values from the parameter server and calls onReconfigure once.
   reconfigure_.setCallback([this](Config& config, uint32_t level) { onReconfigure(config, level); });
+  startDiagnostics();  // before the subscription: a nodelet's first cloud may arrive at once
   sub_ = nh_.subscribe("points", static_cast<uint32_t>(std::max(1, ros_params_.queue_size)),
                        &GroundSegmentationRos::onCloud, this, ros::TransportHints().tcpNoDelay());
   ROS_INFO("GroundSegmentation: mode %s, clouds on %s -> %s, %s, %s in frame %s", toString(params_.mode).c_str(),
            sub_.getTopic().c_str(), ground_pub_.getTopic().c_str(), obstacle_pub_.getTopic().c_str(),
            plane_pub_.getTopic().c_str(), ros_params_.target_frame.c_str());
+}
+
+void GroundSegmentationRos::startDiagnostics()
+{
+  const std::string points = nh_.resolveName("points");
+  diagnostics_.setHardwareID("ground segmentation of " + points);
+  diagnostics_.add("ground segmentation", this, &GroundSegmentationRos::diagnose);
+  points_rate_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
+      points, diagnostics_,
+      diagnostic_updater::FrequencyStatusParam(&ros_params_.points_min_rate_hz, &ros_params_.points_max_rate_hz, 0.0,
+                                               10),
+      diagnostic_updater::TimeStampStatusParam(-1.0, ros_params_.max_cloud_delay_s));
+  // update() publishes once per ~diagnostic_period (1 s by default); the timer reports a stale input
+  // even when no cloud arrives at all.
+  diagnostics_timer_ = nh_.createTimer(ros::Duration(0.25), [this](const ros::TimerEvent&) { diagnostics_.update(); });
+}
+
+void GroundSegmentationRos::noteCloud(const sensor_msgs::PointCloud2& msg)
+{
+  points_rate_->tick(msg.header.stamp);
+  std::lock_guard<std::mutex> lock(health_mutex_);
+  health_.last_cloud = ros::Time::now();
+  health_.points = static_cast<size_t>(msg.width) * msg.height;
+  ++health_.clouds;
+}
+
+void GroundSegmentationRos::noteResult(const std::string& error, size_t finite, size_t ground, double received)
+{
+  std::lock_guard<std::mutex> lock(health_mutex_);
+  SegmentationHealth& h = health_;
+  h.error = error;
+  h.failed += error.empty() ? 0 : 1;
+  h.finite_points = finite;
+  h.ground_points = ground;
+  h.processing_ms = 1e3 * (ros::WallTime::now().toSec() - received);
+  h.max_processing_ms = std::max(h.max_processing_ms, h.processing_ms);
+}
+
+void GroundSegmentationRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  using diagnostic_msgs::DiagnosticStatus;
+  std::lock_guard<std::mutex> lock(health_mutex_);
+  SegmentationHealth& h = health_;
+  const double age = (ros::Time::now() - h.last_cloud).toSec();
+  if (h.last_cloud.isZero())
+    status.summaryf(DiagnosticStatus::ERROR, "no cloud received on %s yet", nh_.resolveName("points").c_str());
+  else if (age > ros_params_.stale_timeout_s)
+    status.summaryf(DiagnosticStatus::ERROR, "no cloud for %.2f s (stale_timeout_s %.2f)", age,
+                    ros_params_.stale_timeout_s);
+  else if (!h.error.empty())
+    status.summary(DiagnosticStatus::ERROR, "last cloud not segmented: " + h.error);
+  else
+    status.summaryf(DiagnosticStatus::OK, "segmenting (mode %s)", h.mode.c_str());
+  status.add("clouds received", h.clouds);
+  status.add("clouds not segmented", h.failed);
+  status.add("last cloud age (s)", h.last_cloud.isZero() ? -1.0 : age);
+  status.add("points", h.points);
+  status.add("finite points", h.finite_points);
+  status.add("ground points", h.ground_points);
+  status.add("processing time (ms)", h.processing_ms);
+  status.add("max processing time since last report (ms)", h.max_processing_ms);
+  h.max_processing_ms = 0.0;
 }
 
 void GroundSegmentationRos::onReconfigure(Config& config, uint32_t /*level*/)
@@ -137,6 +204,10 @@ void GroundSegmentationRos::onReconfigure(Config& config, uint32_t /*level*/)
   }
   params_ = candidate;
   config_ = config;
+  {
+    std::lock_guard<std::mutex> health_lock(health_mutex_);
+    health_.mode = toString(params_.mode);
+  }
   config_error_.clear();
   if (!segmenter_)
   {
@@ -182,6 +253,7 @@ bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eige
 void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
 {
   const double received = ros::WallTime::now().toSec();
+  noteCloud(*msg);
   std_msgs::Header header = msg->header;
   header.frame_id = ros_params_.target_frame;
   const ros_wrap::XyzLayout layout = ros_wrap::findXyzLayout(*msg);
@@ -194,7 +266,10 @@ void GroundSegmentationRos::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   }
   Eigen::Affine3f transform;
   if (!lookupTransform(msg->header, transform))
+  {
+    noteResult("no transform " + msg->header.frame_id + " -> " + ros_params_.target_frame, 0, 0, received);
     return;
+  }
 
   std::lock_guard<std::mutex> lock(mutex_);
   if (!segmenter_)
@@ -255,6 +330,7 @@ void GroundSegmentationRos::publishInvalid(const std_msgs::Header& header, const
   ground_pub_.publish(empty);
   obstacle_pub_.publish(empty);
   plane_pub_.publish(plane);
+  noteResult(reason, finite_points, 0, received);
 }
 
 void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmentation& seg, double received)
@@ -283,6 +359,7 @@ void GroundSegmentationRos::publish(const std_msgs::Header& header, const Segmen
   obstacle_pub_.publish(obstacles);  // shared_ptr: no copy to subscribers in the same manager
   plane->processing_time = ros::WallTime::now().toSec() - received;
   plane_pub_.publish(plane);
+  noteResult(seg.plane.valid ? "" : plane->reason, plane->input_points, plane->ground_points, received);
 }
 
 }  // namespace lidar_local_corrector

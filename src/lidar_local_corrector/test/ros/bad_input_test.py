@@ -8,7 +8,8 @@ between uint8/uint16/float64/int8 fields, organised), and clouds in a frame with
 its documented safe decision (BLIND = stop, or the same decision as the clean cloud), and the
 pipeline must still decide on a good cloud afterwards. Further tests: the stale-input rule (without
 usable input for stale_timeout_s the corrector publishes BLIND, override and a zero command), a
-run-time dynamic_reconfigure change, and a ground slope above max_slope (emergency).
+run-time dynamic_reconfigure change, a ground slope above max_slope (emergency), and the segmentation's
+diagnostics (the rate of `points`, staleness, the last cloud's failure).
 """
 import math
 import os
@@ -22,6 +23,7 @@ import numpy as np
 import rosnode
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Bool
@@ -47,6 +49,28 @@ class Collector:
         rospy.Subscriber("corrector/state", CorrectorState, self._add, (self.states,), queue_size=500)
         rospy.Subscriber("corrector/cmd_vel", Twist, self._add, (self.cmds,), queue_size=500)
         rospy.Subscriber("corrector/override", Bool, self._add, (self.overrides,), queue_size=500)
+        self.diagnostics = {}   # status name -> its last DiagnosticStatus
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self._add_diagnostics, queue_size=50)
+
+    def _add_diagnostics(self, msg):
+        with self.lock:
+            for status in msg.status:
+                self.diagnostics[status.name] = (time.time(), status)
+            self.lock.notify_all()
+
+    def wait_diagnostic(self, name_part, predicate, timeout_s=WAIT_S, after=0.0):
+        """The first status whose name contains name_part, received after wall time `after`, that satisfies
+        predicate; None after timeout_s."""
+        deadline = time.time() + timeout_s
+        with self.lock:
+            while True:
+                for name, (received, status) in self.diagnostics.items():
+                    if name_part in name and received > after and predicate(status):
+                        return status
+                remaining = deadline - time.time()
+                if remaining <= 0 or rospy.is_shutdown():
+                    return None
+                self.lock.wait(min(remaining, 0.2))
 
     def _add(self, msg, args):
         with self.lock:
@@ -175,6 +199,42 @@ class BadInputTest(unittest.TestCase):
 
         self.assert_commands_finite()
         self.assert_manager_alive()
+
+    def test_diagnostics_rate_staleness_and_failure(self):
+        ok, error = DiagnosticStatus.OK, DiagnosticStatus.ERROR
+        # Clouds at 10 Hz: the rate (over the last 10 reports, 1 s apart) and the segmentation are OK.
+        deadline, rate_ok, seg_ok = time.time() + WAIT_S, None, None
+        while (rate_ok is None or seg_ok is None) and time.time() < deadline:
+            self.send(self.good_cloud)
+            rospy.sleep(0.1)
+            rate_ok = self.collector.wait_diagnostic("/points topic status", lambda s: s.level == ok, 0.0)
+            seg_ok = self.collector.wait_diagnostic("ground segmentation", lambda s: s.level == ok, 0.0)
+        self.assertIsNotNone(rate_ok, "the points topic status never became OK at 10 Hz")
+        self.assertIsNotNone(seg_ok, "the ground segmentation status never became OK")
+        values = {kv.key: kv.value for kv in seg_ok.values}
+        self.assertGreater(int(values["ground points"]), 0, str(seg_ok))
+        self.assertIn("mode", seg_ok.message)
+
+        # Clouds without z at 10 Hz: the segmentation reports why the last cloud gave nothing.
+        sent, deadline, failed = time.time(), time.time() + WAIT_S, None
+        while failed is None and time.time() < deadline:
+            self.send(lambda st: sc.cloud_without_z(self.good, SENSOR_FRAME, st))
+            rospy.sleep(0.1)
+            failed = self.collector.wait_diagnostic("ground segmentation", lambda s: s.level == error, 0.0,
+                                                    after=sent)
+        self.assertIsNotNone(failed, "no ERROR after a cloud without z")
+        self.assertIn("not segmented", failed.message)
+        self.assertIn("z", failed.message)
+
+        # Silence: stale after stale_timeout_s, and the rate falls below points_min_rate_hz.
+        stale = self.collector.wait_diagnostic("ground segmentation", lambda s: "no cloud for" in s.message,
+                                               after=time.time())
+        self.assertIsNotNone(stale, "the segmentation never reported its input stale")
+        self.assertEqual(stale.level, error)
+        slow = self.collector.wait_diagnostic("/points topic status", lambda s: s.level == error,
+                                              after=time.time())
+        self.assertIsNotNone(slow, "the points topic status stayed OK without clouds")
+        self.assert_avoids_left(self.decide_on(self.good_cloud), "clean cloud after the silence")
 
     def test_reconfigure_changes_decision(self):
         self.assert_avoids_left(self.decide_on(self.good_cloud), "clean pit cloud")
