@@ -10,6 +10,7 @@
   <exec_depend>lidar_local_corrector</exec_depend>
   <exec_depend>terrain_local_planner</exec_depend>
   <exec_depend>path_adjuster</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>   <!-- scripts/stack_health -->
   <exec_depend>tf2_ros</exec_depend>   <!-- static_map_odom:=true -->
   <exec_depend>rviz</exec_depend>      <!-- only for rviz:=true; scripts/setup installs it with SETUP_RVIZ=1 -->
   <test_depend>nanuk_description</test_depend>   <!-- test_vehicle_dimensions: the planners' values against the URDF -->

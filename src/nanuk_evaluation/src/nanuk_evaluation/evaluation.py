@@ -103,7 +103,7 @@ def trial_terrain(spec: TrialSpec, course: CourseParams):
     return make_terrain(spec.terrain, spec.seed, course)
 
 
-def _stop(proc: subprocess.Popen, env: dict, grace_s: float = 25.0) -> None:
+def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0) -> None:
     """Shut a trial's launch down: ask every node to exit (rosnode kill -a), SIGINT roslaunch (it gives its
     nodes 15 s), then SIGTERM/SIGKILL; last, kill any process still on this trial's master (roslaunch
     starts each node in a session of its own, so signals to its group do not reach them)."""
@@ -339,7 +339,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
         finally:
             launch_rc = launch.poll()
             stop_bag(bag, trial_dir)
-            _stop(launch, env)
+            stop_launch(launch, env)
     row["wall_time_s"] = time.monotonic() - t_wall
     if rec_rc != 0 or not rec_file.exists():
         row.update(status="error", error=f"{why or 'recorder exit ' + str(rec_rc)} (launch exit {launch_rc}); "

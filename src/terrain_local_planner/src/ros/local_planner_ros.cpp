@@ -121,7 +121,7 @@ double wrapAngle(double a)
 }  // namespace
 
 LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_), diagnostics_(nh, pnh)
+    : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_), diagnostics_(nh, pnh, pnh.getNamespace())
 {
   readParams(pnh_, p_, map_params_, trav_params_, planner_params_);
   map_ = std::make_unique<TerrainMap>(map_params_);

@@ -31,8 +31,8 @@ struct GroundSegmentationRosParams
   double warn_period_s = 5.0;              // throttle period of the bad-input warnings (s)
   int queue_size = 1;                      // input queue (clouds); 1 = always the newest cloud
   int cpu_dma_latency_us = -1;             // PM QoS bound on CPU wake-up latency while running (us); -1 off
-  double points_min_rate_hz = 5.0;         // diagnostics: `points` slower than this is an error (Hz)
-  double points_max_rate_hz = 20.0;        // diagnostics: `points` faster than this is an error (Hz)
+  double points_min_rate_hz = 5.0;         // diagnostics: `points` slower than this is a warning (Hz)
+  double points_max_rate_hz = 20.0;        // diagnostics: `points` faster than this is a warning (Hz)
   double stale_timeout_s = 0.5;            // diagnostics: no cloud for longer than this is an error (s)
   double max_cloud_delay_s = 0.5;          // diagnostics: a cloud stamped longer ago than this on arrival is late (s)
 };
