@@ -13,6 +13,7 @@
   <depend>geometry_msgs</depend>
   <depend>nav_msgs</depend>
   <depend>diagnostic_msgs</depend>
+  <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>terrain_local_planner</exec_depend>  <!-- LocalPlannerState, with use_local_path (fused) -->

@@ -21,7 +21,7 @@ cpu_dma_latency_us: -1       # while running, keep idle CPUs out of idle states 
                              # poll. -1 = leave the idle states alone. See the README's latency section
 points_min_rate_hz: 5.0      # diagnostics: `points` arriving slower than this is a warning (Hz); the VLP-16
 points_max_rate_hz: 20.0     # ... and faster than this (Hz); spins at 5-20 Hz, the simulator's at 10 Hz
-stale_timeout_s: 0.5         # diagnostics: no cloud for longer than this is an error (s)
+stale_timeout_s: 0.3         # diagnostics: no cloud for longer than this is an error (s)
 max_cloud_delay_s: 0.5       # diagnostics: a cloud whose stamp is older than this on arrival is late (s)
 
 # --- Mode: set by the parameter set (sets/<set>/ground_segmentation.yaml) ---

@@ -13,7 +13,7 @@ frame_id: base_link          # frame of the obstacle cloud (must equal GroundSeg
 sync_queue_size: 5           # exact-time pairing queue of obstacle_points / ground_plane (count)
 check_rate_hz: 20.0          # rate of the stale-input check, of BLIND commands and diagnostics (Hz)
 warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
-stale_timeout_s: 0.5         # no input pair for this long (ROS time): BLIND (s); a 10 Hz LiDAR misses 5 scans
+stale_timeout_s: 0.3         # no input pair for this long (ROS time): BLIND (s); a 10 Hz LiDAR misses 3 scans
 stop_when_blind: true        # BLIND overrides with v = omega = 0 (true) or only reports, no correction (false) (bool)
 memory_frame: odom           # fixed frame of the obstacle memory (TF memory_frame -> frame_id); "" = no memory (frame id)
 memory_tf_timeout_s: 0.0     # longest wait for the TF at the cloud's stamp, else the latest is used; none at all: memory cleared (s)

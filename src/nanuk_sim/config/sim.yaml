@@ -75,7 +75,7 @@ localisation:
   yaw_rad_per_sqrt_rad: 0.01        # ... and per sqrt(rad turned)
   xy_m_per_sqrt_s: 0.005            # position uncertainty growth at standstill, m per sqrt(s)
   init_yaw_sigma_deg: 1.0           # the start heading is known to this, deg (1 sigma; position from the first fix)
-cmd_timeout_s: 0.5          # hold the last cmd_vel this long, then zero, s (sim time)
+cmd_timeout_s: 0.2          # hold the last cmd_vel this long, then zero, s (sim time): the base's watchdog
 stuck_time_s: 5.0           # STUCK after this long without progress while commanded to move, s
 stuck_distance_m: 0.2       # progress = moving more than this, m ...
 stuck_yaw_rad: 0.35         # ... or turning more than this, rad

@@ -80,6 +80,14 @@ def test_goal_passed_beside_counts_within_pass_tolerance():
     assert follower().update(40.3, 0.0, math.pi)[1].goal_reached     # 0.3 m beyond the end, on the line
 
 
+def test_closed_path_does_not_latch_at_its_start():
+    # out and back: the end lies 0.3 m from the start, "beyond" it along the last segment; the vehicle at the
+    # start has not driven the path, so only the radius (0.25 m) could end it
+    f = PathFollower(ControllerParams())
+    f.set_path(Polyline([(0.0, 0.0), (10.0, 0.0), (10.0, 5.0), (0.0, 0.3)]))
+    assert not f.update(0.0, 0.0, 0.0)[1].goal_reached
+
+
 def test_single_point_path_reached_by_radius_only():
     f = PathFollower(ControllerParams())
     f.set_path(Polyline([(3.0, 0.0)]))

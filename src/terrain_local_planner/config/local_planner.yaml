@@ -14,7 +14,7 @@ sync_queue_size: 5           # exact-time pairing queue of ground_points / obsta
 map_rate_hz: 2.0             # local_map and local_map/cells per second (Hz)
 lethal_cost_scale: 3.0       # a finite cost of this is 99 in local_map (dimensionless)
 reverse_gain: 1.5            # backing out: yaw rate per rad of the rear's heading error (1/s)
-stale_timeout_s: 0.5         # no cloud pair for this long: diagnostics ERROR (s)
+stale_timeout_s: 0.3         # no cloud pair for this long: diagnostics ERROR (s)
 expected_rate_hz: 10.0       # cloud rate the frequency diagnostic expects, ok from half to twice this (Hz)
 prior_bundle: ""             # DEM cost-map bundle dir: far unobserved cells take its cost; "" = none (dir)
 prior_resolution_m: 0.5      # the bundle's cost is resampled into odom at this cell size (m)

@@ -35,7 +35,8 @@ class SimParams:
     physics_rate_hz: float = 100.0     # fixed physics time step = 1 / physics_rate_hz, Hz
     solver_iterations: int = 20        # Bullet constraint solver iterations per step
     gravity_mps2: float = 9.81         # gravity, m/s^2
-    cmd_timeout_s: float = 0.5         # the last cmd_vel is held this long (sim s), then zero
+    cmd_timeout_s: float = 0.2         # the last cmd_vel is held this long (sim s), then zero: the base's own
+                                       # watchdog (4 missed commands of the 20 Hz adjuster)
     goal_tolerance_m: float = 1.0      # GOAL_REACHED when base_link is this close (m, horizontal) to the goal
     tip_over_deg: float = 60.0         # TIPPED_OVER when body z is this far (deg) from vertical
     stuck_time_s: float = 5.0          # STUCK after this long (sim s) commanded to move without progress

@@ -156,7 +156,8 @@ class PathFollower:
         self._progress = proj.progress
         gx, gy = path.end
         d_goal = math.hypot(gx - x, gy - y)
-        if d_goal < p.goal_tolerance or (d_goal < p.goal_pass_tolerance and passed_end(path, x, y)):
+        near_end = proj.progress >= path.length - p.goal_pass_tolerance   # not at the start of a closed path
+        if d_goal < p.goal_tolerance or (d_goal < p.goal_pass_tolerance and near_end and passed_end(path, x, y)):
             self._goal_reached = True
         lx, ly = path.point_at(proj.progress + p.lookahead)
         heading_error = wrap_angle(math.atan2(ly - y, lx - x) - yaw) if (lx, ly) != (x, y) else 0.0

@@ -33,7 +33,7 @@ struct GroundSegmentationRosParams
   int cpu_dma_latency_us = -1;             // PM QoS bound on CPU wake-up latency while running (us); -1 off
   double points_min_rate_hz = 5.0;         // diagnostics: `points` slower than this is a warning (Hz)
   double points_max_rate_hz = 20.0;        // diagnostics: `points` faster than this is a warning (Hz)
-  double stale_timeout_s = 0.5;            // diagnostics: no cloud for longer than this is an error (s)
+  double stale_timeout_s = 0.3;            // diagnostics: no cloud for longer than this is an error (s)
   double max_cloud_delay_s = 0.5;          // diagnostics: a cloud stamped longer ago than this on arrival is late (s)
 };
 

@@ -34,7 +34,7 @@ struct LocalCorrectorRosParams
   int sync_queue_size = 5;             // exact-time pairing queue of cloud / plane messages (count)
   double check_rate_hz = 20.0;         // rate of the stale-input check and diagnostics (Hz)
   double warn_period_s = 5.0;          // throttle period of the bad-input warnings (s)
-  double stale_timeout_s = 0.5;        // no input for this long: BLIND (reconfigurable) (s)
+  double stale_timeout_s = 0.3;        // no input for this long: BLIND (reconfigurable) (s)
   bool stop_when_blind = true;         // BLIND: override with a zero command (true) or report only
                                        // (reconfigurable)
   std::string memory_frame = "odom";   // fixed frame of the obstacle memory (TF memory_frame -> frame_id

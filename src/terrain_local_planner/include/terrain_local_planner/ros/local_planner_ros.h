@@ -45,7 +45,7 @@ struct LocalPlannerRosParams
   double map_rate_hz = 2.0;               // local_map and local_map/cells publications per second (Hz)
   double lethal_cost_scale = 3.0;         // a finite cost of this maps to 99 in local_map (dimensionless)
   double reverse_gain = 1.5;              // backing out: yaw rate per rad of heading error of the rear (1/s)
-  double stale_timeout_s = 0.5;           // no cloud pair for this long: diagnostics ERROR (s)
+  double stale_timeout_s = 0.3;           // no cloud pair for this long: diagnostics ERROR (s)
   double expected_rate_hz = 10.0;         // cloud rate the frequency diagnostic expects (Hz)
   std::string prior_bundle;               // DEM cost-map bundle dir (preprocess_dem): far unobserved cells take
                                           // its cost; "" = none (unknown_cost)
