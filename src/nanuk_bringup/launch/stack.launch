@@ -22,7 +22,7 @@
   <arg name="lidar_frame" default="lidar"/>       <!-- fused: the LiDAR's frame (its origin starts every ray) -->
   <arg name="adjuster_config" default="$(find path_adjuster)/config/path_adjuster.yaml"/>
   <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
-  <arg name="adjuster_stale_timeout" default=""/> <!-- the adjuster's watchdog age limit (s); empty: its config's (0.3) -->
+  <arg name="adjuster_stale_timeout" default=""/> <!-- the adjuster's watchdog age limit (s); empty: its config's (0.25) -->
   <arg name="rviz" default="false"/>              <!-- RViz with rviz/stack.rviz -->
   <arg name="checked_method" value="$(eval arg('method') if arg('method') in ('paper', 'baseline', 'fused') else method_must_be_paper_baseline_or_fused)"/>
   <arg name="use_corrector" value="$(eval arg('checked_method') == 'paper')"/>

@@ -19,7 +19,7 @@
   <arg name="rviz" default="false"/>              <!-- RViz with nanuk_bringup's rviz/stack.rviz -->
   <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
   <!-- the adjuster's watchdog (s): faster than real time on a loaded machine its inputs lag sim time by up to
-       ~0.4 s (rospy delivery), so the simulation keeps 0.5 s; a robot (and kill_node.test, in real time) 0.3 -->
+       ~0.4 s (rospy delivery), so the simulation keeps 0.5 s; a robot (and kill_node.test, in real time) 0.25 -->
   <arg name="adjuster_stale_timeout" default="$(eval '0.5' if float(arg('real_time_factor')) == 0 or float(arg('real_time_factor')) > 1 else '')"/>
   <arg name="planner" default="$(eval 'dem' if arg('terrain').startswith('bundle:') else 'straight')"/>
   <arg name="bundle" default="$(eval arg('terrain')[7:] if arg('terrain').startswith('bundle:') else '')"/>

@@ -17,8 +17,8 @@ window_ahead: 20.0         # projection search window ahead of the last progress
 reacquire_distance: 8.0    # windowed nearest point farther than this: search the whole path (m)
 use_corrector: true        # false for the baseline: corrector topics ignored and never waited for (bool)
 require_points: true       # stop when `points` is stale, i.e. the corrector cannot see (bool)
-stale_timeout: 0.3         # age after which odom / points / corrector output is stale, ROS time (s): 3 missed
-                           # 10 Hz scans; with braking the vehicle reacts to a dead input within 0.5 s
+stale_timeout: 0.25        # age after which odom / points / corrector output is stale, ROS time (s): 2 missed
+                           # 10 Hz scans, so the vehicle brakes within 0.5 s of a dead input (scripts/kill_matrix)
 max_linear: 1.5            # output limit on |v|, also on the corrector's command (m/s)
 max_angular: 2.5           # output limit on |omega|, also on the corrector's command (rad/s)
 rejoin_hold_distance: 1.0  # after an override ends, drive straight this far before rejoining the path (m); 0 = off

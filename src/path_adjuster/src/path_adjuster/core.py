@@ -28,7 +28,7 @@ class AdjusterParams:
     controller: ControllerParams = field(default_factory=ControllerParams)
     use_corrector: bool = True     # false for the baseline: corrector topics ignored, never waited for
     require_points: bool = True    # stop when `points` is stale (the corrector cannot see)
-    stale_timeout: float = 0.3     # age after which odom / points / corrector output is stale (s): 3 missed 10 Hz scans
+    stale_timeout: float = 0.25    # age after which odom / points / corrector output is stale (s): 2 missed 10 Hz scans
     max_linear: float = 1.5        # output limit on |v|, also applied to the corrector's command (m/s)
     max_angular: float = 2.5       # output limit on |omega|, also applied to the corrector's command (rad/s)
     rejoin_hold_distance: float = 1.0  # after an override ends, drive straight this far before rejoining (m); 0 = off
