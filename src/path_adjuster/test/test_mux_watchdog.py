@@ -104,7 +104,7 @@ def test_baseline_never_waits_for_the_corrector():
     core.set_pose(1.0, 0.0, 0.0, 5.0)
     core.set_override(True, 5.0)                # ignored in baseline
     core.set_corrector_command(Command(0.0, 2.0), 5.0)
-    r = core.step(5.3)
+    r = core.step(5.0 + 0.8 * core.params.stale_timeout)   # the pose still fresh, no corrector ever heard
     assert r.mode is Mode.ADJUST and r.command.angular == pytest.approx(0.0)
 
 
