@@ -228,3 +228,10 @@ def test_readme_table_lists_every_field_with_the_struct_default_and_unit():
         else:
             assert float(default) == pytest.approx(expected), f"README {name}: {default}, struct {expected}"
         assert unit == struct_unit, f"README {name}: unit {unit!r}, struct [{struct_unit}]"
+
+
+def test_offline_tools_drop_exactly_the_wrappers_parameters():
+    # nodelet_params.segmenter_params() hands the YAML to the binding minus these: a wrapper parameter missing
+    # from the list breaks every benchmark that builds the nodelet's segmenter
+    from lidar_local_corrector.nodelet_params import WRAPPER_KEYS
+    assert WRAPPER_KEYS == set(struct_fields(ROS_HEADER, "GroundSegmentationRosParams")) | {"mode"}

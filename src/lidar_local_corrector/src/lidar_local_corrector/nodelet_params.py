@@ -14,8 +14,10 @@ import yaml
 from lidar_local_corrector import param_sets
 
 CONFIG = param_sets.CONFIG_DIR / "ground_segmentation.yaml"
-# Start-up parameters of the ROS wrapper in that file: not fields of GroundSegmenterParams.
+# Start-up parameters of the ROS wrapper in that file (GroundSegmentationRosParams; the parameter test checks
+# this list against the header) and the mode (an enum the binding takes apart): not GroundSegmenterParams fields.
 WRAPPER_KEYS = frozenset({"target_frame", "tf_timeout_s", "warn_period_s", "queue_size", "cpu_dma_latency_us",
+                          "points_min_rate_hz", "points_max_rate_hz", "stale_timeout_s", "max_cloud_delay_s",
                           "mode"})
 
 
