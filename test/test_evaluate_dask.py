@@ -161,12 +161,18 @@ def test_showcase_trial_bag_opens_with_the_expected_topics(evaluation: Path):
                     "/bag/points": "sensor_msgs/PointCloud2", "/terrain_cloud": "sensor_msgs/PointCloud2",
                     "/terrain_hazards": "nav_msgs/OccupancyGrid", "/adjuster/status": "path_adjuster/AdjusterStatus"}
         assert {t: info[t].msg_type for t in expected if t in info} == expected
-        # The bag covers the drive: its last ground-truth pose is where the recording ended (the goal).
-        last = [m for _, m, _ in bag.read_messages(topics=["/ground_truth/odom"])][-1]
+        truth = [(m.header.stamp.to_sec(), m.pose.pose.position.x)
+                 for _, m, _ in bag.read_messages(topics=["/ground_truth/odom"])]
     import numpy as np
     poses = np.load(bag_file.parent / "recording.npz")["poses"]
-    assert abs(last.pose.pose.position.x - poses[-1, 1]) < 0.5
-    assert poses[-1, 1] > 8.0
+    # The bag covers the drive to where the recording ended (the goal; the vehicle may roll on a little after
+    # the simulator's goal event, until the adjuster's own tolerance stops it): at the recording's last stamp,
+    # the bag's ground truth is where the recording says the vehicle was.
+    t_end, x_end = poses[-1, 0], poses[-1, 1]
+    assert truth[-1][0] >= t_end - 0.05
+    at_end = min(truth, key=lambda tx: abs(tx[0] - t_end))
+    assert abs(at_end[0] - t_end) < 0.1 and abs(at_end[1] - x_end) < 0.05
+    assert x_end > 8.0
 
 
 def test_rerun_skips_finished_trials(evaluation: Path, scheduler: str):
