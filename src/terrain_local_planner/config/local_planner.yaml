@@ -31,6 +31,10 @@ ray_walk_height_m: 0.5       # rays are walked only where at most this above the
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)
 max_point_above_sensor_m: 0.5  # returns higher than this above the sensor are ignored: overhangs (m)
 ray_decimation: 1            # walk the ray of every n-th return (count, >= 1)
+ray_azimuth_bins: 2048       # azimuth bins of the ray walk: each ray is walked only beyond where the bin's nearer
+                             # rays ended (count; 0 = every ray walks its whole part, 4x the cells on KITTI)
+num_threads: 2               # threads of one map update and one traversability pass, the callback's included
+                             # (count, 1-16; bands of rows: the result is the same for any count)
 
 # --- Traversability (vehicle limits from nanuk_description's urdf/nanuk.urdf) ---
 max_step_m: 0.10             # highest step the wheels climb (m; wheel radius 0.165 m)

@@ -230,6 +230,96 @@ TEST(TerrainMap, NoReturnBeamsBoundTheCellsTheyCross)
   EXPECT_FALSE(std::isfinite(at(map, 1.05, 1.05).upper_bound)) << "a cell the beam did not cross";
 }
 
+namespace
+{
+// Flat ground with pits (0.15 and 0.5 m deep) and a bump: a height field, as the gap walk assumes.
+scene::Terrain pitsAndBump()
+{
+  scene::Terrain t;
+  t.height = [](double x, double y) {
+    if (scene::inBox(x, y, 4.0, 5.0, -0.5, 0.5))
+      return -0.15;
+    if (scene::inBox(x, y, -7.0, -4.0, 1.0, 3.0))
+      return -0.5;
+    if (scene::inBox(x, y, 2.0, 2.6, 3.0, 3.6))
+      return 0.25;
+    return 0.0;
+  };
+  t.obstacle = [](double x, double y) {
+    return scene::inBox(x, y, 4.0, 5.0, -0.5, 0.5) || scene::inBox(x, y, -7.0, -4.0, 1.0, 3.0) ||
+           scene::inBox(x, y, 2.0, 2.6, 3.0, 3.6);
+  };
+  return t;
+}
+}  // namespace
+
+TEST(TerrainMap, GapWalkBoundsAHeightFieldAsLowAsEveryRayWalkedWhole)
+{
+  // The reference walks every ray over its whole part; the default walks each ray of an azimuth bin
+  // only beyond where the bin's nearer rays ended. On a height field the lowest ray over a cell is the
+  // one that returned next beyond it, so the bounds that find pits must agree.
+  const scene::Terrain terrain = pitsAndBump();
+  const Eigen::Vector3d sensor(0.2, 0.0, kSensorHeight);
+  const scene::Cloud cloud = scene::scan(terrain, sensor);
+  TerrainMapParams whole;
+  whole.ray_azimuth_bins = 0;
+  TerrainMap reference(whole), gap;
+  reference.moveTo(0.0, 0.0);
+  gap.moveTo(0.0, 0.0);
+  const auto ref_stats = reference.update(cloud.groundView(), cloud.obstacleView(), sensor, 0.0);
+  const auto gap_stats = gap.update(cloud.groundView(), cloud.obstacleView(), sensor, 0.0);
+  EXPECT_LT(gap_stats.cells_visited * 2, ref_stats.cells_visited) << "the gap walk should visit far fewer cells";
+
+  int low = 0;
+  for (int r = 0; r < gap.size(); ++r)
+    for (int c = 0; c < gap.size(); ++c)
+    {
+      const float ref_ub = reference.cell(r, c).upper_bound, gap_ub = gap.cell(r, c).upper_bound;
+      if (std::isfinite(gap_ub))
+        ASSERT_GE(gap_ub, ref_ub - 1e-4f)
+            << "the gap walk bounds no cell lower than the rays do (" << r << ", " << c << ")";
+      if (!(ref_ub < -0.02f))
+        continue;  // only the bounds that say "lower than the ground around": pit cells
+      ++low;
+      EXPECT_NEAR(gap_ub, ref_ub, 0.01f) << "a pit cell's bound (" << r << ", " << c << ")";
+    }
+  EXPECT_GT(low, 20) << "the pits should hold cells bounded below the ground";
+}
+
+TEST(TerrainMap, ThreadCountDoesNotChangeTheMap)
+{
+  const scene::Terrain terrain = pitsAndBump();
+  TerrainMapParams single, threaded;
+  single.num_threads = 1;
+  threaded.num_threads = 3;
+  TerrainMap one(single), three(threaded);
+  std::size_t rays_one = 0, rays_three = 0;
+  for (int k = 0; k < 3; ++k)  // three poses: the window moves between the clouds
+  {
+    const Eigen::Vector3d sensor(0.2 + 1.5 * k, 0.3 * k, kSensorHeight);
+    const scene::Cloud cloud = scene::scan(terrain, sensor);
+    for (TerrainMap* map : { &one, &three })
+    {
+      map->moveTo(sensor.x() - 0.2, sensor.y());
+      const auto stats = map->update(cloud.groundView(), cloud.obstacleView(), sensor, 0.1 * k);
+      (map == &one ? rays_one : rays_three) += stats.rays_walked;
+    }
+  }
+  EXPECT_EQ(rays_one, rays_three) << "a ray split between bands counts once";
+  for (int r = 0; r < one.size(); ++r)
+    for (int c = 0; c < one.size(); ++c)
+    {
+      const CellState a = one.cell(r, c), b = three.cell(r, c);
+      ASSERT_EQ(a.count, b.count) << r << ", " << c;
+      ASSERT_EQ(a.ground_count, b.ground_count) << r << ", " << c;
+      ASSERT_EQ(a.last_seen, b.last_seen) << r << ", " << c;
+      if (a.ground_count > 0)
+        ASSERT_EQ(a.ground, b.ground) << r << ", " << c;
+      if (std::isfinite(a.upper_bound) || std::isfinite(b.upper_bound))
+        ASSERT_NEAR(a.upper_bound, b.upper_bound, 1e-5f) << r << ", " << c;
+    }
+}
+
 TEST(TerrainMap, RejectsBadParameters)
 {
   TerrainMapParams p;
@@ -237,5 +327,11 @@ TEST(TerrainMap, RejectsBadParameters)
   EXPECT_THROW(TerrainMap{ p }, std::invalid_argument);
   p = TerrainMapParams();
   p.resolution_m = 0.0;
+  EXPECT_THROW(TerrainMap{ p }, std::invalid_argument);
+  p = TerrainMapParams();
+  p.num_threads = 0;
+  EXPECT_THROW(TerrainMap{ p }, std::invalid_argument);
+  p = TerrainMapParams();
+  p.ray_azimuth_bins = -1;
   EXPECT_THROW(TerrainMap{ p }, std::invalid_argument);
 }

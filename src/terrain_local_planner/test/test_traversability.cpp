@@ -258,3 +258,41 @@ TEST(Traversability, AGentleBowlDeeperThanTheStepIsADepressionAndAPlanarSlopeIsN
     negative += c == CellClass::kNegative ? 1 : 0;
   EXPECT_EQ(negative, 0);
 }
+
+TEST(Traversability, ThreadCountDoesNotChangeTheGrid)
+{
+  // Rough ground with a pit, a bump and a slope, scanned from one pose: every layer, 1 and 3 threads.
+  scene::Terrain terrain;
+  terrain.height = [](double x, double y) {
+    if (scene::inBox(x, y, 4.0, 5.0, -0.5, 0.5))
+      return -0.3;
+    if (scene::inBox(x, y, 2.0, 2.6, 3.0, 3.6))
+      return 0.25;
+    return 0.05 * std::sin(1.3 * x) * std::cos(0.7 * y) + (x < -3.0 ? 0.5 * (-3.0 - x) : 0.0);
+  };
+  const Eigen::Vector3d sensor(0.2, 0.0, kSensorHeight);
+  const scene::Cloud cloud = scene::scan(terrain, sensor);
+  TerrainMap map;
+  map.moveTo(0.0, 0.0);
+  map.assumeGround(0.0, 0.0, 0.0, 2.0, 0.0);
+  map.update(cloud.groundView(), cloud.obstacleView(), sensor, 0.0);
+  TraversabilityParams single, threaded;
+  single.num_threads = 1;
+  threaded.num_threads = 3;
+  Traversability one(single), three(threaded);
+  const TraversabilityGrid& a = one.compute(map, 0.5);
+  const TraversabilityGrid& b = three.compute(map, 0.5);
+  int lethal = 0;
+  for (std::size_t i = 0; i < a.cost.size(); ++i)
+  {
+    ASSERT_EQ(a.cls[i], b.cls[i]) << "cell " << i;
+    ASSERT_EQ(a.cost[i], b.cost[i]) << "cell " << i;
+    ASSERT_EQ(a.step_m[i], b.step_m[i]) << "cell " << i;
+    ASSERT_EQ(a.slope_deg[i], b.slope_deg[i]) << "cell " << i;
+    ASSERT_EQ(a.roughness_m[i], b.roughness_m[i]) << "cell " << i;
+    lethal += std::isinf(a.cost[i]) ? 1 : 0;
+  }
+  EXPECT_GT(lethal, 100) << "the scene should hold lethal cells";
+  threaded.num_threads = 0;
+  EXPECT_THROW(Traversability{ threaded }, std::invalid_argument);
+}

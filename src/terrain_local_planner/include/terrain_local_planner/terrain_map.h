@@ -33,6 +33,9 @@ struct PointsView
   }
 };
 
+/// Most threads one TerrainMap::update or Traversability::compute runs on.
+constexpr int kMaxThreads = 16;
+
 struct TerrainMapParams
 {
   double resolution_m = 0.1;       ///< cell side, metres (> 0)
@@ -52,6 +55,13 @@ struct TerrainMapParams
   double max_point_above_sensor_m = 0.5;  ///< returns higher than this above the sensor are ignored
                                           ///< (overhangs the vehicle passes under), metres
   int ray_decimation = 1;                 ///< walk the ray of every n-th return only (points are all binned), >= 1
+  int ray_azimuth_bins = 2048;            ///< rays are grouped into this many azimuth bins around the sensor, and
+                                          ///< each is walked only beyond where the bin's nearer rays ended (the
+                                          ///< nearer, steeper ray bounds those cells lower); 0 = every ray walks
+                                          ///< its whole part (the reference). Bins about as wide as a cell at
+                                          ///< the map's corner: 2048 for 300 x 0.1 m, >= 0
+  int num_threads = 2;                    ///< threads of one update, the caller's included (bands of rows;
+                                          ///< the map is the same for any count), 1 .. kMaxThreads
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -59,7 +69,8 @@ struct UpdateStats
 {
   std::size_t points_binned = 0;   ///< returns added to cells
   std::size_t points_outside = 0;  ///< returns outside the map, too high or not finite (skipped)
-  std::size_t rays_walked = 0;     ///< rays (returns and no-return beams) walked over the grid
+  std::size_t rays_walked = 0;     ///< rays walked over the grid: returns in the map below the sensor with a part
+                                   ///< left to walk (after decimation and the gap walk), and no-return beams
   std::size_t cells_visited = 0;   ///< cells the rays crossed
   std::size_t cells_expired = 0;   ///< cells cleared by age
 };
@@ -90,7 +101,7 @@ public:
   /// Adds one cloud (odom frame): ground and obstacle returns, the sensor origin they were measured from,
   /// the cloud's stamp (seconds), and optionally unit directions (odom) of beams that returned nothing
   /// (walked to max_ray_length_m). Then ages out far cells against `stamp`. Points outside the map are
-  /// skipped. No allocation.
+  /// skipped. No allocation with one thread.
   UpdateStats update(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
                      double stamp, const PointsView& no_return_directions = PointsView());
 
@@ -118,17 +129,28 @@ public:
   /// Window cell (row = y offset, col = x offset from the origin), 0 <= row, col < size().
   CellState cell(int row, int col) const;
   /// Window cell holding odom point (x, y); false when it lies outside the window.
-  bool cellOf(double x, double y, int& row, int& col) const;
+  bool cellOf(double x, double y, int& row, int& col) const
+  {
+    // Offsets from the window's first cell, in cells; truncation is floor for the non-negative ones kept.
+    const double c = x * inv_res_ - static_cast<double>(origin_col_);
+    const double r = y * inv_res_ - static_cast<double>(origin_row_);
+    if (!(c >= 0.0 && c < n_ && r >= 0.0 && r < n_))  // also false for NaN
+      return false;
+    row = static_cast<int>(r);
+    col = static_cast<int>(c);
+    return true;
+  }
 
   /// Storage index of window cell (row, col) in the layers below (row-major storage of size()^2).
   std::size_t storageIndex(int row, int col) const
   {
-    return static_cast<std::size_t>(wrap(origin_row_ + row)) * n_ + static_cast<std::size_t>(wrap(origin_col_ + col));
+    const int sr = row + storage_row0_, sc = col + storage_col0_;  // no modulo: both offsets are < size()
+    return static_cast<std::size_t>(sr < n_ ? sr : sr - n_) * n_ + static_cast<std::size_t>(sc < n_ ? sc : sc - n_);
   }
   /// Storage column of window column 0 (window column c is storage column (this + c) mod size()), and
   /// likewise for rows: what a reader needs to unwrap the layers in two contiguous runs per row.
-  int storageColOffset() const { return wrap(origin_col_); }
-  int storageRowOffset() const { return wrap(origin_row_); }
+  int storageColOffset() const { return storage_col0_; }
+  int storageRowOffset() const { return storage_row0_; }
   // Layers in storage order (size()^2 each).
   const std::vector<float>& groundLayer() const { return ground_; }
   const std::vector<float>& obstacleMinZLayer() const { return min_z_; }
@@ -147,24 +169,50 @@ private:
   void clearStorage(std::size_t i);
   void clearStorageColumn(int storage_col);
   void clearStorageRow(int storage_row);
-  // Storage index of the cell holding (x, y), or -1 when outside the window.
-  long long storageOf(double x, double y) const;
   void addReturn(std::size_t i, float z, bool ground, double stamp);
-  // Lowers the upper bounds of the cells under the segment from `from` to `to` (odom) over the part
-  // t in [t_begin, t_end] of its horizontal length (metres).
+  struct RaySegment
+  {
+    Eigen::Vector3f end;   // the return (odom)
+    float t_begin, t_end;  // the part walked: horizontal distance from the sensor, metres
+    int bin;               // azimuth bin
+    int row_lo, row_hi;    // window rows the part spans, with a row of slack either side
+  };
+  // The window cell of every point of one cloud (ground, then obstacle) into cell_of_: row << 16 | col,
+  // -1 outside the map, too high (above z_max, metres) or not finite.
+  void locatePoints(const PointsView& ground, const PointsView& obstacle, double z_max);
+  // Where no-return beam k is walked to (max_ray_length_m from the sensor); NaN for a level or rising
+  // beam (it bounds nothing below the sensor) or a zero direction.
+  Eigen::Vector3d noReturnEnd(const PointsView& directions, std::size_t k, const Eigen::Vector3d& sensor_origin) const;
+  // The rays of one cloud (returns in the map and below the sensor) and the part of each to walk, into rays_.
+  void planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin);
+  // The gap walk of planRays: each ray of an azimuth bin keeps only the part beyond the bin's nearer rays.
+  void keepGaps(int bins);
+  struct RowBand
+  {
+    int begin, end;  // window rows [begin, end): the cells one thread of update() writes
+  };
+  // update() for the cells of one band of rows.
+  void updateBand(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
+                  double stamp, const PointsView& no_return_directions, const RowBand& band, UpdateStats& stats);
+  // Lowers the upper bounds of the band's cells under the segment from `from` to `to` (odom) over the
+  // part t in [t_begin, t_end] of its horizontal length (metres).
   void walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end, double stamp,
-               UpdateStats& stats);
-  void expire(double stamp, UpdateStats& stats);
+               const RowBand& band, UpdateStats& stats);
+  void expire(double stamp, const RowBand& band, UpdateStats& stats);
 
   TerrainMapParams params_;
   int n_ = 0;
   double inv_res_ = 1.0;
   long long origin_col_ = 0, origin_row_ = 0;  // global index of window cell (0, 0)
+  int storage_col0_ = 0, storage_row0_ = 0;    // its storage column and row (wrap of the above)
   bool placed_ = false;                        // moveTo called at least once
   Eigen::Vector2d robot_ = Eigen::Vector2d::Zero();
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
+  std::vector<RaySegment> rays_, sorted_;  // planRays' output and its sort buffer, reused (never shrunk)
+  std::vector<int> bin_start_;             // planRays' counting sort, ray_azimuth_bins + 1
+  std::vector<std::int32_t> cell_of_;      // locatePoints' output, reused
 };
 
 }  // namespace terrain_local_planner

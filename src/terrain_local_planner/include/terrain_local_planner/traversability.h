@@ -56,6 +56,16 @@ struct TraversabilityParams
   double unknown_cost = 5.0;        ///< cost of an unobserved far cell without a prior (high, finite)
   double supported_cost = 1.0;      ///< cost of an unobserved cell under the vehicle footprint
   double prior_weight = 1.0;        ///< multiplies the prior's cost, dimensionless (>= 0)
+  int num_threads = 2;              ///< threads of one compute, the caller's included (bands of rows; the grid
+                                    ///< is the same for any count), 1 .. kMaxThreads
+};
+
+/// A plane around a cell: its height there (metres; NaN: too few cells) and its gradient (metres per cell).
+struct LocalPlane
+{
+  float height = 0.0f;
+  float grad_x = 0.0f;  ///< along columns (x)
+  float grad_y = 0.0f;  ///< along rows (y)
 };
 
 /// Why a cell costs what it costs.
@@ -127,11 +137,15 @@ public:
   const TraversabilityGrid& grid() const { return out_; }
 
 private:
-  void unwrap(const TerrainMap& map);  // map layers -> window-ordered g, top, floor
-  void buildTables();                  // summed-area tables of the plane fit sums
-  void fitPlanes();                    // slope, roughness, gradients per cell
-  void windowExtremes();               // step-window max(top) / min(g), negative-window max(g)
-  void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior);
+  // Each pass but buildTables runs over a band of rows [begin, end) per thread.
+  void unwrap(const TerrainMap& map, int begin, int end);  // map layers -> window-ordered g, top, floor
+  void buildTables();                                      // summed-area tables of the plane fit sums
+  void fitPlanes(int begin, int end);                      // slope, roughness, gradients per cell
+  void windowInputs(int begin, int end);                   // the filters' inputs: NaN -> -inf / +inf
+  void windowExtremes(int begin, int end);                 // step-window max(top) / min(g), negative-window max(g)
+  void fitDepressionPlanes(int begin, int end);            // the depression window's planes, one per block of cells
+  void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
+  float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
   bool isNegative(int row, int col) const;
 
   TraversabilityParams params_;
@@ -139,13 +153,16 @@ private:
   int plane_r_ = 0, step_r_ = 0, neg_r_ = 0, dep_r_ = 0;  // window half sides, cells (dep_r_ 0: off)
   float z_ref_ = 0.0f;                                    // height the summed-area tables are relative to, metres
   int n_ = 0;
-  std::vector<float> g_, gnd_, top_, floor_;          // window order; NaN = none (floor: +inf = none); gnd_: ground
-                                                      // returns only (the reference a negative obstacle is below)
-  std::vector<double> sat_;                           // summed-area tables, (n+1)^2 x kSums, interleaved
-  std::vector<float> grad_x_, grad_y_;                // plane gradients dz/dx, dz/dy (0 without a plane)
-  std::vector<float> tmp_, max_top_, min_g_, max_g_;  // separable window filters
-  std::vector<float> top_in_, g_in_, gnd_in_;         // their inputs, -inf / +inf for none
-  std::vector<float> neg_offsets_;                    // allowance per negative-window offset, metres
+  std::vector<float> g_, gnd_, top_, floor_;      // window order; NaN = none (floor: +inf = none); gnd_: ground
+                                                  // returns only (the reference a negative obstacle is below)
+  std::vector<double> sat_;                       // summed-area tables, (n+1)^2 x kSums, interleaved
+  std::vector<float> grad_x_, grad_y_;            // plane gradients dz/dx, dz/dy (0 without a plane)
+  static constexpr int kBlock = 2;                // cells per side of a block sharing a depression plane
+  std::vector<LocalPlane> dep_planes_;            // per block, row-major (blocks of n_ / kBlock rows)
+  std::vector<float> tmp_top_, tmp_g_, tmp_gnd_;  // separable window filters: after the row pass
+  std::vector<float> max_top_, min_g_, max_g_;    // and after the column pass
+  std::vector<float> top_in_, g_in_, gnd_in_;     // their inputs, -inf / +inf for none
+  std::vector<float> neg_offsets_;                // allowance per negative-window offset, metres
   TraversabilityGrid out_;
 };
 

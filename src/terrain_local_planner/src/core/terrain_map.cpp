@@ -1,6 +1,9 @@
 #include "terrain_local_planner/terrain_map.h"
 
+#include "row_bands.h"
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -12,6 +15,14 @@ namespace
 {
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kNever = -std::numeric_limits<double>::infinity();
+
+// floor() as a cell index, inline: std::floor is a library call on x86-64 without SSE4.1, and the map
+// update takes one per point and per ray. v finite, |v| < 2^62.
+inline long long floorIndex(double v)
+{
+  const long long i = static_cast<long long>(v);
+  return i - (v < static_cast<double>(i) ? 1 : 0);
+}
 
 void require(bool ok, const std::string& what)
 {
@@ -32,6 +43,11 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   require(p.ray_walk_height_m > 0.0, "ray_walk_height_m must be > 0 (metres)");
   require(p.max_ray_length_m > 0.0, "max_ray_length_m must be > 0 (metres)");
   require(p.ray_decimation >= 1, "ray_decimation must be >= 1 (walk every n-th return's ray)");
+  require(p.ray_azimuth_bins >= 0 && p.ray_azimuth_bins <= 1 << 20,
+          "ray_azimuth_bins must be in [0, 2^20] (azimuth bins of the ray walk; 0 = every ray whole)");
+  require(
+      p.num_threads >= 1 && p.num_threads <= kMaxThreads,
+      "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one update, the caller's included)");
   n_ = p.size_cells;
   inv_res_ = 1.0 / p.resolution_m;
   const std::size_t cells = static_cast<std::size_t>(n_) * n_;
@@ -83,6 +99,8 @@ void TerrainMap::moveTo(double x, double y)
   {
     origin_col_ = col;
     origin_row_ = row;
+    storage_col0_ = wrap(origin_col_);
+    storage_row0_ = wrap(origin_row_);
     placed_ = true;
     return;  // the map is empty: nothing to keep
   }
@@ -104,26 +122,8 @@ void TerrainMap::moveTo(double x, double y)
   }
   origin_col_ = col;
   origin_row_ = row;
-}
-
-long long TerrainMap::storageOf(double x, double y) const
-{
-  const double fx = std::floor(x * inv_res_), fy = std::floor(y * inv_res_);
-  const double c = fx - static_cast<double>(origin_col_), r = fy - static_cast<double>(origin_row_);
-  if (!(c >= 0.0 && c < n_ && r >= 0.0 && r < n_))  // also false for NaN
-    return -1;
-  return static_cast<long long>(wrap(static_cast<long long>(fy))) * n_ + wrap(static_cast<long long>(fx));
-}
-
-bool TerrainMap::cellOf(double x, double y, int& row, int& col) const
-{
-  const double c = std::floor(x * inv_res_) - static_cast<double>(origin_col_);
-  const double r = std::floor(y * inv_res_) - static_cast<double>(origin_row_);
-  if (!(c >= 0.0 && c < n_ && r >= 0.0 && r < n_))
-    return false;
-  row = static_cast<int>(r);
-  col = static_cast<int>(c);
-  return true;
+  storage_col0_ = wrap(origin_col_);
+  storage_row0_ = wrap(origin_row_);
 }
 
 CellState TerrainMap::cell(int row, int col) const
@@ -143,7 +143,7 @@ CellState TerrainMap::cell(int row, int col) const
   return s;
 }
 
-void TerrainMap::addReturn(std::size_t i, float z, bool ground, double stamp)
+inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double stamp)
 {
   ++count_[i];
   if (ground)
@@ -162,28 +162,33 @@ void TerrainMap::addReturn(std::size_t i, float z, bool ground, double stamp)
 }
 
 void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end,
-                         double stamp, UpdateStats& stats)
+                         double stamp, const RowBand& band, UpdateStats& stats)
 {
   const Eigen::Vector2d o = from.head<2>();
   const Eigen::Vector2d delta = to.head<2>() - o;
   const double length = delta.norm();
   if (!(length > 1e-9))
     return;
-  const Eigen::Vector2d d = delta / length;  // horizontal unit direction; t is horizontal distance, metres
-  const double dzdt = (to.z() - from.z()) / length;
-  // Clip [t_begin, t_end] to the window (slab test per axis).
+  const double inv_length = 1.0 / length;
+  const Eigen::Vector2d d = delta * inv_length;  // horizontal unit direction; t is horizontal distance, metres
+  const double dzdt = (to.z() - from.z()) * inv_length;
+  // Reciprocals of the direction (+inf along an axis it does not move on): three divisions per ray.
+  const double inf = std::numeric_limits<double>::infinity();
+  const double inv_d[2] = { std::abs(d.x()) < 1e-12 ? inf : 1.0 / d.x(), std::abs(d.y()) < 1e-12 ? inf : 1.0 / d.y() };
+  // Clip [t_begin, t_end] to the window's columns and the band's rows (slab test per axis).
   const double res = params_.resolution_m;
-  const double lo[2] = { originX(), originY() };
   for (int a = 0; a < 2; ++a)
   {
-    const double hi = lo[a] + n_ * res;
-    if (std::abs(d[a]) < 1e-12)
+    const double window_lo = a == 0 ? originX() : originY(), window_hi = window_lo + n_ * res;
+    const double lo = a == 0 ? window_lo : window_lo + band.begin * res;
+    const double hi = a == 0 ? window_hi : window_lo + band.end * res;
+    if (std::isinf(inv_d[a]))
     {
-      if (o[a] < lo[a] || o[a] >= hi)
+      if (o[a] < lo || o[a] >= hi)
         return;
       continue;
     }
-    double t0 = (lo[a] - o[a]) / d[a], t1 = (hi - o[a]) / d[a];
+    double t0 = (lo - o[a]) * inv_d[a], t1 = (hi - o[a]) * inv_d[a];
     if (t0 > t1)
       std::swap(t0, t1);
     t_begin = std::max(t_begin, t0);
@@ -191,39 +196,43 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
   }
   if (!(t_begin < t_end))
     return;
-  ++stats.rays_walked;
 
   // 2-D DDA (Amanatides and Woo): visit each cell the horizontal segment crosses, in order.
   const Eigen::Vector2d p = o + d * t_begin;
-  long long col = static_cast<long long>(std::floor(p.x() * inv_res_));
-  long long row = static_cast<long long>(std::floor(p.y() * inv_res_));
+  const long long col = floorIndex(p.x() * inv_res_), row = floorIndex(p.y() * inv_res_);
   const int step_c = d.x() > 0.0 ? 1 : -1, step_r = d.y() > 0.0 ? 1 : -1;
-  const double inf = std::numeric_limits<double>::infinity();
-  double t_next_c = std::abs(d.x()) < 1e-12 ? inf : ((col + (step_c > 0 ? 1 : 0)) * res - o.x()) / d.x();
-  double t_next_r = std::abs(d.y()) < 1e-12 ? inf : ((row + (step_r > 0 ? 1 : 0)) * res - o.y()) / d.y();
-  const double dt_c = std::abs(d.x()) < 1e-12 ? inf : res / std::abs(d.x());
-  const double dt_r = std::abs(d.y()) < 1e-12 ? inf : res / std::abs(d.y());
+  double t_next_c = std::isinf(inv_d[0]) ? inf : ((col + (step_c > 0 ? 1 : 0)) * res - o.x()) * inv_d[0];
+  double t_next_r = std::isinf(inv_d[1]) ? inf : ((row + (step_r > 0 ? 1 : 0)) * res - o.y()) * inv_d[1];
+  const double dt_c = res * std::abs(inv_d[0]), dt_r = res * std::abs(inv_d[1]);
   const float margin = static_cast<float>(params_.ray_margin_m);
   // Window and storage indices, stepped along with the cell (no modulo per cell).
   long long wc = col - origin_col_, wr = row - origin_row_;
-  int sc = wrap(col), sr = wrap(row);
+  // Storage column / row of the window cell (wc, wr may be one off the window by rounding at its edge).
+  const auto storage = [this](long long window, int offset) {
+    const long long k = window + offset;
+    return static_cast<int>(k < 0 ? k + n_ : (k >= n_ ? k - n_ : k));
+  };
+  int sc = storage(wc, storage_col0_), sr = storage(wr, storage_row0_);
   double t = t_begin;
   std::size_t visited = 0;
   for (;;)
   {
-    if (wc < 0 || wc >= n_ || wr < 0 || wr >= n_)
+    if (wc < 0 || wc >= n_)
       break;  // rounding at the window edge
     const double t_out = std::min({ t_next_c, t_next_r, t_end });
-    // Highest point of the ray over this cell: the ground under that part of the ray lies lower.
-    const float bound = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t_out : t)) + margin;
-    const std::size_t i = static_cast<std::size_t>(sr) * n_ + sc;
-    float& ub = upper_bound_[i];
-    if (bound <= ub + margin)
+    if (wr >= band.begin && wr < band.end)  // else rounding at the band's edge: another band's cell
     {
-      ub = std::min(ub, bound);
-      last_seen_[i] = stamp;  // the ray confirms the bound: the cell is in view
+      // Highest point of the ray over this cell: the ground under that part of the ray lies lower.
+      const float bound = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t_out : t)) + margin;
+      const std::size_t i = static_cast<std::size_t>(sr) * n_ + sc;
+      float& ub = upper_bound_[i];
+      if (bound <= ub + margin)
+      {
+        ub = std::min(ub, bound);
+        last_seen_[i] = stamp;  // the ray confirms the bound: the cell is in view
+      }
+      ++visited;
     }
-    ++visited;
     if (t_out >= t_end)
       break;
     if (t_next_c < t_next_r)
@@ -245,6 +254,125 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
   stats.cells_visited += visited;
 }
 
+namespace
+{
+// A monotone stand-in for the azimuth of (dx, dy) in [0, 4) ("diamond angle"): no atan2 per ray. Its
+// bins are 0.7 to 1.4 times as wide as bins of the true angle.
+inline double diamondAngle(double dx, double dy)
+{
+  const double s = std::abs(dx) + std::abs(dy);
+  if (!(s > 0.0))
+    return 0.0;
+  const double t = dy / s;  // in [-1, 1]
+  return dx >= 0.0 ? (dy >= 0.0 ? t : 4.0 + t) : 2.0 - t;
+}
+}  // namespace
+
+Eigen::Vector3d TerrainMap::noReturnEnd(const PointsView& directions, std::size_t k,
+                                        const Eigen::Vector3d& sensor_origin) const
+{
+  const Eigen::Vector3d dir = directions.at(k).cast<double>();
+  const double norm = dir.norm();
+  if (!(norm > 1e-9) || !(dir.z() < 0.0))
+    return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());  // level or rising: bounds nothing
+  return sensor_origin + dir * (params_.max_ray_length_m / norm);
+}
+
+void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstacle, double z_max)
+{
+  const std::size_t total = ground.count + obstacle.count;
+  cell_of_.resize(total);
+  forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int) {
+    for (int k = begin; k < end; ++k)
+    {
+      const std::size_t i = static_cast<std::size_t>(k);
+      const Eigen::Vector3f pf = i < ground.count ? ground.at(i) : obstacle.at(i - ground.count);
+      int row = 0, col = 0;
+      const bool in = pf.allFinite() && pf.z() <= z_max && cellOf(pf.x(), pf.y(), row, col);
+      cell_of_[i] = in ? (row << 16) | col : -1;
+    }
+  });
+}
+
+void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin)
+{
+  rays_.clear();
+  const int bins = params_.ray_azimuth_bins;
+  std::size_t n_returns = 0;  // over both clouds, for ray decimation
+  for (const PointsView* cloud : { &ground, &obstacle })
+    for (std::size_t k = 0; k < cloud->count; ++k, ++n_returns)
+    {
+      if (cell_of_[n_returns] < 0)
+        continue;  // not in the map: no ray either
+      const Eigen::Vector3f pf = cloud->at(k);
+      const double drop = sensor_origin.z() - pf.z();
+      // A ray rising to its return bounds nothing below the sensor's height: skip it.
+      if (n_returns % params_.ray_decimation != 0 || !(drop > 0.0))
+        continue;
+      const double dx = pf.x() - sensor_origin.x(), dy = pf.y() - sensor_origin.y();
+      const double length = std::sqrt(dx * dx + dy * dy);
+      RaySegment ray;
+      ray.end = pf;
+      // Walk only where the ray is at most ray_walk_height_m above its return, and stop ray_end_skip_m short.
+      ray.t_begin = static_cast<float>(std::max(0.0, length * (1.0 - params_.ray_walk_height_m / drop)));
+      ray.t_end = static_cast<float>(length - params_.ray_end_skip_m);
+      ray.bin = bins > 0 ? std::min(bins - 1, static_cast<int>(diamondAngle(dx, dy) * 0.25 * bins)) : 0;
+      if (ray.t_begin < ray.t_end)
+        rays_.push_back(ray);
+    }
+  if (bins > 0)
+    keepGaps(bins);  // else every ray walks its whole part
+  // The window rows each ray's part spans (a cell of slack for rounding): a band skips the rays outside it.
+  for (RaySegment& ray : rays_)
+  {
+    const double dx = ray.end.x() - sensor_origin.x(), dy = ray.end.y() - sensor_origin.y();
+    const double inv_length = 1.0 / std::sqrt(dx * dx + dy * dy);
+    const auto rowAt = [&](double t) {
+      return floorIndex((sensor_origin.y() + dy * inv_length * t) * inv_res_) - origin_row_;
+    };
+    const long long a = rowAt(ray.t_begin), b = rowAt(ray.t_end);
+    ray.row_lo = static_cast<int>(std::clamp<long long>(std::min(a, b) - 1, 0, n_ - 1));
+    ray.row_hi = static_cast<int>(std::clamp<long long>(std::max(a, b) + 1, 0, n_ - 1));
+  }
+}
+
+void TerrainMap::keepGaps(int bins)
+{
+  // Rays of one azimuth bin, nearest return first: over the stretch between two returns the lowest ray is
+  // the one that returned next (on a height field a steeper ray returns no farther), so each ray is
+  // walked only from where the previous one ended. A counting sort by bin, then each (short) bin by range.
+  bin_start_.assign(static_cast<std::size_t>(bins) + 1, 0);
+  for (const RaySegment& ray : rays_)
+    ++bin_start_[static_cast<std::size_t>(ray.bin) + 1];
+  for (int b = 0; b < bins; ++b)
+    bin_start_[b + 1] += bin_start_[b];
+  sorted_.resize(rays_.size());
+  for (const RaySegment& ray : rays_)
+    sorted_[static_cast<std::size_t>(bin_start_[ray.bin]++)] = ray;  // bin_start_[b] ends at bin b + 1's start
+  rays_.swap(sorted_);
+  std::size_t kept = 0;  // rays with something left to walk, compacted to the front
+  int first = 0;
+  for (int b = 0; b < bins; ++b)
+  {
+    const int last = bin_start_[b];
+    std::sort(rays_.begin() + first, rays_.begin() + last,
+              [](const RaySegment& u, const RaySegment& v) { return u.t_end < v.t_end; });
+    float walked = 0.0f;  // how far the bin's nearer rays reached, metres (horizontal)
+    for (int k = first; k < last; ++k)
+    {
+      RaySegment ray = rays_[static_cast<std::size_t>(k)];
+      // Where a ray starts beyond `walked` (the shadow behind an obstacle, where it flew higher than
+      // ray_walk_height_m above its return) the hole stays unwalked, as it would be walking it whole.
+      ray.t_begin = std::max(ray.t_begin, walked);
+      walked = std::max(walked, ray.t_end);
+      if (ray.t_begin < ray.t_end)
+        rays_[kept++] = ray;
+    }
+    first = last;
+  }
+  rays_.resize(kept);
+}
+
 UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obstacle,
                                const Eigen::Vector3d& sensor_origin, double stamp,
                                const PointsView& no_return_directions)
@@ -256,45 +384,67 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
       throw std::invalid_argument("TerrainMap::update: a point view with points needs data and stride >= 3 floats");
   if (!placed_)
     moveTo(sensor_origin.x(), sensor_origin.y());
+  if (ground.count + obstacle.count > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::invalid_argument("TerrainMap::update: more than 2^31 - 1 points in one cloud");
+  locatePoints(ground, obstacle, sensor_origin.z() + params_.max_point_above_sensor_m);
+  planRays(ground, obstacle, sensor_origin);
+  // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
+  // rows, so no cell is written by two threads and the result does not depend on num_threads.
+  const int bands = std::min(params_.num_threads, n_);
+  std::array<UpdateStats, kMaxThreads> band_stats{};
+  forRowBands(n_, bands, 1, [&](int begin, int end, int b) {
+    updateBand(ground, obstacle, sensor_origin, stamp, no_return_directions, RowBand{ begin, end },
+               band_stats[static_cast<std::size_t>(b)]);
+  });
   UpdateStats stats;
-  const double z_max = sensor_origin.z() + params_.max_point_above_sensor_m;
-  std::size_t n_returns = 0;  // over both clouds, for ray decimation
+  stats.rays_walked = rays_.size();
+  for (std::size_t k = 0; k < no_return_directions.count; ++k)
+    stats.rays_walked += noReturnEnd(no_return_directions, k, sensor_origin).allFinite() ? 1 : 0;
+  for (int k = 0; k < bands; ++k)
+  {
+    const UpdateStats& b = band_stats[static_cast<std::size_t>(k)];
+    stats.points_binned += b.points_binned;
+    stats.points_outside += b.points_outside;
+    stats.cells_visited += b.cells_visited;
+    stats.cells_expired += b.cells_expired;
+  }
+  return stats;
+}
+
+void TerrainMap::updateBand(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
+                            double stamp, const PointsView& no_return_directions, const RowBand& band,
+                            UpdateStats& stats)
+{
+  std::size_t k = 0;  // over both clouds, as locatePoints numbered them
   for (const PointsView* cloud : { &ground, &obstacle })
   {
     const bool is_ground = cloud == &ground;
-    for (std::size_t k = 0; k < cloud->count; ++k, ++n_returns)
+    for (std::size_t j = 0; j < cloud->count; ++j, ++k)
     {
-      const Eigen::Vector3f pf = cloud->at(k);
-      const long long i = pf.allFinite() && pf.z() <= z_max ? storageOf(pf.x(), pf.y()) : -1;
-      if (i < 0)
+      const std::int32_t cell = cell_of_[k];
+      if (cell < 0)
       {
-        ++stats.points_outside;
+        stats.points_outside += band.begin == 0 ? 1 : 0;  // counted once, by the first band
         continue;
       }
-      addReturn(static_cast<std::size_t>(i), pf.z(), is_ground, stamp);
-      ++stats.points_binned;
-      const Eigen::Vector3d p = pf.cast<double>();
-      const double drop = sensor_origin.z() - p.z();
-      // A ray rising to its return bounds nothing below the sensor's height: skip it.
-      if (n_returns % params_.ray_decimation != 0 || !(drop > 0.0))
-        continue;
-      const double length = (p.head<2>() - sensor_origin.head<2>()).norm();
-      // Walk only where the ray is at most ray_walk_height_m above its return, and stop ray_end_skip_m short.
-      const double t_begin = std::max(0.0, length * (1.0 - params_.ray_walk_height_m / drop));
-      walkRay(sensor_origin, p, t_begin, length - params_.ray_end_skip_m, stamp, stats);
+      const int row = cell >> 16;
+      if (row >= band.begin && row < band.end)
+      {
+        addReturn(storageIndex(row, cell & 0xffff), cloud->data[j * cloud->stride + 2], is_ground, stamp);
+        ++stats.points_binned;
+      }
     }
   }
+  for (const RaySegment& ray : rays_)
+    if (ray.row_hi >= band.begin && ray.row_lo < band.end)
+      walkRay(sensor_origin, ray.end.cast<double>(), ray.t_begin, ray.t_end, stamp, band, stats);
   for (std::size_t k = 0; k < no_return_directions.count; ++k)
   {
-    const Eigen::Vector3d dir = no_return_directions.at(k).cast<double>();
-    const double norm = dir.norm();
-    if (!(norm > 1e-9) || !(dir.z() < 0.0))
-      continue;  // level or rising beams bound nothing below the sensor
-    const Eigen::Vector3d end = sensor_origin + dir * (params_.max_ray_length_m / norm);
-    walkRay(sensor_origin, end, 0.0, (end - sensor_origin).head<2>().norm(), stamp, stats);
+    const Eigen::Vector3d end = noReturnEnd(no_return_directions, k, sensor_origin);
+    if (end.allFinite())
+      walkRay(sensor_origin, end, 0.0, (end - sensor_origin).head<2>().norm(), stamp, band, stats);
   }
-  expire(stamp, stats);
-  return stats;
+  expire(stamp, band, stats);
 }
 
 std::size_t TerrainMap::assumeGround(double x, double y, double z, double radius_m, double stamp)
@@ -322,7 +472,7 @@ std::size_t TerrainMap::assumeGround(double x, double y, double z, double radius
   return filled;
 }
 
-void TerrainMap::expire(double stamp, UpdateStats& stats)
+void TerrainMap::expire(double stamp, const RowBand& band, UpdateStats& stats)
 {
   if (params_.max_age_s <= 0.0)
     return;
@@ -330,7 +480,7 @@ void TerrainMap::expire(double stamp, UpdateStats& stats)
   const double keep2 = params_.keep_radius_m * params_.keep_radius_m;
   const double res = params_.resolution_m;
   const int sr0 = storageRowOffset(), sc0 = storageColOffset();
-  for (int r = 0; r < n_; ++r)
+  for (int r = band.begin; r < band.end; ++r)
   {
     const double dy = (static_cast<double>(origin_row_ + r) + 0.5) * res - robot_.y();
     const std::size_t row_base = static_cast<std::size_t>((sr0 + r) % n_) * n_;

@@ -1,5 +1,7 @@
 #include "terrain_local_planner/traversability.h"
 
+#include "row_bands.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,6 +15,7 @@ namespace
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kChunksPerThread = 4;  // bands of rows per thread (interleaved: observed cells are uneven)
 // Plane-fit sums per cell, in this order in the summed-area tables.
 enum Sum
 {
@@ -35,6 +38,22 @@ void require(bool ok, const std::string& what)
     throw std::invalid_argument("TraversabilityParams: " + what);
 }
 
+// atan(t) in degrees for t >= 0, inline: the library call was a tenth of the traversability pass.
+// Abramowitz and Stegun 4.4.49 on [0, 1] (error <= 2e-8 rad), atan(t) = pi/2 - atan(1/t) above.
+inline double slopeDegrees(double t)
+{
+  const bool steep = t > 1.0;
+  const double x = steep ? 1.0 / t : t, x2 = x * x;
+  const double a =
+      x * (1.0 + x2 * (-0.3333314528 +
+                       x2 * (0.1999355085 +
+                             x2 * (-0.1420889944 +
+                                   x2 * (0.1065626393 +
+                                         x2 * (-0.0752896400 +
+                                               x2 * (0.0429096138 + x2 * (-0.0161657367 + x2 * 0.0028662257))))))));
+  return (steep ? 0.5 * kPi - a : a) * (180.0 / kPi);
+}
+
 int cellsOf(double metres, double res)
 {
   return static_cast<int>(std::lround(metres / res));
@@ -42,26 +61,31 @@ int cellsOf(double metres, double res)
 
 // Separable 2-D window extreme over an n x n grid (square window of half side r, clipped at the edges):
 // out = max (take_max) or min of `in` over the window. `in` holds no NaN (callers use -inf / +inf for
-// "none"). Both passes run along rows (contiguous, vectorisable): rows into tmp, then rows of tmp into out.
-void slide2d(const std::vector<float>& in, std::vector<float>& tmp, std::vector<float>& out, int n, int r,
-             bool take_max)
+// "none"). Both passes run along rows (contiguous, vectorisable): rows of `in` into tmp (slideRows),
+// then rows of tmp into out (slideColumns), each over the band of rows [begin, end).
+void slideRows(const std::vector<float>& in, std::vector<float>& tmp, int n, int r, bool take_max, int begin, int end)
 {
   const auto pick = [take_max](float a, float b) { return take_max ? std::max(a, b) : std::min(a, b); };
-  for (int row = 0; row < n; ++row)
+  for (int row = begin; row < end; ++row)
   {
     const float* src = in.data() + static_cast<std::size_t>(row) * n;
     float* dst = tmp.data() + static_cast<std::size_t>(row) * n;
     std::copy(src, src + n, dst);
-    for (int k = 1; k <= r; ++k)
-      for (int c = 0; c < n; ++c)
-      {
-        if (c + k < n)
-          dst[c] = pick(dst[c], src[c + k]);
-        if (c - k >= 0)
-          dst[c] = pick(dst[c], src[c - k]);
-      }
+    for (int k = 1; k <= std::min(r, n - 1); ++k)
+    {
+      for (int c = 0; c + k < n; ++c)  // the neighbour k to the right; then to the left (no test per element)
+        dst[c] = pick(dst[c], src[c + k]);
+      for (int c = k; c < n; ++c)
+        dst[c] = pick(dst[c], src[c - k]);
+    }
   }
-  for (int row = 0; row < n; ++row)
+}
+
+void slideColumns(const std::vector<float>& tmp, std::vector<float>& out, int n, int r, bool take_max, int begin,
+                  int end)
+{
+  const auto pick = [take_max](float a, float b) { return take_max ? std::max(a, b) : std::min(a, b); };
+  for (int row = begin; row < end; ++row)
   {
     float* dst = out.data() + static_cast<std::size_t>(row) * n;
     const float* mid = tmp.data() + static_cast<std::size_t>(row) * n;
@@ -92,23 +116,25 @@ inline void windowSums(const double* sat, int n, int row, int col, int radius, d
     s[k] = a[k] - b[k] - d[k] + e[k];
 }
 
-// Height at (row, col) of the least-squares plane of the heights in the window of half side radius
-// (relative to z_ref, metres); NaN with fewer than min_cells cells, their mean when they lie on one line.
-inline float planeHeight(const double* sat, int n, int row, int col, int radius, double min_cells, float z_ref)
+// The least-squares plane of the heights in the window of half side radius centred on (row, col), as
+// its height there (relative to z_ref, metres) and its gradient (metres per cell): NaN height with fewer
+// than min_cells cells, the cells' mean and no gradient when they lie on one line.
+inline LocalPlane windowPlane(const double* sat, int n, int row, int col, int radius, double min_cells, float z_ref)
 {
   double s[kSums];
   windowSums(sat, n, row, col, radius, s);
   const double cnt = s[kN];
   if (cnt < min_cells - 0.5)
-    return std::numeric_limits<float>::quiet_NaN();
+    return { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
   const double mx = s[kX] / cnt, my = s[kY] / cnt, mz = s[kZ] / cnt;
   const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
   const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz;
   const double det = cxx * cyy - cxy * cxy;
   if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
-    return static_cast<float>(mz + z_ref);  // cells on one line: their mean
+    return { static_cast<float>(mz + z_ref), 0.0f, 0.0f };  // cells on one line: their mean
   const double gx = (cyy * cxz - cxy * cyz) / det, gy = (cxx * cyz - cxy * cxz) / det;
-  return static_cast<float>(mz + gx * (col - mx) + gy * (row - my) + z_ref);
+  return { static_cast<float>(mz + gx * (col - mx) + gy * (row - my) + z_ref), static_cast<float>(gx),
+           static_cast<float>(gy) };
 }
 }  // namespace
 
@@ -149,6 +175,8 @@ Traversability::Traversability(const TraversabilityParams& p) : params_(p)
           "the cost weights must be >= 0");
   require(p.unknown_cost >= 0.0 && std::isfinite(p.unknown_cost), "unknown_cost must be finite and >= 0");
   require(p.supported_cost >= 0.0 && std::isfinite(p.supported_cost), "supported_cost must be finite and >= 0");
+  require(p.num_threads >= 1 && p.num_threads <= kMaxThreads,
+          "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one compute)");
   tan_tip_ = std::tan(p.max_tip_deg * kPi / 180.0);
 }
 
@@ -162,10 +190,12 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   {
     n_ = map.size();
     const std::size_t cells = static_cast<std::size_t>(n_) * n_;
-    for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_, &max_top_, &min_g_, &max_g_, &top_in_,
-                     &g_in_, &gnd_in_ })
+    for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_top_, &tmp_g_, &tmp_gnd_, &max_top_, &min_g_,
+                     &max_g_, &top_in_, &g_in_, &gnd_in_ })
       v->assign(cells, 0.0f);
     sat_.assign(static_cast<std::size_t>(n_ + 1) * (n_ + 1) * kSums, 0.0);
+    const std::size_t blocks = static_cast<std::size_t>((n_ + kBlock - 1) / kBlock);
+    dep_planes_.assign(blocks * blocks, LocalPlane{});
     out_.size = n_;
     out_.resolution_m = res;
     for (auto* v : { &out_.cost, &out_.step_m, &out_.slope_deg, &out_.roughness_m, &out_.height_m })
@@ -186,15 +216,28 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   }
   out_.origin_x = map.originX();
   out_.origin_y = map.originY();
-  unwrap(map);
+  // Bands of rows on num_threads threads; a pass reads other bands' rows only of what an earlier pass wrote.
+  const int threads = params_.num_threads;
+  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
+    unwrap(map, begin, end);
+    windowInputs(begin, end);
+  });
   buildTables();
-  fitPlanes();
-  windowExtremes();
-  classify(map, stopping_distance_m, prior);
+  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
+    fitPlanes(begin, end);
+    fitDepressionPlanes(begin, end);
+    slideRows(top_in_, tmp_top_, n_, step_r_, true, begin, end);
+    slideRows(g_in_, tmp_g_, n_, step_r_, false, begin, end);
+    slideRows(gnd_in_, tmp_gnd_, n_, neg_r_, true, begin, end);
+  });
+  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
+    windowExtremes(begin, end);
+    classify(map, stopping_distance_m, prior, begin, end);
+  });
   return out_;
 }
 
-void Traversability::unwrap(const TerrainMap& map)
+void Traversability::unwrap(const TerrainMap& map, int begin, int end)
 {
   const auto& ground = map.groundLayer();
   const auto& min_z = map.obstacleMinZLayer();
@@ -203,7 +246,7 @@ void Traversability::unwrap(const TerrainMap& map)
   const auto& gc = map.groundCountLayer();
   const auto& count = map.countLayer();
   const int sr0 = map.storageRowOffset(), sc0 = map.storageColOffset();
-  for (int r = 0; r < n_; ++r)
+  for (int r = begin; r < end; ++r)
   {
     const std::size_t srow = static_cast<std::size_t>((sr0 + r) % n_) * n_;
     for (int c = 0; c < n_; ++c)
@@ -259,10 +302,10 @@ void Traversability::buildTables()
   }
 }
 
-void Traversability::fitPlanes()
+void Traversability::fitPlanes(int begin, int end)
 {
-  const double res = out_.resolution_m;
-  for (int r = 0; r < n_; ++r)
+  const double inv_res = 1.0 / out_.resolution_m;
+  for (int r = begin; r < end; ++r)
   {
     for (int c = 0; c < n_; ++c)
     {
@@ -277,55 +320,82 @@ void Traversability::fitPlanes()
       if (n < params_.min_plane_cells - 0.5)
         continue;
       // Centred second moments; x, y in cells.
-      const double mx = s[kX] / n, my = s[kY] / n, mz = s[kZ] / n;
+      const double inv_n = 1.0 / n;
+      const double mx = s[kX] * inv_n, my = s[kY] * inv_n, mz = s[kZ] * inv_n;
       const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
       const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz, czz = s[kZZ] - s[kZ] * mz;
       const double det = cxx * cyy - cxy * cxy;
       if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
         continue;  // cells (nearly) on one line: the plane is undetermined
-      const double gx = (cyy * cxz - cxy * cyz) / det, gy = (cxx * cyz - cxy * cxz) / det;  // metres per cell
+      const double inv_det = 1.0 / det;
+      const double gx = (cyy * cxz - cxy * cyz) * inv_det, gy = (cxx * cyz - cxy * cxz) * inv_det;  // m per cell
       const double ssr = std::max(0.0, czz - gx * cxz - gy * cyz);
-      grad_x_[w] = static_cast<float>(gx / res);
-      grad_y_[w] = static_cast<float>(gy / res);
-      out_.slope_deg[w] = static_cast<float>(std::atan(std::sqrt(gx * gx + gy * gy) / res) * 180.0 / kPi);
-      out_.roughness_m[w] = static_cast<float>(std::sqrt(ssr / n));
+      grad_x_[w] = static_cast<float>(gx * inv_res);
+      grad_y_[w] = static_cast<float>(gy * inv_res);
+      out_.slope_deg[w] = static_cast<float>(slopeDegrees(std::sqrt(gx * gx + gy * gy) * inv_res));
+      out_.roughness_m[w] = static_cast<float>(std::sqrt(ssr * inv_n));
     }
   }
 }
 
-void Traversability::windowExtremes()
+void Traversability::fitDepressionPlanes(int begin, int end)
+{
+  if (dep_r_ == 0)
+    return;
+  // One plane per block of kBlock x kBlock cells, fitted over the window centred on the block's first
+  // cell: the window is 2 dep_r_ + 1 cells wide, so moving its centre by a cell changes the plane little.
+  const int blocks = (n_ + kBlock - 1) / kBlock;
+  for (int r = begin + (kBlock - begin % kBlock) % kBlock; r < end; r += kBlock)
+    for (int bc = 0; bc < blocks; ++bc)
+      dep_planes_[static_cast<std::size_t>(r / kBlock) * blocks + bc] =
+          windowPlane(sat_.data(), n_, r, bc * kBlock, dep_r_, params_.min_plane_cells, z_ref_);
+}
+
+inline float Traversability::depressionPlane(int row, int col) const
+{
+  const int blocks = (n_ + kBlock - 1) / kBlock;
+  const LocalPlane& p = dep_planes_[static_cast<std::size_t>(row / kBlock) * blocks + col / kBlock];
+  return p.height + p.grad_x * static_cast<float>(col % kBlock) + p.grad_y * static_cast<float>(row % kBlock);
+}
+
+void Traversability::windowInputs(int begin, int end)
 {
   // The filters take -inf / +inf for "none": NaN would need a test per element.
-  for (std::size_t i = 0; i < g_.size(); ++i)
+  for (std::size_t i = static_cast<std::size_t>(begin) * n_; i < static_cast<std::size_t>(end) * n_; ++i)
   {
     top_in_[i] = top_[i] == top_[i] ? top_[i] : -kInfF;
     g_in_[i] = g_[i] == g_[i] ? g_[i] : kInfF;
     gnd_in_[i] = gnd_[i] == gnd_[i] ? gnd_[i] : -kInfF;
   }
-  slide2d(top_in_, tmp_, max_top_, n_, step_r_, true);
-  slide2d(g_in_, tmp_, min_g_, n_, step_r_, false);
-  slide2d(gnd_in_, tmp_, max_g_, n_, neg_r_, true);
+}
+
+void Traversability::windowExtremes(int begin, int end)
+{
+  slideColumns(tmp_top_, max_top_, n_, step_r_, true, begin, end);
+  slideColumns(tmp_g_, min_g_, n_, step_r_, false, begin, end);
+  slideColumns(tmp_gnd_, max_g_, n_, neg_r_, true, begin, end);
 }
 
 bool Traversability::isNegative(int row, int col) const
 {
-  const float floor = floor_[static_cast<std::size_t>(row) * n_ + col];
-  const float drop = static_cast<float>(params_.max_step_m);
-  std::size_t k = 0;
-  for (int dr = -neg_r_; dr <= neg_r_; ++dr)
-    for (int dc = -neg_r_; dc <= neg_r_; ++dc, ++k)
-    {
-      const int r = row + dr, c = col + dc;
-      if (r < 0 || r >= n_ || c < 0 || c >= n_)
-        continue;
-      const float g = gnd_[static_cast<std::size_t>(r) * n_ + c];
-      if (g == g && floor < g - drop - neg_offsets_[k])
-        return true;
-    }
+  const float limit = floor_[static_cast<std::size_t>(row) * n_ + col] + static_cast<float>(params_.max_step_m);
+  const int side = 2 * neg_r_ + 1;
+  const int c0 = std::max(0, col - neg_r_), c1 = std::min(n_ - 1, col + neg_r_);
+  for (int r = std::max(0, row - neg_r_); r <= std::min(n_ - 1, row + neg_r_); ++r)
+  {
+    const float* g = gnd_.data() + static_cast<std::size_t>(r) * n_;
+    const float* allowance = neg_offsets_.data() + static_cast<std::size_t>(r - row + neg_r_) * side - (col - neg_r_);
+    bool below = false;  // no early exit within a row: the loop vectorises (NaN g compares false)
+    for (int c = c0; c <= c1; ++c)
+      below |= limit + allowance[c] < g[c];
+    if (below)
+      return true;
+  }
   return false;
 }
 
-void Traversability::classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior)
+void Traversability::classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin,
+                              int end)
 {
   const double res = out_.resolution_m;
   const double tip = params_.max_tip_deg, step_max = params_.max_step_m;
@@ -333,7 +403,7 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
   const double near_r = params_.footprint_radius_m + stopping_distance_m + params_.unknown_margin_m;
   const double near2 = near_r * near_r, foot2 = params_.footprint_radius_m * params_.footprint_radius_m;
   const Eigen::Vector2d robot = map.robot();
-  for (int r = 0; r < n_; ++r)
+  for (int r = begin; r < end; ++r)
   {
     const double dy = out_.origin_y + (r + 0.5) * res - robot.y();
     for (int c = 0; c < n_; ++c)
@@ -347,9 +417,8 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
       const float floor = floor_[w];
       // Quick reject: no neighbour's g is above the negative window's maximum of g.
       const bool below_neighbour = floor < max_g_[w] - static_cast<float>(step_max) && isNegative(r, c);
-      const bool depression = dep_r_ > 0 && floor < kInfF &&
-                              floor < planeHeight(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells, z_ref_) -
-                                          static_cast<float>(step_max);
+      const bool depression =
+          dep_r_ > 0 && floor < kInfF && floor < depressionPlane(r, c) - static_cast<float>(step_max);
       if (below_neighbour || depression)
       {
         cls = CellClass::kNegative;

@@ -37,7 +37,8 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(max_ground_weight), FIELD(ray_margin_m),
                                                   FIELD(ray_end_skip_m),    FIELD(ray_walk_height_m),
                                                   FIELD(max_ray_length_m),  FIELD(max_point_above_sensor_m),
-                                                  FIELD(ray_decimation) };
+                                                  FIELD(ray_decimation),    FIELD(ray_azimuth_bins),
+                                                  FIELD(num_threads) };
   return t;
 }
 
@@ -58,7 +59,8 @@ const FieldTable<TraversabilityParams>& travFields()
                                                       FIELD(roughness_scale_m),
                                                       FIELD(unknown_cost),
                                                       FIELD(supported_cost),
-                                                      FIELD(prior_weight) };
+                                                      FIELD(prior_weight),
+                                                      FIELD(num_threads) };
   return t;
 }
 

@@ -51,6 +51,9 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "max_ray_length_m", m.max_ray_length_m);
   param(pnh, "max_point_above_sensor_m", m.max_point_above_sensor_m);
   param(pnh, "ray_decimation", m.ray_decimation);
+  param(pnh, "ray_azimuth_bins", m.ray_azimuth_bins);
+  param(pnh, "num_threads", m.num_threads);
+  t.num_threads = m.num_threads;  // one parameter for both cores
   // Traversability
   param(pnh, "max_step_m", t.max_step_m);
   param(pnh, "max_tip_deg", t.max_tip_deg);
