@@ -196,6 +196,46 @@ TEST(GroundSegmenter, RobustModeFollowsAGentleBendInTheGround)
   EXPECT_LT(recallOf(s, paper.segment(s.cloud)), 0.9);
 }
 
+TEST(GroundSegmenter, RobustModeAcceptsGroundBehindAWallAgainstItsNeighboursOnTheRing)
+{
+  // Flat to 14 m, then rising at 12 %. A wall at 14-16 m over azimuths 10-44 deg shadows the ground to
+  // 22 m: behind it, the regions' inner neighbours hold only the wall or nothing, so their reference
+  // is the flat plane from 12 m, 1.2 m below them. The regions beside them on the same ring followed
+  // the rise ring by ring: checked against those, the ground behind the wall is ground.
+  Scene s;
+  const auto ground = [](float r) { return -1.7f + (r > 14.0f ? 0.12f * (r - 14.0f) : 0.0f); };
+  const auto behind = [](float a) { return a > 10.0f * kDeg && a < 44.0f * kDeg; };
+  std::vector<int> far_behind;  // indices of the ground points behind the wall beyond 22 m
+  for (float r = 3.0f; r < 40.0f; r += 0.3f + 0.03f * r)
+    for (int k = 0; k < 720; ++k)
+    {
+      const float a = static_cast<float>(k * 2.0 * M_PI / 720.0);
+      if (behind(a) && r > 14.0f && r < 22.0f)
+        continue;  // the wall and its shadow
+      if (behind(a) && r >= 22.0f)
+        far_behind.push_back(static_cast<int>(s.truth.size()));
+      s.add(r * std::cos(a), r * std::sin(a), ground(r), 1);
+    }
+  for (float a = 10.0f; a < 44.0f; a += 0.25f)  // the wall's face, 2.5 m high, seen from the sensor
+    for (float z = 0.3f; z < 2.5f; z += 0.1f)
+    {
+      const float r = 14.2f, ar = static_cast<float>(a * kDeg);
+      s.add(r * std::cos(ar), r * std::sin(ar), ground(r) + z, 0);
+    }
+  GroundSegmenter robust(paramsFor(SegmentationMode::ROBUST));
+  const Segmentation seg = robust.segment(s.cloud);
+  std::vector<int> mask(s.truth.size(), 0);
+  for (int i : seg.ground)
+    mask[i] = 1;
+  int found = 0;
+  for (int i : far_behind)
+    found += mask[i];
+  ASSERT_GT(far_behind.size(), 1000u);
+  EXPECT_GT(static_cast<double>(found) / far_behind.size(), 0.95) << "ground behind the wall";
+  EXPECT_GT(recallOf(s, seg), 0.97);
+  EXPECT_LT(falseGround(s, seg), 100) << "the wall stays non-ground";
+}
+
 TEST(GroundSegmenter, OffCentreScanFindsItsSensorOrigin)
 {
   Scene s = tiltedPlane(0.0, 0.0, -1.7f, 40.0f);

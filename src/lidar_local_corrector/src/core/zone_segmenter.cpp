@@ -81,6 +81,8 @@ void ZoneSegmenter::setLayout(const GroundSegmenterParams& p)
     ring_lut_[b] = ring;
   }
   effective_.assign(static_cast<std::size_t>(bins), GroundPlane());
+  own_.assign(static_cast<std::size_t>(bins), GroundPlane());
+  state_.assign(static_cast<std::size_t>(bins), RegionState::kNoPlane);
   bin_start_.assign(static_cast<std::size_t>(bins) + 1, 0);
   // A wedge's sector boundaries are sector boundaries in every ring, so the inner neighbour of each of
   // its regions lies in the same wedge: wedges are fitted independently.
@@ -356,7 +358,62 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
       }
       fitRegion(p, ring_first_bin_[ring] + s, *ref, cx, cy, spacing, scratch, wedge);
     }
+    acceptLaterally(p, ring, wedge * per_wedge, (wedge + 1) * per_wedge, ox, oy, scratch, wedge);
   }
+}
+
+// A region rejected against its inner neighbour (whose plane may be one it only carried from farther
+// in, behind a wall or an empty region, or a bank the ring above has not yet bent into) is checked
+// again against an accepted neighbour of the same ring: the same tests, the arc between the two centres
+// as the spacing. Ground then needs to agree with one accepted neighbour, radial or lateral. Sweeps both ways until nothing changes,
+// so acceptance spreads along the ring; before the next ring, which takes these planes as references.
+// Only sectors of this wedge (wedges are fitted in parallel).
+void ZoneSegmenter::acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox,
+                                    float oy, SlotScratch& scratch, int wedge)
+{
+  const int sectors = ring_sectors_[ring], first_bin = ring_first_bin_[ring];
+  const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
+  const float spacing = rc * kTwoPi / static_cast<float>(sectors);
+  for (bool changed = true; changed;)
+  {
+    changed = false;
+    for (int s = s_begin; s < s_end; ++s)
+    {
+      const int bin = first_bin + s;
+      if (state_[bin] != RegionState::kRejected)
+        continue;
+      const float angle = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(sectors);
+      const float cx = ox + rc * std::cos(angle), cy = oy + rc * std::sin(angle);
+      for (int nb : { s - 1, s + 1 })
+      {
+        if (nb < s_begin || nb >= s_end || state_[first_bin + nb] != RegionState::kAccepted ||
+            !agrees(p, own_[bin], effective_[first_bin + nb], cx, cy, spacing))
+          continue;
+        state_[bin] = RegionState::kAccepted;
+        effective_[bin] = own_[bin];
+        const int first = bin_start_[bin], count = bin_start_[bin + 1] - first;
+        scratch.region.resize(static_cast<std::size_t>(count));
+        for (int j = 0; j < count; ++j)
+          scratch.region.set(static_cast<std::size_t>(j), binned_[static_cast<std::size_t>(first + j)].point());
+        labelRegion(p, first, scratch.region, count, own_[bin]);
+        --wedge_rejected_[wedge];
+        changed = true;
+        break;
+      }
+    }
+  }
+}
+
+// The checks of a region plane against a reference plane, at the region centre (cx, cy), spacing
+// metres apart: tilt, normal change, height jump or drop (both limits grow with the spacing).
+bool ZoneSegmenter::agrees(const GroundSegmenterParams& p, const GroundPlane& plane, const GroundPlane& ref, float cx,
+                           float cy, float spacing)
+{
+  const float bend = p.max_grade_change * spacing;
+  const float jump = planeZ(plane, cx, cy) - planeZ(ref, cx, cy);
+  return plane.valid && plane.inliers >= 3 && std::acos(std::min(1.0f, plane.normal.z())) <= p.max_region_tilt &&
+         std::acos(std::min(1.0f, plane.normal.dot(ref.normal))) <= p.max_normal_change &&
+         jump <= p.max_height_jump + bend && jump >= -(p.max_height_drop + bend);
 }
 
 // Fits the region's plane from its lowest points (outliers below the reference excluded), checks it
@@ -368,6 +425,7 @@ void ZoneSegmenter::fitRegion(const GroundSegmenterParams& p, int bin, const Gro
 {
   const int first = bin_start_[bin], count = bin_start_[bin + 1] - first;
   effective_[bin] = ref;
+  state_[bin] = RegionState::kNoPlane;
   if (count == 0)
     return;
   ++wedge_total_[wedge];
@@ -410,12 +468,11 @@ void ZoneSegmenter::fitRegion(const GroundSegmenterParams& p, int bin, const Gro
         plane.inliers = moments.n;
       }
     }
-    const float jump = planeZ(plane, cx, cy) - planeZ(ref, cx, cy);
-    accepted = plane.valid && plane.inliers >= 3 && std::acos(std::min(1.0f, plane.normal.z())) <= p.max_region_tilt &&
-               std::acos(std::min(1.0f, plane.normal.dot(ref.normal))) <= p.max_normal_change &&
-               jump <= p.max_height_jump + bend && jump >= -(p.max_height_drop + bend);
+    accepted = agrees(p, plane, ref, cx, cy, spacing);
     if (!accepted)
       ++wedge_rejected_[wedge];
+    own_[bin] = plane;
+    state_[bin] = accepted ? RegionState::kAccepted : RegionState::kRejected;
   }
   if (accepted)
     effective_[bin] = plane;

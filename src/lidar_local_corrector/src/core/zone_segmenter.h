@@ -56,6 +56,19 @@ private:
                  SlotScratch& scratch, int wedge);
   int labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
                   const GroundPlane& plane);
+  void acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox, float oy,
+                       SlotScratch& scratch, int wedge);
+  static bool agrees(const GroundSegmenterParams& p, const GroundPlane& plane, const GroundPlane& ref, float cx,
+                     float cy, float spacing);
+
+  // What fitRegion made of a region: no plane of its own (empty, too few points, no fit), its own plane
+  // accepted, or its own plane rejected against its reference (acceptLaterally may accept it).
+  enum class RegionState : std::uint8_t
+  {
+    kNoPlane,
+    kAccepted,
+    kRejected
+  };
 
   // The cloud of the current segment() call.
   const std::vector<Eigen::Vector3f>* pts_ = nullptr;
@@ -75,6 +88,8 @@ private:
   std::vector<int> bin_start_;          // counting sort offsets (size regions + 1)
   std::vector<BinnedPoint> binned_;     // the points sorted by region (contiguous per region)
   std::vector<GroundPlane> effective_;  // plane used to label each region
+  std::vector<GroundPlane> own_;        // each region's own fitted plane (valid when state_ is not kNoPlane)
+  std::vector<RegionState> state_;      // per region
   SoaPoints local_points_;              // candidates of the local plane
   LowestValues lowest_;                 // the local plane's LPR
   std::vector<int> origin_grid_;        // point counts of the origin estimate's grid
