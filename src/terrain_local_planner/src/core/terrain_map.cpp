@@ -362,7 +362,7 @@ void TerrainMap::keepGaps(int bins)
     {
       RaySegment ray = rays_[static_cast<std::size_t>(k)];
       // Where a ray starts beyond `walked` (the shadow behind an obstacle, where it flew higher than
-      // ray_walk_height_m above its return) the hole stays unwalked, as it would be walking it whole.
+      // ray_walk_height_m above its return), this ray leaves the hole unwalked as it does walked whole.
       ray.t_begin = std::max(ray.t_begin, walked);
       walked = std::max(walked, ray.t_end);
       if (ray.t_begin < ray.t_end)

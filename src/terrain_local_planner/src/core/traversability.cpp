@@ -383,11 +383,12 @@ bool Traversability::isNegative(int row, int col) const
   const int c0 = std::max(0, col - neg_r_), c1 = std::min(n_ - 1, col + neg_r_);
   for (int r = std::max(0, row - neg_r_); r <= std::min(n_ - 1, row + neg_r_); ++r)
   {
-    const float* g = gnd_.data() + static_cast<std::size_t>(r) * n_;
-    const float* allowance = neg_offsets_.data() + static_cast<std::size_t>(r - row + neg_r_) * side - (col - neg_r_);
+    const float* g = gnd_.data() + static_cast<std::size_t>(r) * n_ + c0;
+    const float* allowance =
+        neg_offsets_.data() + static_cast<std::size_t>(r - row + neg_r_) * side + (c0 - col + neg_r_);
     bool below = false;  // no early exit within a row: the loop vectorises (NaN g compares false)
-    for (int c = c0; c <= c1; ++c)
-      below |= limit + allowance[c] < g[c];
+    for (int k = 0; k <= c1 - c0; ++k)
+      below |= limit + allowance[k] < g[k];
     if (below)
       return true;
   }
