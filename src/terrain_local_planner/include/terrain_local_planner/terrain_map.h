@@ -11,6 +11,7 @@
 // others age out after max_age_s without being seen.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -177,13 +178,12 @@ private:
     int bin;               // azimuth bin
     int row_lo, row_hi;    // window rows the part spans, with a row of slack either side
   };
-  // The window cell of every point of one cloud (ground, then obstacle) into cell_of_: row << 16 | col,
-  // -1 outside the map, too high (above z_max, metres) or not finite.
-  void locatePoints(const PointsView& ground, const PointsView& obstacle, double z_max);
   // Where no-return beam k is walked to (max_ray_length_m from the sensor); NaN for a level or rising
   // beam (it bounds nothing below the sensor) or a zero direction.
   Eigen::Vector3d noReturnEnd(const PointsView& directions, std::size_t k, const Eigen::Vector3d& sensor_origin) const;
-  // The rays of one cloud (returns in the map and below the sensor) and the part of each to walk, into rays_.
+  // One pass over a cloud's points (ground, then obstacle): the window cell of each into cell_of_
+  // (row << 16 | col; -1 outside the map, above the sensor + max_point_above_sensor_m, or not finite),
+  // and the ray of each return in the map below the sensor, with the part of it to walk, into rays_.
   void planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin);
   // The gap walk of planRays: each ray of an azimuth bin keeps only the part beyond the bin's nearer rays.
   void keepGaps(int bins);
@@ -212,7 +212,8 @@ private:
   std::vector<double> last_seen_;
   std::vector<RaySegment> rays_, sorted_;  // planRays' output and its sort buffer, reused (never shrunk)
   std::vector<int> bin_start_;             // planRays' counting sort, ray_azimuth_bins + 1
-  std::vector<std::int32_t> cell_of_;      // locatePoints' output, reused
+  std::vector<std::int32_t> cell_of_;      // planRays' cell of each point, reused
+  std::array<std::vector<RaySegment>, kMaxThreads> chunk_rays_;  // planRays' rays per chunk of points
 };
 
 }  // namespace terrain_local_planner

@@ -278,11 +278,19 @@ Eigen::Vector3d TerrainMap::noReturnEnd(const PointsView& directions, std::size_
   return sensor_origin + dir * (params_.max_ray_length_m / norm);
 }
 
-void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstacle, double z_max)
+void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin)
 {
+  // One pass over the points, in contiguous chunks (one per thread): each point's window cell into
+  // cell_of_, and the ray of each return in the map below the sensor into its chunk's list. The lists
+  // are joined in chunk order, so rays_ is in point order for any number of threads.
   const std::size_t total = ground.count + obstacle.count;
   cell_of_.resize(total);
-  forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int) {
+  const double z_max = sensor_origin.z() + params_.max_point_above_sensor_m;
+  const int bins = params_.ray_azimuth_bins;
+  const int threads = std::max(1, std::min(params_.num_threads, static_cast<int>(std::max<std::size_t>(total, 1))));
+  forRowBands(static_cast<int>(total), threads, 1, [&](int begin, int end, int chunk) {
+    std::vector<RaySegment>& out = chunk_rays_[static_cast<std::size_t>(chunk)];
+    out.clear();
     for (int k = begin; k < end; ++k)
     {
       const std::size_t i = static_cast<std::size_t>(k);
@@ -290,24 +298,9 @@ void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstac
       int row = 0, col = 0;
       const bool in = pf.allFinite() && pf.z() <= z_max && cellOf(pf.x(), pf.y(), row, col);
       cell_of_[i] = in ? (row << 16) | col : -1;
-    }
-  });
-}
-
-void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin)
-{
-  rays_.clear();
-  const int bins = params_.ray_azimuth_bins;
-  std::size_t n_returns = 0;  // over both clouds, for ray decimation
-  for (const PointsView* cloud : { &ground, &obstacle })
-    for (std::size_t k = 0; k < cloud->count; ++k, ++n_returns)
-    {
-      if (cell_of_[n_returns] < 0)
-        continue;  // not in the map: no ray either
-      const Eigen::Vector3f pf = cloud->at(k);
       const double drop = sensor_origin.z() - pf.z();
       // A ray rising to its return bounds nothing below the sensor's height: skip it.
-      if (n_returns % params_.ray_decimation != 0 || !(drop > 0.0))
+      if (!in || i % static_cast<std::size_t>(params_.ray_decimation) != 0 || !(drop > 0.0))
         continue;
       const double dx = pf.x() - sensor_origin.x(), dy = pf.y() - sensor_origin.y();
       const double length = std::sqrt(dx * dx + dy * dy);
@@ -318,8 +311,13 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
       ray.t_end = static_cast<float>(length - params_.ray_end_skip_m);
       ray.bin = bins > 0 ? std::min(bins - 1, static_cast<int>(diamondAngle(dx, dy) * 0.25 * bins)) : 0;
       if (ray.t_begin < ray.t_end)
-        rays_.push_back(ray);
+        out.push_back(ray);
     }
+  });
+  rays_.clear();
+  for (int c = 0; c < threads; ++c)
+    rays_.insert(rays_.end(), chunk_rays_[static_cast<std::size_t>(c)].begin(),
+                 chunk_rays_[static_cast<std::size_t>(c)].end());
   if (bins > 0)
     keepGaps(bins);  // else every ray walks its whole part
   // The window rows each ray's part spans (a cell of slack for rounding): a band skips the rays outside it.
@@ -386,7 +384,6 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
     moveTo(sensor_origin.x(), sensor_origin.y());
   if (ground.count + obstacle.count > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw std::invalid_argument("TerrainMap::update: more than 2^31 - 1 points in one cloud");
-  locatePoints(ground, obstacle, sensor_origin.z() + params_.max_point_above_sensor_m);
   planRays(ground, obstacle, sensor_origin);
   // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
   // rows, so no cell is written by two threads and the result does not depend on num_threads.
@@ -415,7 +412,7 @@ void TerrainMap::updateBand(const PointsView& ground, const PointsView& obstacle
                             double stamp, const PointsView& no_return_directions, const RowBand& band,
                             UpdateStats& stats)
 {
-  std::size_t k = 0;  // over both clouds, as locatePoints numbered them
+  std::size_t k = 0;  // over both clouds, as planRays numbered them
   for (const PointsView* cloud : { &ground, &obstacle })
   {
     const bool is_ground = cloud == &ground;
