@@ -118,7 +118,8 @@ struct Segmentation
   bool ok = false;             // false: not segmented (every finite point is in nonground)
   std::string reason;          // why not ok ("" when ok)
   int regions_total = 0;       // ROBUST: regions holding points
-  int regions_rejected = 0;    // ROBUST: regions whose own plane failed a check
+  int regions_rejected = 0;    // ROBUST: regions whose own plane failed the checks against both its inner
+                               // neighbour and its accepted neighbours on the ring
   float origin_x = 0.0f;       // ROBUST: sensor origin used (frame of the points) [m]: the one given to
   float origin_y = 0.0f;       // segment(), or auto_origin's estimate
   SegmentationTiming timing;   // how long each step took

@@ -363,11 +363,11 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
 }
 
 // A region rejected against its inner neighbour (whose plane may be one it only carried from farther
-// in, behind a wall or an empty region, or a bank the ring above has not yet bent into) is checked
-// again against an accepted neighbour of the same ring: the same tests, the arc between the two centres
-// as the spacing. Ground then needs to agree with one accepted neighbour, radial or lateral. Sweeps both ways until nothing changes,
-// so acceptance spreads along the ring; before the next ring, which takes these planes as references.
-// Only sectors of this wedge (wedges are fitted in parallel).
+// in, behind a wall or an empty region, or a bank the ring inside has not yet bent into) is checked
+// again against an accepted neighbour of the same ring: the same tests, the arc between the two
+// centres as the spacing. Ground then needs to agree with one accepted neighbour, radial or lateral.
+// Sweeps repeat until nothing changes, so acceptance spreads along the ring, before the next ring
+// takes these planes as references. Only sectors of this wedge (wedges are fitted in parallel).
 void ZoneSegmenter::acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox,
                                     float oy, SlotScratch& scratch, int wedge)
 {
