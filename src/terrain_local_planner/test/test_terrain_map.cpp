@@ -276,8 +276,10 @@ TEST(TerrainMap, GapWalkBoundsAHeightFieldAsLowAsEveryRayWalkedWhole)
     {
       const float ref_ub = reference.cell(r, c).upper_bound, gap_ub = gap.cell(r, c).upper_bound;
       if (std::isfinite(gap_ub))
+      {
         ASSERT_GE(gap_ub, ref_ub - 1e-4f)
             << "the gap walk bounds no cell lower than the rays do (" << r << ", " << c << ")";
+      }
       if (!(ref_ub < -0.02f))
         continue;  // only the bounds that say "lower than the ground around": pit cells
       ++low;
@@ -314,9 +316,13 @@ TEST(TerrainMap, ThreadCountDoesNotChangeTheMap)
       ASSERT_EQ(a.ground_count, b.ground_count) << r << ", " << c;
       ASSERT_EQ(a.last_seen, b.last_seen) << r << ", " << c;
       if (a.ground_count > 0)
+      {
         ASSERT_EQ(a.ground, b.ground) << r << ", " << c;
+      }
       if (std::isfinite(a.upper_bound) || std::isfinite(b.upper_bound))
+      {
         ASSERT_NEAR(a.upper_bound, b.upper_bound, 1e-5f) << r << ", " << c;
+      }
     }
 }
 

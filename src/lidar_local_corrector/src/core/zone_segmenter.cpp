@@ -344,8 +344,8 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
     const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
     for (int s = wedge * per_wedge; s < (wedge + 1) * per_wedge; ++s)
     {
-      const float angle = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(sectors);
-      const float cx = ox + rc * std::cos(angle), cy = oy + rc * std::sin(angle);
+      const float angle = sectorAngle(ring, s);
+      const Eigen::Vector2f c = regionCentre(ring, s, ox, oy);
       const GroundPlane* ref = &local;
       float spacing = 0.0f;  // distance from the reference region's centre [m] (0: the local plane
                              // was fitted over the first ring itself)
@@ -356,10 +356,21 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
         const int is = std::min(inner - 1, static_cast<int>(angle / kTwoPi * static_cast<float>(inner)));
         ref = &effective_[ring_first_bin_[ring - 1] + is];
       }
-      fitRegion(p, ring_first_bin_[ring] + s, *ref, cx, cy, spacing, scratch, wedge);
+      fitRegion(p, ring_first_bin_[ring] + s, *ref, c.x(), c.y(), spacing, scratch, wedge);
     }
     acceptLaterally(p, ring, wedge * per_wedge, (wedge + 1) * per_wedge, ox, oy, scratch, wedge);
   }
+}
+
+float ZoneSegmenter::sectorAngle(int ring, int s) const
+{
+  return (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(ring_sectors_[ring]);
+}
+
+Eigen::Vector2f ZoneSegmenter::regionCentre(int ring, int s, float ox, float oy) const
+{
+  const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]), angle = sectorAngle(ring, s);
+  return { ox + rc * std::cos(angle), oy + rc * std::sin(angle) };
 }
 
 // A region rejected against its inner neighbour (whose plane may be one it only carried from farther
@@ -371,9 +382,9 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
 void ZoneSegmenter::acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox,
                                     float oy, SlotScratch& scratch, int wedge)
 {
-  const int sectors = ring_sectors_[ring], first_bin = ring_first_bin_[ring];
-  const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
-  const float spacing = rc * kTwoPi / static_cast<float>(sectors);
+  const int first_bin = ring_first_bin_[ring];
+  const float spacing =
+      0.5f * (ring_inner_[ring] + ring_outer_[ring]) * kTwoPi / static_cast<float>(ring_sectors_[ring]);
   for (bool changed = true; changed;)
   {
     changed = false;
@@ -382,12 +393,11 @@ void ZoneSegmenter::acceptLaterally(const GroundSegmenterParams& p, int ring, in
       const int bin = first_bin + s;
       if (state_[bin] != RegionState::kRejected)
         continue;
-      const float angle = (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(sectors);
-      const float cx = ox + rc * std::cos(angle), cy = oy + rc * std::sin(angle);
+      const Eigen::Vector2f c = regionCentre(ring, s, ox, oy);
       for (int nb : { s - 1, s + 1 })
       {
         if (nb < s_begin || nb >= s_end || state_[first_bin + nb] != RegionState::kAccepted ||
-            !agrees(p, own_[bin], effective_[first_bin + nb], cx, cy, spacing))
+            !agrees(p, own_[bin], effective_[first_bin + nb], c.x(), c.y(), spacing))
           continue;
         state_[bin] = RegionState::kAccepted;
         effective_[bin] = own_[bin];

@@ -56,6 +56,8 @@ private:
                  SlotScratch& scratch, int wedge);
   int labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
                   const GroundPlane& plane);
+  float sectorAngle(int ring, int s) const;                                 // azimuth of sector s's centre line [rad]
+  Eigen::Vector2f regionCentre(int ring, int s, float ox, float oy) const;  // centre of region (ring, s)
   void acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox, float oy,
                        SlotScratch& scratch, int wedge);
   static bool agrees(const GroundSegmenterParams& p, const GroundPlane& plane, const GroundPlane& ref, float cx,

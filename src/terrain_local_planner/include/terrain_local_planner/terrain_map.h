@@ -173,10 +173,11 @@ private:
   void addReturn(std::size_t i, float z, bool ground, double stamp);
   struct RaySegment
   {
-    Eigen::Vector3f end;   // the return (odom)
-    float t_begin, t_end;  // the part walked: horizontal distance from the sensor, metres
-    int bin;               // azimuth bin
-    int row_lo, row_hi;    // window rows the part spans, with a row of slack either side
+    Eigen::Vector3f end = Eigen::Vector3f::Zero();  // the return (odom)
+    float t_begin = 0.0f, t_end = 0.0f;             // the part walked: horizontal distance from the sensor, metres
+    int bin = 0;                                    // azimuth bin
+    float dir_y = 0.0f;          // y of the ray's horizontal unit direction (its rows from its t range)
+    int row_lo = 0, row_hi = 0;  // window rows the part spans, with a row of slack either side
   };
   // Where no-return beam k is walked to (max_ray_length_m from the sensor); NaN for a level or rising
   // beam (it bounds nothing below the sensor) or a zero direction.

@@ -158,7 +158,8 @@ private:
   std::vector<double> sat_;                       // summed-area tables, (n+1)^2 x kSums, interleaved
   std::vector<float> grad_x_, grad_y_;            // plane gradients dz/dx, dz/dy (0 without a plane)
   static constexpr int kBlock = 2;                // cells per side of a block sharing a depression plane
-  std::vector<LocalPlane> dep_planes_;            // per block, row-major (blocks of n_ / kBlock rows)
+  int dep_blocks_ = 0;                            // blocks per side: ceil(n_ / kBlock)
+  std::vector<LocalPlane> dep_planes_;            // per block, row-major
   std::vector<float> tmp_top_, tmp_g_, tmp_gnd_;  // separable window filters: after the row pass
   std::vector<float> max_top_, min_g_, max_g_;    // and after the column pass
   std::vector<float> top_in_, g_in_, gnd_in_;     // their inputs, -inf / +inf for none

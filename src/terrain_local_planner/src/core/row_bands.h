@@ -14,10 +14,11 @@ namespace terrain_local_planner
 /// bands: thread t (0 .. threads - 1) takes bands t, t + threads, ... in order (interleaved, so a
 /// thread whose rows hold more of the cloud does not finish last by far). Threads 0 .. threads - 2 are
 /// started for this call, the last is the caller. Returns when all have finished and rethrows the first
-/// exception one of them threw. A thread costs tens of microseconds to start, so this pays for
-/// whole-grid passes of milliseconds, not for small loops.
+/// exception one of them threw; returns the number of threads used (threads clipped to [1, rows]). A
+/// thread costs tens of microseconds to start, so this pays for whole-grid passes of milliseconds, not for
+/// small loops.
 template <typename Fn>
-void forRowBands(int rows, int threads, int chunks_per_thread, Fn&& fn)
+int forRowBands(int rows, int threads, int chunks_per_thread, Fn&& fn)
 {
   threads = std::max(1, std::min(threads, rows));
   const int bands = std::max(1, std::min(rows, threads * std::max(1, chunks_per_thread)));
@@ -29,7 +30,7 @@ void forRowBands(int rows, int threads, int chunks_per_thread, Fn&& fn)
   if (threads == 1)
   {
     work(0);
-    return;
+    return 1;
   }
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(threads));
   std::vector<std::thread> helpers;
@@ -58,6 +59,7 @@ void forRowBands(int rows, int threads, int chunks_per_thread, Fn&& fn)
   for (const std::exception_ptr& e : errors)
     if (e)
       std::rethrow_exception(e);
+  return threads;
 }
 
 }  // namespace terrain_local_planner

@@ -287,8 +287,7 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
   cell_of_.resize(total);
   const double z_max = sensor_origin.z() + params_.max_point_above_sensor_m;
   const int bins = params_.ray_azimuth_bins;
-  const int threads = std::max(1, std::min(params_.num_threads, static_cast<int>(std::max<std::size_t>(total, 1))));
-  forRowBands(static_cast<int>(total), threads, 1, [&](int begin, int end, int chunk) {
+  const int chunks = forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int chunk) {
     std::vector<RaySegment>& out = chunk_rays_[static_cast<std::size_t>(chunk)];
     out.clear();
     for (int k = begin; k < end; ++k)
@@ -306,6 +305,7 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
       const double length = std::sqrt(dx * dx + dy * dy);
       RaySegment ray;
       ray.end = pf;
+      ray.dir_y = static_cast<float>(dy / length);
       // Walk only where the ray is at most ray_walk_height_m above its return, and stop ray_end_skip_m short.
       ray.t_begin = static_cast<float>(std::max(0.0, length * (1.0 - params_.ray_walk_height_m / drop)));
       ray.t_end = static_cast<float>(length - params_.ray_end_skip_m);
@@ -315,7 +315,7 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
     }
   });
   rays_.clear();
-  for (int c = 0; c < threads; ++c)
+  for (int c = 0; c < chunks; ++c)
     rays_.insert(rays_.end(), chunk_rays_[static_cast<std::size_t>(c)].begin(),
                  chunk_rays_[static_cast<std::size_t>(c)].end());
   if (bins > 0)
@@ -323,10 +323,8 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
   // The window rows each ray's part spans (a cell of slack for rounding): a band skips the rays outside it.
   for (RaySegment& ray : rays_)
   {
-    const double dx = ray.end.x() - sensor_origin.x(), dy = ray.end.y() - sensor_origin.y();
-    const double inv_length = 1.0 / std::sqrt(dx * dx + dy * dy);
     const auto rowAt = [&](double t) {
-      return floorIndex((sensor_origin.y() + dy * inv_length * t) * inv_res_) - origin_row_;
+      return floorIndex((sensor_origin.y() + ray.dir_y * t) * inv_res_) - origin_row_;
     };
     const long long a = rowAt(ray.t_begin), b = rowAt(ray.t_end);
     ray.row_lo = static_cast<int>(std::clamp<long long>(std::min(a, b) - 1, 0, n_ - 1));
@@ -387,9 +385,8 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
   planRays(ground, obstacle, sensor_origin);
   // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
   // rows, so no cell is written by two threads and the result does not depend on num_threads.
-  const int bands = std::min(params_.num_threads, n_);
   std::array<UpdateStats, kMaxThreads> band_stats{};
-  forRowBands(n_, bands, 1, [&](int begin, int end, int b) {
+  const int bands = forRowBands(n_, params_.num_threads, 1, [&](int begin, int end, int b) {
     updateBand(ground, obstacle, sensor_origin, stamp, no_return_directions, RowBand{ begin, end },
                band_stats[static_cast<std::size_t>(b)]);
   });

@@ -116,25 +116,40 @@ inline void windowSums(const double* sat, int n, int row, int col, int radius, d
     s[k] = a[k] - b[k] - d[k] + e[k];
 }
 
-// The least-squares plane of the heights in the window of half side radius centred on (row, col), as
-// its height there (relative to z_ref, metres) and its gradient (metres per cell): NaN height with fewer
-// than min_cells cells, the cells' mean and no gradient when they lie on one line.
-inline LocalPlane windowPlane(const double* sat, int n, int row, int col, int radius, double min_cells, float z_ref)
+// The least-squares plane z = mz + gx (x - mx) + gy (y - my) of the heights in the window of half side
+// radius centred on (row, col) (x, y in cells, z relative to the tables' reference), and its sum of
+// squared residuals. `enough`: at least min_cells cells; `determined`: they do not lie on one line.
+struct WindowFit
+{
+  bool enough = false, determined = false;
+  double n = 0.0, mx = 0.0, my = 0.0, mz = 0.0, gx = 0.0, gy = 0.0, ssr = 0.0;
+};
+
+inline WindowFit fitWindow(const double* sat, int n, int row, int col, int radius, double min_cells)
 {
   double s[kSums];
   windowSums(sat, n, row, col, radius, s);
-  const double cnt = s[kN];
-  if (cnt < min_cells - 0.5)
-    return { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
-  const double mx = s[kX] / cnt, my = s[kY] / cnt, mz = s[kZ] / cnt;
-  const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
-  const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz;
+  WindowFit f;
+  f.n = s[kN];
+  f.enough = f.n >= min_cells - 0.5;
+  if (!f.enough)
+    return f;
+  const double inv_n = 1.0 / f.n;
+  f.mx = s[kX] * inv_n;
+  f.my = s[kY] * inv_n;
+  f.mz = s[kZ] * inv_n;
+  // Centred second moments.
+  const double cxx = s[kXX] - s[kX] * f.mx, cxy = s[kXY] - s[kX] * f.my, cyy = s[kYY] - s[kY] * f.my;
+  const double cxz = s[kXZ] - s[kX] * f.mz, cyz = s[kYZ] - s[kY] * f.mz, czz = s[kZZ] - s[kZ] * f.mz;
   const double det = cxx * cyy - cxy * cxy;
-  if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
-    return { static_cast<float>(mz + z_ref), 0.0f, 0.0f };  // cells on one line: their mean
-  const double gx = (cyy * cxz - cxy * cyz) / det, gy = (cxx * cyz - cxy * cxz) / det;
-  return { static_cast<float>(mz + gx * (col - mx) + gy * (row - my) + z_ref), static_cast<float>(gx),
-           static_cast<float>(gy) };
+  f.determined = det > 1e-6 * (cxx + cyy) * (cxx + cyy);
+  if (!f.determined)
+    return f;
+  const double inv_det = 1.0 / det;
+  f.gx = (cyy * cxz - cxy * cyz) * inv_det;
+  f.gy = (cxx * cyz - cxy * cxz) * inv_det;
+  f.ssr = std::max(0.0, czz - f.gx * cxz - f.gy * cyz);
+  return f;
 }
 }  // namespace
 
@@ -194,8 +209,8 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
                      &max_g_, &top_in_, &g_in_, &gnd_in_ })
       v->assign(cells, 0.0f);
     sat_.assign(static_cast<std::size_t>(n_ + 1) * (n_ + 1) * kSums, 0.0);
-    const std::size_t blocks = static_cast<std::size_t>((n_ + kBlock - 1) / kBlock);
-    dep_planes_.assign(blocks * blocks, LocalPlane{});
+    dep_blocks_ = (n_ + kBlock - 1) / kBlock;
+    dep_planes_.assign(static_cast<std::size_t>(dep_blocks_) * dep_blocks_, LocalPlane{});
     out_.size = n_;
     out_.resolution_m = res;
     for (auto* v : { &out_.cost, &out_.step_m, &out_.slope_deg, &out_.roughness_m, &out_.height_m })
@@ -314,26 +329,14 @@ void Traversability::fitPlanes(int begin, int end)
       out_.slope_deg[w] = out_.roughness_m[w] = 0.0f;
       if (!(top_[w] == top_[w]))
         continue;  // unobserved: classified as unknown, no plane needed
-      double s[kSums];
-      windowSums(sat_.data(), n_, r, c, plane_r_, s);
-      const double n = s[kN];
-      if (n < params_.min_plane_cells - 0.5)
-        continue;
-      // Centred second moments; x, y in cells.
-      const double inv_n = 1.0 / n;
-      const double mx = s[kX] * inv_n, my = s[kY] * inv_n, mz = s[kZ] * inv_n;
-      const double cxx = s[kXX] - s[kX] * mx, cxy = s[kXY] - s[kX] * my, cyy = s[kYY] - s[kY] * my;
-      const double cxz = s[kXZ] - s[kX] * mz, cyz = s[kYZ] - s[kY] * mz, czz = s[kZZ] - s[kZ] * mz;
-      const double det = cxx * cyy - cxy * cxy;
-      if (!(det > 1e-6 * (cxx + cyy) * (cxx + cyy)))
-        continue;  // cells (nearly) on one line: the plane is undetermined
-      const double inv_det = 1.0 / det;
-      const double gx = (cyy * cxz - cxy * cyz) * inv_det, gy = (cxx * cyz - cxy * cxz) * inv_det;  // m per cell
-      const double ssr = std::max(0.0, czz - gx * cxz - gy * cyz);
+      const WindowFit f = fitWindow(sat_.data(), n_, r, c, plane_r_, params_.min_plane_cells);
+      if (!f.determined)
+        continue;                         // too few cells, or (nearly) on one line: no plane, slope 0
+      const double gx = f.gx, gy = f.gy;  // metres per cell
       grad_x_[w] = static_cast<float>(gx * inv_res);
       grad_y_[w] = static_cast<float>(gy * inv_res);
       out_.slope_deg[w] = static_cast<float>(slopeDegrees(std::sqrt(gx * gx + gy * gy) * inv_res));
-      out_.roughness_m[w] = static_cast<float>(std::sqrt(ssr * inv_n));
+      out_.roughness_m[w] = static_cast<float>(std::sqrt(f.ssr / f.n));
     }
   }
 }
@@ -344,17 +347,23 @@ void Traversability::fitDepressionPlanes(int begin, int end)
     return;
   // One plane per block of kBlock x kBlock cells, fitted over the window centred on the block's first
   // cell: the window is 2 dep_r_ + 1 cells wide, so moving its centre by a cell changes the plane little.
-  const int blocks = (n_ + kBlock - 1) / kBlock;
   for (int r = begin + (kBlock - begin % kBlock) % kBlock; r < end; r += kBlock)
-    for (int bc = 0; bc < blocks; ++bc)
-      dep_planes_[static_cast<std::size_t>(r / kBlock) * blocks + bc] =
-          windowPlane(sat_.data(), n_, r, bc * kBlock, dep_r_, params_.min_plane_cells, z_ref_);
+    for (int bc = 0; bc < dep_blocks_; ++bc)
+    {
+      const int c = bc * kBlock;
+      const WindowFit f = fitWindow(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells);
+      LocalPlane& plane = dep_planes_[static_cast<std::size_t>(r / kBlock) * dep_blocks_ + bc];
+      if (!f.enough)
+        plane = { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
+      else  // cells on one line: their mean, level
+        plane = { static_cast<float>(f.mz + f.gx * (c - f.mx) + f.gy * (r - f.my) + z_ref_), static_cast<float>(f.gx),
+                  static_cast<float>(f.gy) };
+    }
 }
 
 inline float Traversability::depressionPlane(int row, int col) const
 {
-  const int blocks = (n_ + kBlock - 1) / kBlock;
-  const LocalPlane& p = dep_planes_[static_cast<std::size_t>(row / kBlock) * blocks + col / kBlock];
+  const LocalPlane& p = dep_planes_[static_cast<std::size_t>(row / kBlock) * dep_blocks_ + col / kBlock];
   return p.height + p.grad_x * static_cast<float>(col % kBlock) + p.grad_y * static_cast<float>(row % kBlock);
 }
 
