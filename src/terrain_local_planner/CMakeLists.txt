@@ -51,6 +51,10 @@ else()
   target_link_libraries(terrain_local_planner_core PUBLIC ${DEM_GLOBAL_PLANNER_CORE})
 endif()
 set_target_properties(terrain_local_planner_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The core neither traps on floating-point exceptions nor reads errno after a math call: without these two
+# guarantees GCC keeps a branch per compare and a libm call per sqrt, and the per-cell loops (window
+# filters, slopes, classes) do not vectorise. Neither flag changes a computed value.
+target_compile_options(terrain_local_planner_core PRIVATE -fno-trapping-math -fno-math-errno)
 
 # ---- ROS wrapper: nodelet + standalone node (one class) ---------------------------
 add_library(terrain_local_planner_nodelets ${ROS_SOURCES})

@@ -6,8 +6,8 @@
 // Heights per cell: g = mean ground height (or, without ground returns, the lowest obstacle return: the
 // segmenter keeps pit floors and bump sides out of its ground), top = max(g, highest obstacle return),
 // floor = min(g, lowest obstacle return, ray upper bound).
-//  - plane: least squares z = z0 + a dx + b dy over the cells with g in the plane window (summed-area
-//    tables: O(1) per cell); slope = atan(|(a, b)|); roughness = RMS residual.
+//  - plane: least squares z = z0 + a dx + b dy over the cells with g in the plane window (window sums
+//    kept a row at a time, window_sums.h: O(1) per cell); slope = atan(|(a, b)|); roughness = RMS residual.
 //  - step = max(top) - min(g) over the step window, minus the plane's own rise across that window
 //    ((|a| + |b|) * window width, a with |a|, |b| capped at tan(max_tip_deg)) so that a slope is not a step.
 //  - negative obstacle: floor more than max_step_m below a neighbour's ground mean (ground returns only:
@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "terrain_local_planner/terrain_map.h"
+#include "terrain_local_planner/window_sums.h"
 
 namespace terrain_local_planner
 {
@@ -137,13 +138,13 @@ public:
   const TraversabilityGrid& grid() const { return out_; }
 
 private:
-  // Each pass but buildTables runs over a band of rows [begin, end) per thread.
-  void unwrap(const TerrainMap& map, int begin, int end);  // map layers -> window-ordered g, top, floor
-  void buildTables();                                      // summed-area tables of the plane fit sums
-  void fitPlanes(int begin, int end);                      // slope, roughness, gradients per cell
-  void windowInputs(int begin, int end);                   // the filters' inputs: NaN -> -inf / +inf
-  void windowExtremes(int begin, int end);                 // step-window max(top) / min(g), negative-window max(g)
-  void fitDepressionPlanes(int begin, int end);            // the depression window's planes, one per block of cells
+  // Each pass but resetWindowSums runs over a band of rows [begin, end) per thread.
+  void unwrap(const TerrainMap& map, int begin, int end);    // map layers -> window-ordered g, top, floor
+  void resetWindowSums(int threads);                         // the plane fits' window sums over g, per thread
+  void fitPlanes(int begin, int end, int thread);            // slope, roughness, gradients per cell
+  void windowInputs(int begin, int end);                     // the filters' inputs: NaN -> -inf / +inf
+  void windowExtremes(int begin, int end);                   // step-window max(top) / min(g), negative-window max(g)
+  void fitDepressionPlanes(int begin, int end, int thread);  // the depression window's planes, one per block of cells
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
   float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
   bool isNegative(int row, int col) const;
@@ -151,19 +152,20 @@ private:
   TraversabilityParams params_;
   double tan_tip_ = 0.0;
   int plane_r_ = 0, step_r_ = 0, neg_r_ = 0, dep_r_ = 0;  // window half sides, cells (dep_r_ 0: off)
-  float z_ref_ = 0.0f;                                    // height the summed-area tables are relative to, metres
+  float z_ref_ = 0.0f;                                    // height the window sums are relative to, metres
   int n_ = 0;
-  std::vector<float> g_, gnd_, top_, floor_;      // window order; NaN = none (floor: +inf = none); gnd_: ground
-                                                  // returns only (the reference a negative obstacle is below)
-  std::vector<double> sat_;                       // summed-area tables, (n+1)^2 x kSums, interleaved
-  std::vector<float> grad_x_, grad_y_;            // plane gradients dz/dx, dz/dy (0 without a plane)
-  static constexpr int kBlock = 2;                // cells per side of a block sharing a depression plane
-  int dep_blocks_ = 0;                            // blocks per side: ceil(n_ / kBlock)
-  std::vector<LocalPlane> dep_planes_;            // per block, row-major
-  std::vector<float> tmp_top_, tmp_g_, tmp_gnd_;  // separable window filters: after the row pass
-  std::vector<float> max_top_, min_g_, max_g_;    // and after the column pass
-  std::vector<float> top_in_, g_in_, gnd_in_;     // their inputs, -inf / +inf for none
-  std::vector<float> neg_offsets_;                // allowance per negative-window offset, metres
+  std::vector<float> g_, gnd_, top_, floor_;       // window order; NaN = none (floor: +inf = none); gnd_: ground
+                                                   // returns only (the reference a negative obstacle is below)
+  std::vector<WindowSums> plane_sums_, dep_sums_;  // per thread: the plane and depression windows' sums
+  std::vector<float> grad_x_, grad_y_;             // plane gradients dz/dx, dz/dy (0 without a plane)
+  std::vector<double> tan_slope_;                  // fitPlanes' row of tan(slope), one row per thread
+  static constexpr int kBlock = 2;                 // cells per side of a block sharing a depression plane
+  int dep_blocks_ = 0;                             // blocks per side: ceil(n_ / kBlock)
+  std::vector<LocalPlane> dep_planes_;             // per block, row-major
+  std::vector<float> tmp_top_, tmp_g_, tmp_gnd_;   // separable window filters: after the row pass
+  std::vector<float> max_top_, min_g_, max_g_;     // and after the column pass
+  std::vector<float> top_in_, g_in_, gnd_in_;      // their inputs, -inf / +inf for none
+  std::vector<float> neg_offsets_;                 // allowance per negative-window offset, metres
   TraversabilityGrid out_;
 };
 

@@ -16,34 +16,18 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kChunksPerThread = 4;  // bands of rows per thread (interleaved: observed cells are uneven)
-// Plane-fit sums per cell, in this order in the summed-area tables.
-enum Sum
-{
-  kN,
-  kX,
-  kY,
-  kZ,
-  kXX,
-  kXY,
-  kYY,
-  kXZ,
-  kYZ,
-  kZZ,
-  kSums
-};
-
 void require(bool ok, const std::string& what)
 {
   if (!ok)
     throw std::invalid_argument("TraversabilityParams: " + what);
 }
 
-// atan(t) in degrees for t >= 0, inline: the library call was a tenth of the traversability pass.
-// Abramowitz and Stegun 4.4.49 on [0, 1] (error <= 2e-8 rad), atan(t) = pi/2 - atan(1/t) above.
+// atan(t) in degrees for t >= 0, inline and branch-free: the library call was a tenth of the traversability
+// pass, and a row of these vectorises. Abramowitz and Stegun 4.4.49 on [0, 1] (error <= 2e-8 rad),
+// atan(t) = pi/2 - atan(1/t) above (min(t, 1/t) picks the argument; 1/0 = inf is not picked).
 inline double slopeDegrees(double t)
 {
-  const bool steep = t > 1.0;
-  const double x = steep ? 1.0 / t : t, x2 = x * x;
+  const double x = std::min(t, 1.0 / t), x2 = x * x;
   const double a =
       x * (1.0 + x2 * (-0.3333314528 +
                        x2 * (0.1999355085 +
@@ -51,7 +35,7 @@ inline double slopeDegrees(double t)
                                    x2 * (0.1065626393 +
                                          x2 * (-0.0752896400 +
                                                x2 * (0.0429096138 + x2 * (-0.0161657367 + x2 * 0.0028662257))))))));
-  return (steep ? 0.5 * kPi - a : a) * (180.0 / kPi);
+  return (t > 1.0 ? 0.5 * kPi - a : a) * (180.0 / kPi);
 }
 
 int cellsOf(double metres, double res)
@@ -101,34 +85,17 @@ void slideColumns(const std::vector<float>& tmp, std::vector<float>& out, int n,
   }
 }
 
-// Sums of a square window (half side radius, clipped at the edges) centred on (row, col), from the
-// summed-area tables `sat` of an n x n grid ((n + 1)^2 entries of kSums values).
-inline void windowSums(const double* sat, int n, int row, int col, int radius, double* s)
-{
-  const std::size_t stride = static_cast<std::size_t>(n + 1) * kSums;
-  const auto at = [&](int r, int c) {
-    return sat + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c) * kSums;
-  };
-  const int r0 = std::max(0, row - radius), r1 = std::min(n, row + radius + 1);
-  const int c0 = std::max(0, col - radius), c1 = std::min(n, col + radius + 1);
-  const double *a = at(r1, c1), *b = at(r0, c1), *d = at(r1, c0), *e = at(r0, c0);
-  for (int k = 0; k < kSums; ++k)
-    s[k] = a[k] - b[k] - d[k] + e[k];
-}
-
-// The least-squares plane z = mz + gx (x - mx) + gy (y - my) of the heights in the window of half side
-// radius centred on (row, col) (x, y in cells, z relative to the tables' reference), and its sum of
-// squared residuals. `enough`: at least min_cells cells; `determined`: they do not lie on one line.
+// The least-squares plane z = mz + gx (x - mx) + gy (y - my) of a window's heights from its sums s (x, y
+// in cells, z relative to the sums' reference), and its sum of squared residuals. `enough`: at least
+// min_cells cells; `determined`: they do not lie on one line.
 struct WindowFit
 {
   bool enough = false, determined = false;
   double n = 0.0, mx = 0.0, my = 0.0, mz = 0.0, gx = 0.0, gy = 0.0, ssr = 0.0;
 };
 
-inline WindowFit fitWindow(const double* sat, int n, int row, int col, int radius, double min_cells)
+inline WindowFit fitWindow(const double* s, double min_cells)
 {
-  double s[kSums];
-  windowSums(sat, n, row, col, radius, s);
   WindowFit f;
   f.n = s[kN];
   f.enough = f.n >= min_cells - 0.5;
@@ -208,7 +175,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_top_, &tmp_g_, &tmp_gnd_, &max_top_, &min_g_,
                      &max_g_, &top_in_, &g_in_, &gnd_in_ })
       v->assign(cells, 0.0f);
-    sat_.assign(static_cast<std::size_t>(n_ + 1) * (n_ + 1) * kSums, 0.0);
+    tan_slope_.assign(static_cast<std::size_t>(kMaxThreads) * n_, 0.0);
     dep_blocks_ = (n_ + kBlock - 1) / kBlock;
     dep_planes_.assign(static_cast<std::size_t>(dep_blocks_) * dep_blocks_, LocalPlane{});
     out_.size = n_;
@@ -237,10 +204,10 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     unwrap(map, begin, end);
     windowInputs(begin, end);
   });
-  buildTables();
-  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
-    fitPlanes(begin, end);
-    fitDepressionPlanes(begin, end);
+  resetWindowSums(threads);
+  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int thread) {
+    fitPlanes(begin, end, thread);
+    fitDepressionPlanes(begin, end, thread);
     slideRows(top_in_, tmp_top_, n_, step_r_, true, begin, end);
     slideRows(g_in_, tmp_g_, n_, step_r_, false, begin, end);
     slideRows(gnd_in_, tmp_gnd_, n_, neg_r_, true, begin, end);
@@ -279,7 +246,7 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
   }
 }
 
-void Traversability::buildTables()
+void Traversability::resetWindowSums(int threads)
 {
   // Heights relative to one reference (the first observed cell) keep the sums of z^2 small.
   float z_ref = 0.0f;
@@ -290,68 +257,67 @@ void Traversability::buildTables()
       break;
     }
   z_ref_ = z_ref;
-  const std::size_t stride = static_cast<std::size_t>(n_ + 1) * kSums;
-  std::fill(sat_.begin(), sat_.begin() + stride, 0.0);  // row 0 of the tables
-  double row_sum[kSums];
-  for (int r = 0; r < n_; ++r)
+  plane_sums_.resize(static_cast<std::size_t>(threads));
+  dep_sums_.resize(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t)
   {
-    std::fill(row_sum, row_sum + kSums, 0.0);
-    double* above = sat_.data() + static_cast<std::size_t>(r) * stride;
-    double* here = above + stride;
-    std::fill(here, here + kSums, 0.0);  // column 0
-    for (int c = 0; c < n_; ++c)
-    {
-      const float v = g_[static_cast<std::size_t>(r) * n_ + c];
-      if (v == v)
-      {
-        const double x = c, y = r, z = v - z_ref;
-        const double add[kSums] = { 1.0, x, y, z, x * x, x * y, y * y, x * z, y * z, z * z };
-        for (int k = 0; k < kSums; ++k)
-          row_sum[k] += add[k];
-      }
-      double* cell = here + static_cast<std::size_t>(c + 1) * kSums;
-      const double* up = above + static_cast<std::size_t>(c + 1) * kSums;
-      for (int k = 0; k < kSums; ++k)
-        cell[k] = up[k] + row_sum[k];
-    }
+    plane_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, plane_r_, z_ref);
+    dep_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, dep_r_, z_ref);
   }
 }
 
-void Traversability::fitPlanes(int begin, int end)
+void Traversability::fitPlanes(int begin, int end, int thread)
 {
   const double inv_res = 1.0 / out_.resolution_m;
+  double* tan_slope = tan_slope_.data() + static_cast<std::size_t>(thread) * n_;  // this thread's row
+  WindowSums& sums = plane_sums_[static_cast<std::size_t>(thread)];
+  double s[kPlaneSums];
   for (int r = begin; r < end; ++r)
   {
+    sums.moveTo(r);
+    const std::size_t row0 = static_cast<std::size_t>(r) * n_;
     for (int c = 0; c < n_; ++c)
     {
-      const std::size_t w = static_cast<std::size_t>(r) * n_ + c;
+      const std::size_t w = row0 + c;
       grad_x_[w] = grad_y_[w] = 0.0f;
-      out_.slope_deg[w] = out_.roughness_m[w] = 0.0f;
+      out_.roughness_m[w] = 0.0f;
+      tan_slope[c] = 0.0;
       if (!(top_[w] == top_[w]))
         continue;  // unobserved: classified as unknown, no plane needed
-      const WindowFit f = fitWindow(sat_.data(), n_, r, c, plane_r_, params_.min_plane_cells);
+      sums.window(c, s);
+      const WindowFit f = fitWindow(s, params_.min_plane_cells);
       if (!f.determined)
         continue;                         // too few cells, or (nearly) on one line: no plane, slope 0
       const double gx = f.gx, gy = f.gy;  // metres per cell
       grad_x_[w] = static_cast<float>(gx * inv_res);
       grad_y_[w] = static_cast<float>(gy * inv_res);
-      out_.slope_deg[w] = static_cast<float>(slopeDegrees(std::sqrt(gx * gx + gy * gy) * inv_res));
+      tan_slope[c] = std::sqrt(gx * gx + gy * gy) * inv_res;
       out_.roughness_m[w] = static_cast<float>(std::sqrt(f.ssr / f.n));
     }
+    // The row's slopes in a loop of their own: the polynomial is a chain of dependent steps, which
+    // independent cells overlap (and vectorise) here but not inside the fit's loop.
+    float* slope = out_.slope_deg.data() + row0;
+    for (int c = 0; c < n_; ++c)
+      slope[c] = static_cast<float>(slopeDegrees(tan_slope[c]));
   }
 }
 
-void Traversability::fitDepressionPlanes(int begin, int end)
+void Traversability::fitDepressionPlanes(int begin, int end, int thread)
 {
   if (dep_r_ == 0)
     return;
   // One plane per block of kBlock x kBlock cells, fitted over the window centred on the block's first
   // cell: the window is 2 dep_r_ + 1 cells wide, so moving its centre by a cell changes the plane little.
+  WindowSums& sums = dep_sums_[static_cast<std::size_t>(thread)];
+  double s[kPlaneSums];
   for (int r = begin + (kBlock - begin % kBlock) % kBlock; r < end; r += kBlock)
+  {
+    sums.moveTo(r);
     for (int bc = 0; bc < dep_blocks_; ++bc)
     {
       const int c = bc * kBlock;
-      const WindowFit f = fitWindow(sat_.data(), n_, r, c, dep_r_, params_.min_plane_cells);
+      sums.window(c, s);
+      const WindowFit f = fitWindow(s, params_.min_plane_cells);
       LocalPlane& plane = dep_planes_[static_cast<std::size_t>(r / kBlock) * dep_blocks_ + bc];
       if (!f.enough)
         plane = { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
@@ -359,6 +325,7 @@ void Traversability::fitDepressionPlanes(int begin, int end)
         plane = { static_cast<float>(f.mz + f.gx * (c - f.mx) + f.gy * (r - f.my) + z_ref_), static_cast<float>(f.gx),
                   static_cast<float>(f.gy) };
     }
+  }
 }
 
 inline float Traversability::depressionPlane(int row, int col) const
