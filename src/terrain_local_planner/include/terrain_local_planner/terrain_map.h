@@ -182,19 +182,47 @@ private:
   // Where no-return beam k is walked to (max_ray_length_m from the sensor); NaN for a level or rising
   // beam (it bounds nothing below the sensor) or a zero direction.
   Eigen::Vector3d noReturnEnd(const PointsView& directions, std::size_t k, const Eigen::Vector3d& sensor_origin) const;
-  // One pass over a cloud's points (ground, then obstacle): the window cell of each into cell_of_
-  // (row << 16 | col; -1 outside the map, above the sensor + max_point_above_sensor_m, or not finite),
-  // and the ray of each return in the map below the sensor, with the part of it to walk, into rays_.
+  // planRays' output, per chunk of points.
+  struct BandPoint
+  {
+    std::uint32_t storage;  // storage index of the return's cell
+    float z;                // its height, metres (odom)
+  };
+  // One chunk of points, on one thread: its returns per band of rows (in point order) and its rays.
+  // Buffers sized for the worst case, never shrunk; cache-line aligned: chunks fill side by side on
+  // different cores.
+  struct alignas(64) PointChunk
+  {
+    std::array<std::vector<BandPoint>, kMaxThreads> band;  // band[b][0, count[b]): the returns in band b
+    std::array<std::size_t, kMaxThreads> count{};
+    std::array<std::size_t, kMaxThreads> ground{};  // how many of those are ground returns (they come first)
+    std::size_t outside = 0;                        // returns not in the map
+    std::vector<RaySegment> rays;                   // [0, ray_count)
+    std::size_t ray_count = 0;
+    std::vector<int> bin_count;  // rays per azimuth bin
+  };
+  // One pass over a cloud's points (ground, then obstacle), in chunks on the threads: each return in the
+  // map (not above the sensor + max_point_above_sensor_m, finite) into its chunk's list for the band of
+  // rows that holds its cell, and the ray of each return in the map below the sensor into rays_, sorted
+  // by azimuth bin, with the part of it to walk (the gap walk: trimBin).
   void planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin);
-  // The gap walk of planRays: each ray of an azimuth bin keeps only the part beyond the bin's nearer rays.
-  void keepGaps(int bins);
+  // planRays for the points [begin, end) (over both clouds) into one chunk.
+  void locatePoints(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
+                    std::size_t begin, std::size_t end, int bands, PointChunk& chunk);
+  // One thread's part of the ray sort: the chunks' rays of its ranges of azimuth bins into rays_ (in
+  // point order within a bin), then trimBin on each of those bins. Returns the rays with a part left.
+  std::size_t sortRays(int thread, int threads, int ranges, const Eigen::Vector3d& sensor_origin);
+  // The rays of bin b: with the gap walk, each keeps only the part beyond the bin's nearer rays; then the
+  // window rows of each part (a ray with nothing left spans none). Returns the rays with a part left.
+  std::size_t trimBin(int b, const Eigen::Vector3d& sensor_origin);
   struct RowBand
   {
     int begin, end;  // window rows [begin, end): the cells one thread of update() writes
+    int index;       // which of update()'s bands
   };
   // update() for the cells of one band of rows.
-  void updateBand(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
-                  double stamp, const PointsView& no_return_directions, const RowBand& band, UpdateStats& stats);
+  void updateBand(const Eigen::Vector3d& sensor_origin, double stamp, const PointsView& no_return_directions,
+                  const RowBand& band, UpdateStats& stats);
   // Lowers the upper bounds of the band's cells under the segment from `from` to `to` (odom) over the
   // part t in [t_begin, t_end] of its horizontal length (metres).
   void walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end, double stamp,
@@ -211,10 +239,14 @@ private:
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
-  std::vector<RaySegment> rays_, sorted_;  // planRays' output and its sort buffer, reused (never shrunk)
-  std::vector<int> bin_start_;             // planRays' counting sort, ray_azimuth_bins + 1
-  std::vector<std::int32_t> cell_of_;      // planRays' cell of each point, reused
-  std::array<std::vector<RaySegment>, kMaxThreads> chunk_rays_;  // planRays' rays per chunk of points
+  std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
+  int point_chunks_ = 0;                        // chunks of the last planRays
+  std::vector<int> band_of_row_;                // update()'s band of each window row
+  std::vector<RaySegment> rays_;                // by azimuth bin
+  std::vector<int> bin_begin_;                  // rays_ of bin b: [bin_begin_[b], bin_begin_[b + 1])
+  std::vector<int> bin_cursor_;                 // where the next ray of bin b goes, during the sort
+  std::vector<int> bin_owner_;                  // the thread that sorts bin b
+  std::size_t live_rays_ = 0;                   // rays with a part to walk
 };
 
 }  // namespace terrain_local_planner

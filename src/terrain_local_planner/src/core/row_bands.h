@@ -10,6 +10,22 @@
 
 namespace terrain_local_planner
 {
+/// The threads forRowBands uses for `rows` rows (threads clipped to [1, rows]), the bands it cuts them
+/// into, and band b's first row (band b spans [bandBegin(b), bandBegin(b + 1))): what a caller needs to
+/// prepare per-band work before the call.
+inline int bandThreads(int rows, int threads)
+{
+  return std::max(1, std::min(threads, rows));
+}
+inline int bandCount(int rows, int threads, int chunks_per_thread)
+{
+  return std::max(1, std::min(rows, bandThreads(rows, threads) * std::max(1, chunks_per_thread)));
+}
+inline int bandBegin(int rows, int bands, int b)
+{
+  return static_cast<int>(static_cast<long long>(rows) * b / bands);
+}
+
 /// Runs fn(row_begin, row_end, thread) over [0, rows) cut into threads * chunks_per_thread contiguous
 /// bands: thread t (0 .. threads - 1) takes bands t, t + threads, ... in order (interleaved, so a
 /// thread whose rows hold more of the cloud does not finish last by far). Threads 0 .. threads - 2 are
@@ -20,12 +36,11 @@ namespace terrain_local_planner
 template <typename Fn>
 int forRowBands(int rows, int threads, int chunks_per_thread, Fn&& fn)
 {
-  threads = std::max(1, std::min(threads, rows));
-  const int bands = std::max(1, std::min(rows, threads * std::max(1, chunks_per_thread)));
-  const auto begin = [&](int b) { return static_cast<int>(static_cast<long long>(rows) * b / bands); };
+  threads = bandThreads(rows, threads);
+  const int bands = bandCount(rows, threads, chunks_per_thread);
   const auto work = [&](int t) {
     for (int b = t; b < bands; b += threads)
-      fn(begin(b), begin(b + 1), t);
+      fn(bandBegin(rows, bands, b), bandBegin(rows, bands, b + 1), t);
   };
   if (threads == 1)
   {

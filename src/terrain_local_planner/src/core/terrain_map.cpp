@@ -15,6 +15,7 @@ namespace
 {
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kNever = -std::numeric_limits<double>::infinity();
+constexpr int kBinChunksPerThread = 4;  // ranges of azimuth bins per thread in the ray sort (interleaved)
 
 // floor() as a cell index, inline: std::floor is a library call on x86-64 without SSE4.1, and the map
 // update takes one per point and per ray. v finite, |v| < 2^62.
@@ -280,93 +281,160 @@ Eigen::Vector3d TerrainMap::noReturnEnd(const PointsView& directions, std::size_
 
 void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin)
 {
-  // One pass over the points, in contiguous chunks (one per thread): each point's window cell into
-  // cell_of_, and the ray of each return in the map below the sensor into its chunk's list. The lists
-  // are joined in chunk order, so rays_ is in point order for any number of threads.
+  // update()'s bands of rows (one per thread), so that each band later reads only its own returns.
+  const int bands = bandCount(n_, params_.num_threads, 1);
+  band_of_row_.resize(static_cast<std::size_t>(n_));
+  for (int b = 0; b < bands; ++b)
+    std::fill(band_of_row_.begin() + bandBegin(n_, bands, b), band_of_row_.begin() + bandBegin(n_, bands, b + 1), b);
   const std::size_t total = ground.count + obstacle.count;
-  cell_of_.resize(total);
-  const double z_max = sensor_origin.z() + params_.max_point_above_sensor_m;
-  const int bins = params_.ray_azimuth_bins;
-  const int chunks = forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int chunk) {
-    std::vector<RaySegment>& out = chunk_rays_[static_cast<std::size_t>(chunk)];
-    out.clear();
-    for (int k = begin; k < end; ++k)
-    {
-      const std::size_t i = static_cast<std::size_t>(k);
-      const Eigen::Vector3f pf = i < ground.count ? ground.at(i) : obstacle.at(i - ground.count);
-      int row = 0, col = 0;
-      const bool in = pf.allFinite() && pf.z() <= z_max && cellOf(pf.x(), pf.y(), row, col);
-      cell_of_[i] = in ? (row << 16) | col : -1;
-      const double drop = sensor_origin.z() - pf.z();
-      // A ray rising to its return bounds nothing below the sensor's height: skip it.
-      if (!in || i % static_cast<std::size_t>(params_.ray_decimation) != 0 || !(drop > 0.0))
-        continue;
-      const double dx = pf.x() - sensor_origin.x(), dy = pf.y() - sensor_origin.y();
-      const double length = std::sqrt(dx * dx + dy * dy);
-      RaySegment ray;
-      ray.end = pf;
-      ray.dir_y = static_cast<float>(dy / length);
-      // Walk only where the ray is at most ray_walk_height_m above its return, and stop ray_end_skip_m short.
-      ray.t_begin = static_cast<float>(std::max(0.0, length * (1.0 - params_.ray_walk_height_m / drop)));
-      ray.t_end = static_cast<float>(length - params_.ray_end_skip_m);
-      ray.bin = bins > 0 ? std::min(bins - 1, static_cast<int>(diamondAngle(dx, dy) * 0.25 * bins)) : 0;
-      if (ray.t_begin < ray.t_end)
-        out.push_back(ray);
-    }
+  const int groups = std::max(1, params_.ray_azimuth_bins);  // without the gap walk, one bin of every ray
+  // Contiguous chunks of the points, one per thread: joined in chunk order, the returns of a band and
+  // the rays of a bin are in point order for any number of threads.
+  point_chunks_ = forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int chunk) {
+    locatePoints(ground, obstacle, sensor_origin, static_cast<std::size_t>(begin), static_cast<std::size_t>(end), bands,
+                 chunks_[static_cast<std::size_t>(chunk)]);
   });
-  rays_.clear();
-  for (int c = 0; c < chunks; ++c)
-    rays_.insert(rays_.end(), chunk_rays_[static_cast<std::size_t>(c)].begin(),
-                 chunk_rays_[static_cast<std::size_t>(c)].end());
-  if (bins > 0)
-    keepGaps(bins);  // else every ray walks its whole part
-  // The window rows each ray's part spans (a cell of slack for rounding): a band skips the rays outside it.
-  for (RaySegment& ray : rays_)
-  {
-    const auto rowAt = [&](double t) {
-      return floorIndex((sensor_origin.y() + ray.dir_y * t) * inv_res_) - origin_row_;
-    };
-    const long long a = rowAt(ray.t_begin), b = rowAt(ray.t_end);
-    ray.row_lo = static_cast<int>(std::clamp<long long>(std::min(a, b) - 1, 0, n_ - 1));
-    ray.row_hi = static_cast<int>(std::clamp<long long>(std::max(a, b) + 1, 0, n_ - 1));
-  }
+  // Bin b's rays go to rays_[bin_begin_[b], bin_begin_[b + 1]), in point order (chunks in order).
+  bin_begin_.assign(static_cast<std::size_t>(groups) + 1, 0);
+  for (int c = 0; c < point_chunks_; ++c)
+    for (int b = 0; b < groups; ++b)
+      bin_begin_[static_cast<std::size_t>(b) + 1] +=
+          chunks_[static_cast<std::size_t>(c)].bin_count[static_cast<std::size_t>(b)];
+  for (int b = 0; b < groups; ++b)
+    bin_begin_[static_cast<std::size_t>(b) + 1] += bin_begin_[static_cast<std::size_t>(b)];
+  rays_.resize(static_cast<std::size_t>(bin_begin_.back()));
+  bin_cursor_.assign(bin_begin_.begin(), bin_begin_.end() - 1);
+  // Each thread moves and trims the rays of its own ranges of bins, interleaved (a sensor that sees only
+  // ahead fills few bins).
+  const int threads = bandThreads(groups, params_.num_threads);
+  const int ranges = bandCount(groups, threads, kBinChunksPerThread);
+  bin_owner_.resize(static_cast<std::size_t>(groups));
+  for (int r = 0; r < ranges; ++r)
+    std::fill(bin_owner_.begin() + bandBegin(groups, ranges, r), bin_owner_.begin() + bandBegin(groups, ranges, r + 1),
+              r % threads);
+  std::array<std::size_t, kMaxThreads> live{};
+  forRowBands(threads, threads, 1, [&](int thread, int, int) {  // one call per thread
+    live[static_cast<std::size_t>(thread)] = sortRays(thread, threads, ranges, sensor_origin);
+  });
+  live_rays_ = 0;
+  for (std::size_t n : live)
+    live_rays_ += n;
 }
 
-void TerrainMap::keepGaps(int bins)
+void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstacle,
+                              const Eigen::Vector3d& sensor_origin, std::size_t begin, std::size_t end, int bands,
+                              PointChunk& chunk)
 {
-  // Rays of one azimuth bin, nearest return first: over the stretch between two returns the lowest ray is
-  // the one that returned next (on a height field a steeper ray returns no farther), so each ray is
-  // walked only from where the previous one ended. A counting sort by bin, then each (short) bin by range.
-  bin_start_.assign(static_cast<std::size_t>(bins) + 1, 0);
-  for (const RaySegment& ray : rays_)
-    ++bin_start_[static_cast<std::size_t>(ray.bin) + 1];
-  for (int b = 0; b < bins; ++b)
-    bin_start_[b + 1] += bin_start_[b];
-  sorted_.resize(rays_.size());
-  for (const RaySegment& ray : rays_)
-    sorted_[static_cast<std::size_t>(bin_start_[ray.bin]++)] = ray;  // bin_start_[b] ends at bin b + 1's start
-  rays_.swap(sorted_);
-  std::size_t kept = 0;  // rays with something left to walk, compacted to the front
-  int first = 0;
-  for (int b = 0; b < bins; ++b)
+  // Buffers sized for the worst case and written in place (push_back of a struct built on the stack
+  // stalled on store forwarding, and every member read was reloaded after each store).
+  const std::size_t points = end - begin;
+  const std::size_t decimation = static_cast<std::size_t>(params_.ray_decimation);
+  const int bins = params_.ray_azimuth_bins;
+  for (int b = 0; b < bands; ++b)
+    if (chunk.band[static_cast<std::size_t>(b)].size() < points)
+      chunk.band[static_cast<std::size_t>(b)].resize(points);
+  if (chunk.rays.size() < points / decimation + 1)
+    chunk.rays.resize(points / decimation + 1);
+  chunk.bin_count.assign(static_cast<std::size_t>(std::max(1, bins)), 0);
+  std::array<std::size_t, kMaxThreads> count{}, ground_count{};
+  std::size_t outside = 0, rays = 0;
+  const double z_max = sensor_origin.z() + params_.max_point_above_sensor_m;
+  const double walk_height = params_.ray_walk_height_m, end_skip = params_.ray_end_skip_m;
+  const int* band_of_row = band_of_row_.data();
+  for (std::size_t i = begin; i < end; ++i)
   {
-    const int last = bin_start_[b];
-    std::sort(rays_.begin() + first, rays_.begin() + last,
-              [](const RaySegment& u, const RaySegment& v) { return u.t_end < v.t_end; });
-    float walked = 0.0f;  // how far the bin's nearer rays reached, metres (horizontal)
-    for (int k = first; k < last; ++k)
+    const bool is_ground = i < ground.count;
+    const Eigen::Vector3f pf = is_ground ? ground.at(i) : obstacle.at(i - ground.count);
+    int row = 0, col = 0;
+    if (!(pf.allFinite() && pf.z() <= z_max && cellOf(pf.x(), pf.y(), row, col)))
     {
-      RaySegment ray = rays_[static_cast<std::size_t>(k)];
+      ++outside;
+      continue;
+    }
+    const std::size_t b = static_cast<std::size_t>(band_of_row[row]);
+    BandPoint& point = chunk.band[b][count[b]++];
+    point.storage = static_cast<std::uint32_t>(storageIndex(row, col));
+    point.z = pf.z();
+    if (is_ground)
+      ground_count[b] = count[b];
+    const double drop = sensor_origin.z() - pf.z();
+    // A ray rising to its return bounds nothing below the sensor's height: skip it.
+    if (i % decimation != 0 || !(drop > 0.0))
+      continue;
+    const double dx = pf.x() - sensor_origin.x(), dy = pf.y() - sensor_origin.y();
+    const double length = std::sqrt(dx * dx + dy * dy);
+    // Walk only where the ray is at most ray_walk_height_m above its return, and stop ray_end_skip_m short.
+    const float t_begin = static_cast<float>(std::max(0.0, length * (1.0 - walk_height / drop)));
+    const float t_end = static_cast<float>(length - end_skip);
+    if (!(t_begin < t_end))
+      continue;
+    RaySegment& ray = chunk.rays[rays++];
+    ray.end = pf;
+    ray.dir_y = static_cast<float>(dy / length);
+    ray.t_begin = t_begin;
+    ray.t_end = t_end;
+    ray.bin = bins > 0 ? std::min(bins - 1, static_cast<int>(diamondAngle(dx, dy) * 0.25 * bins)) : 0;
+    ++chunk.bin_count[static_cast<std::size_t>(ray.bin)];
+  }
+  chunk.count = count;
+  chunk.ground = ground_count;
+  chunk.outside = outside;
+  chunk.ray_count = rays;
+}
+
+std::size_t TerrainMap::sortRays(int thread, int threads, int ranges, const Eigen::Vector3d& sensor_origin)
+{
+  for (int c = 0; c < point_chunks_; ++c)
+    for (std::size_t k = 0; k < chunks_[static_cast<std::size_t>(c)].ray_count; ++k)
+      if (const RaySegment& ray = chunks_[static_cast<std::size_t>(c)].rays[k];
+          bin_owner_[static_cast<std::size_t>(ray.bin)] == thread)
+        rays_[static_cast<std::size_t>(bin_cursor_[static_cast<std::size_t>(ray.bin)]++)] = ray;
+  const int groups = static_cast<int>(bin_owner_.size());
+  std::size_t live = 0;
+  for (int r = thread; r < ranges; r += threads)
+    for (int b = bandBegin(groups, ranges, r); b < bandBegin(groups, ranges, r + 1); ++b)
+      live += trimBin(b, sensor_origin);
+  return live;
+}
+
+std::size_t TerrainMap::trimBin(int b, const Eigen::Vector3d& sensor_origin)
+{
+  const auto first = rays_.begin() + bin_begin_[static_cast<std::size_t>(b)];
+  const auto last = rays_.begin() + bin_begin_[static_cast<std::size_t>(b) + 1];
+  if (params_.ray_azimuth_bins > 0)
+  {
+    // Rays of one azimuth bin, nearest return first: over the stretch between two returns the lowest ray
+    // is the one that returned next (on a height field a steeper ray returns no farther), so each ray is
+    // walked only from where the previous one ended.
+    std::sort(first, last, [](const RaySegment& u, const RaySegment& v) { return u.t_end < v.t_end; });
+    float walked = 0.0f;  // how far the bin's nearer rays reached, metres (horizontal)
+    for (auto ray = first; ray != last; ++ray)
+    {
       // Where a ray starts beyond `walked` (the shadow behind an obstacle, where it flew higher than
       // ray_walk_height_m above its return), this ray leaves the hole unwalked as it does walked whole.
-      ray.t_begin = std::max(ray.t_begin, walked);
-      walked = std::max(walked, ray.t_end);
-      if (ray.t_begin < ray.t_end)
-        rays_[kept++] = ray;
+      ray->t_begin = std::max(ray->t_begin, walked);
+      walked = std::max(walked, ray->t_end);
     }
-    first = last;
   }
-  rays_.resize(kept);
+  // The window rows each ray's part spans (a cell of slack for rounding): a band skips the rays outside it.
+  std::size_t live = 0;
+  for (auto ray = first; ray != last; ++ray)
+  {
+    if (!(ray->t_begin < ray->t_end))
+    {
+      ray->row_lo = n_;  // nothing left: in no band
+      ray->row_hi = -1;
+      continue;
+    }
+    const auto rowAt = [&](double t) {
+      return floorIndex((sensor_origin.y() + ray->dir_y * t) * inv_res_) - origin_row_;
+    };
+    const long long lo = rowAt(ray->t_begin), hi = rowAt(ray->t_end);
+    ray->row_lo = static_cast<int>(std::clamp<long long>(std::min(lo, hi) - 1, 0, n_ - 1));
+    ray->row_hi = static_cast<int>(std::clamp<long long>(std::max(lo, hi) + 1, 0, n_ - 1));
+    ++live;
+  }
+  return live;
 }
 
 UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obstacle,
@@ -387,47 +455,37 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
   // rows, so no cell is written by two threads and the result does not depend on num_threads.
   std::array<UpdateStats, kMaxThreads> band_stats{};
   const int bands = forRowBands(n_, params_.num_threads, 1, [&](int begin, int end, int b) {
-    updateBand(ground, obstacle, sensor_origin, stamp, no_return_directions, RowBand{ begin, end },
-               band_stats[static_cast<std::size_t>(b)]);
+    UpdateStats band;  // local, not in band_stats: neighbouring stats share a cache line
+    updateBand(sensor_origin, stamp, no_return_directions, RowBand{ begin, end, b }, band);
+    band_stats[static_cast<std::size_t>(b)] = band;
   });
   UpdateStats stats;
-  stats.rays_walked = rays_.size();
+  for (int c = 0; c < point_chunks_; ++c)
+    stats.points_outside += chunks_[static_cast<std::size_t>(c)].outside;
+  stats.rays_walked = live_rays_;
   for (std::size_t k = 0; k < no_return_directions.count; ++k)
     stats.rays_walked += noReturnEnd(no_return_directions, k, sensor_origin).allFinite() ? 1 : 0;
   for (int k = 0; k < bands; ++k)
   {
     const UpdateStats& b = band_stats[static_cast<std::size_t>(k)];
     stats.points_binned += b.points_binned;
-    stats.points_outside += b.points_outside;
     stats.cells_visited += b.cells_visited;
     stats.cells_expired += b.cells_expired;
   }
   return stats;
 }
 
-void TerrainMap::updateBand(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin,
-                            double stamp, const PointsView& no_return_directions, const RowBand& band,
-                            UpdateStats& stats)
+void TerrainMap::updateBand(const Eigen::Vector3d& sensor_origin, double stamp, const PointsView& no_return_directions,
+                            const RowBand& band, UpdateStats& stats)
 {
-  std::size_t k = 0;  // over both clouds, as planRays numbered them
-  for (const PointsView* cloud : { &ground, &obstacle })
+  const std::size_t b = static_cast<std::size_t>(band.index);
+  for (int c = 0; c < point_chunks_; ++c)  // in chunk order: the band's returns in point order
   {
-    const bool is_ground = cloud == &ground;
-    for (std::size_t j = 0; j < cloud->count; ++j, ++k)
-    {
-      const std::int32_t cell = cell_of_[k];
-      if (cell < 0)
-      {
-        stats.points_outside += band.begin == 0 ? 1 : 0;  // counted once, by the first band
-        continue;
-      }
-      const int row = cell >> 16;
-      if (row >= band.begin && row < band.end)
-      {
-        addReturn(storageIndex(row, cell & 0xffff), cloud->data[j * cloud->stride + 2], is_ground, stamp);
-        ++stats.points_binned;
-      }
-    }
+    const PointChunk& points = chunks_[static_cast<std::size_t>(c)];
+    const BandPoint* returns = points.band[b].data();
+    for (std::size_t j = 0; j < points.count[b]; ++j)
+      addReturn(returns[j].storage, returns[j].z, j < points.ground[b], stamp);
+    stats.points_binned += points.count[b];
   }
   for (const RaySegment& ray : rays_)
     if (ray.row_hi >= band.begin && ray.row_lo < band.end)
