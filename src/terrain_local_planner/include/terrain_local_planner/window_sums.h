@@ -158,7 +158,7 @@ private:
   float z_ref_ = 0.0f;
   int row_ = -1;                // current row; -1 before the first moveTo
   std::vector<double> column_;  // kColumnSums x n: per column, the sums over the window's rows
-  std::vector<double> total_;   // (n + 1) x kPlaneSums: total_[c] = the column sums of columns [0, c)
+  std::vector<double> total_;   // (n + 1) x kPlaneSums: total_[c] = the plane sums of columns [0, c)
 };
 
 }  // namespace terrain_local_planner
