@@ -25,6 +25,7 @@ TOOLS = {
     "bench_latency": ROOT / "scripts/bench_latency",
     "bench_idle_wakeup": ROOT / "scripts/bench_idle_wakeup",
     "bench_sim": ROOT / "scripts/bench_sim",
+    "bench_local_planner": ROOT / "scripts/bench_local_planner",
 }
 CENTER = (47.4870, -52.8629)  # degrees
 
@@ -95,6 +96,8 @@ ROWS = [
      "does not exist", None),
     ("bench-sim-unknown-terrain", "bench_sim", ["--terrain", "moon", "--no-node"], "moon", None),
     ("bench-sim-no-runs", "bench_sim", ["--runs", "0", "--no-node"], "--runs", None),
+    ("bench-local-planner-no-runs", "bench_local_planner", ["--runs", "0"], "--runs", None),
+    ("bench-local-planner-unknown-set", "bench_local_planner", ["--sets", "moon"], "unknown data set", None),
 ]
 
 
