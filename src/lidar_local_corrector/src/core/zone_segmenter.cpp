@@ -341,7 +341,6 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
   for (int ring = 0; ring < rings; ++ring)
   {
     const int sectors = ring_sectors_[ring], per_wedge = sectors / wedges_;
-    const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
     for (int s = wedge * per_wedge; s < (wedge + 1) * per_wedge; ++s)
     {
       const float angle = sectorAngle(ring, s);
@@ -351,7 +350,7 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
                              // was fitted over the first ring itself)
       if (ring > 0)
       {
-        spacing = rc - 0.5f * (ring_inner_[ring - 1] + ring_outer_[ring - 1]);
+        spacing = ringRadius(ring) - ringRadius(ring - 1);
         const int inner = ring_sectors_[ring - 1];
         const int is = std::min(inner - 1, static_cast<int>(angle / kTwoPi * static_cast<float>(inner)));
         ref = &effective_[ring_first_bin_[ring - 1] + is];
@@ -362,6 +361,11 @@ void ZoneSegmenter::fitWedge(const GroundSegmenterParams& p, int wedge, const Gr
   }
 }
 
+float ZoneSegmenter::ringRadius(int ring) const
+{
+  return 0.5f * (ring_inner_[ring] + ring_outer_[ring]);
+}
+
 float ZoneSegmenter::sectorAngle(int ring, int s) const
 {
   return (static_cast<float>(s) + 0.5f) * kTwoPi / static_cast<float>(ring_sectors_[ring]);
@@ -369,7 +373,7 @@ float ZoneSegmenter::sectorAngle(int ring, int s) const
 
 Eigen::Vector2f ZoneSegmenter::regionCentre(int ring, int s, float ox, float oy) const
 {
-  const float rc = 0.5f * (ring_inner_[ring] + ring_outer_[ring]), angle = sectorAngle(ring, s);
+  const float rc = ringRadius(ring), angle = sectorAngle(ring, s);
   return { ox + rc * std::cos(angle), oy + rc * std::sin(angle) };
 }
 
@@ -383,8 +387,7 @@ void ZoneSegmenter::acceptLaterally(const GroundSegmenterParams& p, int ring, in
                                     float oy, SlotScratch& scratch, int wedge)
 {
   const int first_bin = ring_first_bin_[ring];
-  const float spacing =
-      0.5f * (ring_inner_[ring] + ring_outer_[ring]) * kTwoPi / static_cast<float>(ring_sectors_[ring]);
+  const float spacing = ringRadius(ring) * kTwoPi / static_cast<float>(ring_sectors_[ring]);  // the arc between centres
   for (bool changed = true; changed;)
   {
     changed = false;

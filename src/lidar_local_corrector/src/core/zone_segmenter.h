@@ -56,6 +56,7 @@ private:
                  SlotScratch& scratch, int wedge);
   int labelRegion(const GroundSegmenterParams& p, int first, const SoaPoints& region, int count,
                   const GroundPlane& plane);
+  float ringRadius(int ring) const;                                         // radius of ring's region centres [m]
   float sectorAngle(int ring, int s) const;                                 // azimuth of sector s's centre line [rad]
   Eigen::Vector2f regionCentre(int ring, int s, float ox, float oy) const;  // centre of region (ring, s)
   void acceptLaterally(const GroundSegmenterParams& p, int ring, int s_begin, int s_end, float ox, float oy,

@@ -211,7 +211,7 @@ private:
                     std::size_t begin, std::size_t end, int bands, PointChunk& chunk);
   // One thread's part of the ray sort: the chunks' rays of its ranges of azimuth bins into rays_ (in
   // point order within a bin), then trimBin on each of those bins. Returns the rays with a part left.
-  std::size_t sortRays(int thread, int threads, int ranges, const Eigen::Vector3d& sensor_origin);
+  std::size_t sortRays(int thread, const Eigen::Vector3d& sensor_origin);
   // The rays of bin b: with the gap walk, each keeps only the part beyond the bin's nearer rays; then the
   // window rows of each part (a ray with nothing left spans none). Returns the rays with a part left.
   std::size_t trimBin(int b, const Eigen::Vector3d& sensor_origin);
@@ -241,11 +241,12 @@ private:
   std::vector<double> last_seen_;
   std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
   int point_chunks_ = 0;                        // chunks of the last planRays
-  std::vector<int> band_of_row_;                // update()'s band of each window row
+  std::vector<int> band_of_row_;                // update()'s band of each window row (set at construction)
   std::vector<RaySegment> rays_;                // by azimuth bin
   std::vector<int> bin_begin_;                  // rays_ of bin b: [bin_begin_[b], bin_begin_[b + 1])
   std::vector<int> bin_cursor_;                 // where the next ray of bin b goes, during the sort
-  std::vector<int> bin_owner_;                  // the thread that sorts bin b
+  std::vector<int> bin_owner_;                  // the thread that sorts bin b (set at construction)
+  int sort_threads_ = 1, bin_ranges_ = 1;       // threads of the sort, and the interleaved ranges of bins they own
   std::size_t live_rays_ = 0;                   // rays with a part to walk
 };
 

@@ -46,7 +46,7 @@ public:
     radius_ = radius;
     z_ref_ = z_ref;
     row_ = -1;
-    column_.assign(static_cast<std::size_t>(n) * kColumnSums, 0.0);
+    column_.resize(static_cast<std::size_t>(n) * kColumnSums);  // zeroed by the first moveTo's restart
     total_.assign(static_cast<std::size_t>(n + 1) * kPlaneSums, 0.0);
   }
 

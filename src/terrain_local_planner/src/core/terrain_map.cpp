@@ -60,6 +60,21 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   count_.resize(cells);
   last_seen_.resize(cells);
   clear();
+  // Which of update()'s bands (one per thread) holds each window row, so that the pass over the points
+  // can sort the returns to the bands.
+  const int bands = bandCount(n_, p.num_threads, 1);
+  band_of_row_.resize(static_cast<std::size_t>(n_));
+  for (int b = 0; b < bands; ++b)
+    std::fill(band_of_row_.begin() + bandBegin(n_, bands, b), band_of_row_.begin() + bandBegin(n_, bands, b + 1), b);
+  // Which thread moves and trims each azimuth bin's rays: interleaved ranges of bins (a sensor that sees
+  // only ahead fills few bins).
+  const int bins = std::max(1, p.ray_azimuth_bins);  // without the gap walk, one bin of every ray
+  sort_threads_ = bandThreads(bins, p.num_threads);
+  bin_ranges_ = bandCount(bins, sort_threads_, kBinChunksPerThread);
+  bin_owner_.resize(static_cast<std::size_t>(bins));
+  for (int r = 0; r < bin_ranges_; ++r)
+    std::fill(bin_owner_.begin() + bandBegin(bins, bin_ranges_, r),
+              bin_owner_.begin() + bandBegin(bins, bin_ranges_, r + 1), r % sort_threads_);
 }
 
 void TerrainMap::clearStorage(std::size_t i)
@@ -281,13 +296,9 @@ Eigen::Vector3d TerrainMap::noReturnEnd(const PointsView& directions, std::size_
 
 void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, const Eigen::Vector3d& sensor_origin)
 {
-  // update()'s bands of rows (one per thread), so that each band later reads only its own returns.
-  const int bands = bandCount(n_, params_.num_threads, 1);
-  band_of_row_.resize(static_cast<std::size_t>(n_));
-  for (int b = 0; b < bands; ++b)
-    std::fill(band_of_row_.begin() + bandBegin(n_, bands, b), band_of_row_.begin() + bandBegin(n_, bands, b + 1), b);
+  const int bands = bandCount(n_, params_.num_threads, 1);  // update()'s, as band_of_row_ numbers them
   const std::size_t total = ground.count + obstacle.count;
-  const int groups = std::max(1, params_.ray_azimuth_bins);  // without the gap walk, one bin of every ray
+  const int groups = static_cast<int>(bin_owner_.size());
   // Contiguous chunks of the points, one per thread: joined in chunk order, the returns of a band and
   // the rays of a bin are in point order for any number of threads.
   point_chunks_ = forRowBands(static_cast<int>(total), params_.num_threads, 1, [&](int begin, int end, int chunk) {
@@ -304,17 +315,10 @@ void TerrainMap::planRays(const PointsView& ground, const PointsView& obstacle, 
     bin_begin_[static_cast<std::size_t>(b) + 1] += bin_begin_[static_cast<std::size_t>(b)];
   rays_.resize(static_cast<std::size_t>(bin_begin_.back()));
   bin_cursor_.assign(bin_begin_.begin(), bin_begin_.end() - 1);
-  // Each thread moves and trims the rays of its own ranges of bins, interleaved (a sensor that sees only
-  // ahead fills few bins).
-  const int threads = bandThreads(groups, params_.num_threads);
-  const int ranges = bandCount(groups, threads, kBinChunksPerThread);
-  bin_owner_.resize(static_cast<std::size_t>(groups));
-  for (int r = 0; r < ranges; ++r)
-    std::fill(bin_owner_.begin() + bandBegin(groups, ranges, r), bin_owner_.begin() + bandBegin(groups, ranges, r + 1),
-              r % threads);
+  // Each thread moves and trims the rays of the bins it owns (bin_owner_).
   std::array<std::size_t, kMaxThreads> live{};
-  forRowBands(threads, threads, 1, [&](int thread, int, int) {  // one call per thread
-    live[static_cast<std::size_t>(thread)] = sortRays(thread, threads, ranges, sensor_origin);
+  forRowBands(sort_threads_, sort_threads_, 1, [&](int thread, int, int) {  // one call per thread
+    live[static_cast<std::size_t>(thread)] = sortRays(thread, sensor_origin);
   });
   live_rays_ = 0;
   for (std::size_t n : live)
@@ -382,7 +386,7 @@ void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstac
   chunk.ray_count = rays;
 }
 
-std::size_t TerrainMap::sortRays(int thread, int threads, int ranges, const Eigen::Vector3d& sensor_origin)
+std::size_t TerrainMap::sortRays(int thread, const Eigen::Vector3d& sensor_origin)
 {
   for (int c = 0; c < point_chunks_; ++c)
     for (std::size_t k = 0; k < chunks_[static_cast<std::size_t>(c)].ray_count; ++k)
@@ -391,8 +395,8 @@ std::size_t TerrainMap::sortRays(int thread, int threads, int ranges, const Eige
         rays_[static_cast<std::size_t>(bin_cursor_[static_cast<std::size_t>(ray.bin)]++)] = ray;
   const int groups = static_cast<int>(bin_owner_.size());
   std::size_t live = 0;
-  for (int r = thread; r < ranges; r += threads)
-    for (int b = bandBegin(groups, ranges, r); b < bandBegin(groups, ranges, r + 1); ++b)
+  for (int r = thread; r < bin_ranges_; r += sort_threads_)
+    for (int b = bandBegin(groups, bin_ranges_, r); b < bandBegin(groups, bin_ranges_, r + 1); ++b)
       live += trimBin(b, sensor_origin);
   return live;
 }

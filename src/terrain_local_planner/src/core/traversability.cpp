@@ -321,7 +321,7 @@ void Traversability::fitDepressionPlanes(int begin, int end, int thread)
       LocalPlane& plane = dep_planes_[static_cast<std::size_t>(r / kBlock) * dep_blocks_ + bc];
       if (!f.enough)
         plane = { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
-      else  // cells on one line: their mean, level
+      else  // cells on one line (not determined): gx = gy = 0, their mean, level
         plane = { static_cast<float>(f.mz + f.gx * (c - f.mx) + f.gy * (r - f.my) + z_ref_), static_cast<float>(f.gx),
                   static_cast<float>(f.gy) };
     }
