@@ -10,3 +10,8 @@ catkin_package()
 
 catkin_install_python(PROGRAMS scripts/trial_recorder DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  add_rostest(test/ros/goal_resend.test)
+endif()

@@ -18,6 +18,7 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>topic_tools</exec_depend>        <!-- goal relay (planner dem), the bags' cloud throttles -->
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>     <!-- trial_recorder: sim/goal sent again when no global_path came -->
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
