@@ -46,6 +46,9 @@
   <arg name="use_segmentation" value="$(eval arg('method') in ('paper', 'fused'))"/>
 
   <param name="use_sim_time" value="true"/>
+  <!-- rospy's log handler reads this at every log call with get_param_cached, a call to the master each time
+       while it is unset; true: /rosout messages without the node's topic list (nothing here reads them) -->
+  <param name="rosout_disable_topics_generation" value="true"/>
 
   <include file="$(find nanuk_sim)/launch/sim.launch">
     <arg name="terrain" value="$(arg terrain)"/>

@@ -8,6 +8,7 @@ Each trial runs `roslaunch nanuk_evaluation sim_stack.launch` under its own ROS 
 """
 from __future__ import annotations
 
+import atexit
 import functools
 import hashlib
 import json
@@ -82,6 +83,7 @@ class RunParams:
     odometry: str = DEFAULT_ODOMETRY   # realistic | perfect; every TrialSpec of the run carries it too
     record_bag: bool = False           # --record-bag: bags for the showcase trials (lowest seed per terrain)
     bag_cloud_rate_hz: float = 2.0     # bags: point clouds (points, obstacle/ground points) throttled to this (Hz, sim time)
+    reuse_master: bool = True          # one ROS master per runner thread, cleaned between its trials (ReusedMaster)
     metrics: MetricParams = field(default_factory=MetricParams)
 
 
@@ -180,18 +182,37 @@ class _TimeoutTransport(xmlrpc.client.Transport):
         return conn
 
 
+CALLER_ID = "/evaluate"   # the caller id of this runner's calls to a trial's master
+
+
+def _master_proxy(master_uri: str, timeout_s: float = 5.0) -> xmlrpc.client.ServerProxy:
+    return xmlrpc.client.ServerProxy(master_uri, transport=_TimeoutTransport(timeout_s))
+
+
+def system_state(master_uri: str, timeout_s: float = 5.0) -> list | None:
+    """The master's getSystemState ([publishers, subscribers, services], each [[name, [node, ...]], ...]);
+    None when it does not answer."""
+    try:
+        code, _, state = _master_proxy(master_uri, timeout_s).getSystemState(CALLER_ID)
+    except (OSError, xmlrpc.client.Error):
+        return None
+    return state if code == 1 else None
+
+
+def graph_nodes(master_uri: str, timeout_s: float = 5.0) -> set[str]:
+    """Every node with a publication, subscription or service on the master (every rospy and roscpp node
+    publishes /rosout, so every running node)."""
+    state = system_state(master_uri, timeout_s)
+    return {n for kind in state for _, nodes in kind for n in nodes} if state else set()
+
+
 def shutdown_nodes(master_uri: str, timeout_s: float = 5.0) -> int:
     """Ask every node on the master except /rosout (roslaunch stops it) to exit through its XML-RPC shutdown
     call, what `rosnode kill -a` does, from this process and to all nodes at once; how many were asked."""
-    caller = "/evaluate"
-    try:
-        master = xmlrpc.client.ServerProxy(master_uri, transport=_TimeoutTransport(timeout_s))
-        code, _, state = master.getSystemState(caller)
-    except (OSError, xmlrpc.client.Error):
+    caller = CALLER_ID
+    names = sorted(graph_nodes(master_uri, timeout_s) - {"/rosout"})
+    if not names:
         return 0
-    if code != 1:
-        return 0
-    names = sorted({n for kind in state for _, nodes in kind for n in nodes} - {"/rosout"})
 
     def ask(name: str) -> None:
         try:
@@ -209,7 +230,7 @@ def shutdown_nodes(master_uri: str, timeout_s: float = 5.0) -> int:
     return len(names)
 
 
-def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0) -> None:
+def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: int | None = None) -> None:
     """Shut a trial's launch down: ask every node to exit (shutdown_nodes: what `rosnode kill -a` did, without
     starting a process for it), SIGINT roslaunch (it gives its nodes 15 s), then SIGTERM/SIGKILL; last, kill
     any process still on this trial's master (roslaunch starts each node in a session of its own, so signals
@@ -225,12 +246,13 @@ def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0) -> Non
                 break
             except subprocess.TimeoutExpired:
                 continue
-    _kill_processes_on(env["ROS_MASTER_URI"])
+    _kill_processes_on(env["ROS_MASTER_URI"], keep)
 
 
-def _kill_processes_on(master_uri: str) -> None:
-    """SIGKILL every process whose environment names this ROS master (leftovers of a trial)."""
-    _kill_where(f"ROS_MASTER_URI={master_uri}".encode())
+def _kill_processes_on(master_uri: str, keep: int | None = None) -> int:
+    """SIGKILL every process whose environment names this ROS master (leftovers of a trial), except the
+    pid KEEP (a reused master); how many were signalled."""
+    return _kill_where(f"ROS_MASTER_URI={master_uri}".encode(), keep)
 
 
 def _environ_entries(pid_dir: Path) -> list[bytes]:
@@ -244,11 +266,12 @@ def _pids() -> list[Path]:
     return [d for d in Path("/proc").iterdir() if d.name.isdigit() and int(d.name) != os.getpid()]
 
 
-def _kill_where(entry: bytes) -> int:
-    """SIGKILL the processes whose environment has this exact NAME=VALUE entry; how many were signalled."""
+def _kill_where(entry: bytes, keep: int | None = None) -> int:
+    """SIGKILL the processes whose environment has this exact NAME=VALUE entry (but pid KEEP); how many were
+    signalled."""
     n = 0
     for pid_dir in _pids():
-        if entry in _environ_entries(pid_dir):
+        if int(pid_dir.name) != keep and entry in _environ_entries(pid_dir):
             try:
                 os.kill(int(pid_dir.name), signal.SIGKILL)
                 n += 1
@@ -291,13 +314,195 @@ def kill_orphaned_trials() -> int:
     return n
 
 
+# One ROS master per runner thread (a Dask worker runs one trial at a time), reused by its consecutive trials:
+# starting rosmaster and roslaunch's wait for it were part of every trial's start-up. Between trials the
+# graph is cleaned and checked (ReusedMaster.clean); a master that is not clean is replaced by a fresh one.
+REUSE_MASTER_ENV = "NANUK_REUSE_MASTER"   # "off" (or 0/false/no): a fresh master per trial, whatever RunParams says
+MASTER_START_TIMEOUT_S = 30.0             # wall s for a started rosmaster to answer
+# Parameters nodes read with get_param_cached that may be unset (a subscription is registered either way):
+# rospy's log handler reads this one at every log call; diagnostic_updater reads ~diagnostic_period.
+CACHED_UNSET_PARAMS = ("/rosout_disable_topics_generation",)
+
+
+def reuse_master_enabled(rp: RunParams) -> bool:
+    """RunParams.reuse_master, unless $NANUK_REUSE_MASTER turns it off."""
+    return rp.reuse_master and os.environ.get(REUSE_MASTER_ENV, "").lower() not in ("off", "0", "false", "no")
+
+
+class MasterError(RuntimeError):
+    """A reused master could not be started."""
+
+
+class ReusedMaster:
+    """A `rosmaster --core` on a free loopback port kept for a runner thread's consecutive trials (no rosout:
+    roslaunch starts its core nodes only with a master of its own; nothing of the stack reads /rosout, each
+    node still writes its log file and roslaunch's --screen output). It carries the runner's owner tag, so
+    kill_own_trials and kill_orphaned_trials find it as they find a trial's processes."""
+
+    def __init__(self, log_dir: Path) -> None:
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.port = free_port()
+        self.uri = f"http://127.0.0.1:{self.port}"
+        env = dict(os.environ, ROS_MASTER_URI=self.uri, ROS_IP="127.0.0.1", ROS_LOG_DIR=str(log_dir),
+                   ROS_HOME=str(log_dir))
+        env.pop("ROS_HOSTNAME", None)
+        env[OWNER_ENV] = process_tag()
+        with open(log_dir / f"rosmaster_{self.port}.log", "w") as log:
+            self.proc = subprocess.Popen(["rosmaster", "--core", "-p", str(self.port), "-w", "3"], stdout=log,
+                                         stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        self.trials = 0
+        self.seen: set[str] = set()   # the nodes of the trial under way (watch)
+        t_end = time.monotonic() + MASTER_START_TIMEOUT_S
+        while time.monotonic() < t_end and self.proc.poll() is None:
+            try:   # our process answers: not another server that took the port first
+                if _master_proxy(self.uri, 1.0).getPid(CALLER_ID)[2] == self.proc.pid:
+                    return
+            except (OSError, xmlrpc.client.Error):
+                pass
+            time.sleep(0.02)
+        self.close()
+        raise MasterError(f"rosmaster on port {self.port} did not answer within {MASTER_START_TIMEOUT_S:.0f} s "
+                          f"(see {log_dir}/rosmaster_{self.port}.log)")
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def alive(self) -> bool:
+        if self.proc.poll() is not None:
+            return False
+        try:
+            return _master_proxy(self.uri, 2.0).getPid(CALLER_ID)[2] == self.proc.pid
+        except (OSError, xmlrpc.client.Error):
+            return False
+
+    def watch(self) -> None:
+        """Note the nodes now on the graph (called during a trial: a node that dies mid-trial may leave
+        parameter subscriptions, which getSystemState does not show, behind)."""
+        self.seen |= graph_nodes(self.uri, 2.0)
+
+    def clean(self) -> str:
+        """After a trial's teardown (every node gone): unregister what dead nodes left (publications,
+        subscriptions, services, parameter subscriptions), delete every parameter, then check the master holds
+        nothing: no registration, none of the trial's nodes known (lookupNode), no parameter. '' when clean,
+        else what is left (the caller then replaces the master)."""
+        m = _master_proxy(self.uri, 5.0)
+        try:
+            state = system_state(self.uri) or [[], [], []]
+            apis: dict[str, str] = {}
+            for name in self.seen | {n for kind in state for _, nodes in kind for n in nodes}:
+                code, _, api = m.lookupNode(CALLER_ID, name)
+                if code == 1:
+                    apis[name] = api
+            pubs, subs, srvs = state
+            for topic, nodes in pubs:
+                for n in nodes:
+                    m.unregisterPublisher(n, topic, apis.get(n, ""))
+            for topic, nodes in subs:
+                for n in nodes:
+                    m.unregisterSubscriber(n, topic, apis.get(n, ""))
+            for srv, nodes in srvs:
+                code, _, srv_api = m.lookupService(CALLER_ID, srv)
+                for n in nodes:
+                    m.unregisterService(n, srv, srv_api if code == 1 else "")
+            code, _, names = m.getParamNames(CALLER_ID)
+            params = list(names) if code == 1 else []
+            for name, api in apis.items():   # what rospy's get_param_cached and roscpp's getParamCached left
+                if m.lookupNode(CALLER_ID, name)[0] == 1:
+                    for key in {*params, *CACHED_UNSET_PARAMS, f"{name}/diagnostic_period"}:
+                        m.unsubscribeParam(name, api, key)
+            code, _, tree = m.getParam(CALLER_ID, "/")
+            for key in (tree if code == 1 and isinstance(tree, dict) else {}):
+                m.deleteParam(CALLER_ID, "/" + key)
+            left = []
+            state = system_state(self.uri)
+            if state is None:
+                return "the master does not answer"
+            if any(state):
+                left.append(f"registrations {state}")
+            known = sorted(n for n in apis if m.lookupNode(CALLER_ID, n)[0] == 1)
+            if known:
+                left.append(f"nodes still known {known}")
+            code, _, names = m.getParamNames(CALLER_ID)
+            if code != 1 or names:
+                left.append(f"parameters {names}")
+            return "; ".join(left)
+        except (OSError, xmlrpc.client.Error) as exc:
+            return f"cleaning failed ({exc})"
+        finally:
+            self.seen = set()
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+                self.proc.wait(5.0)
+            except ProcessLookupError:
+                pass
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+
+
+_MASTERS: dict[int, ReusedMaster] = {}   # runner thread ident -> its master
+_MASTERS_LOCK = threading.Lock()
+
+
+def thread_master() -> ReusedMaster:
+    """This thread's reused master: started on first use, replaced when it died."""
+    key = threading.get_ident()
+    with _MASTERS_LOCK:
+        master = _MASTERS.get(key)
+    if master is not None and not master.alive():
+        LOG.warning("the reused ROS master on port %d died; starting another", master.port)
+        master.close()
+        master = None
+    if master is None:
+        import tempfile
+        master = ReusedMaster(Path(tempfile.gettempdir()) / f"nanuk_master_{os.getpid()}_{key}")
+        with _MASTERS_LOCK:
+            _MASTERS[key] = master
+    return master
+
+
+def drop_thread_master(reason: str) -> None:
+    """Stop this thread's reused master (the next trial starts a fresh one)."""
+    with _MASTERS_LOCK:
+        master = _MASTERS.pop(threading.get_ident(), None)
+    if master is not None:
+        LOG.warning("the reused ROS master on port %d is not clean after a trial (%s); the next trial gets a "
+                    "fresh one", master.port, reason)
+        master.close()
+
+
+def close_masters() -> None:
+    """Stop every reused master of this process (at exit, and when a worker closes)."""
+    with _MASTERS_LOCK:
+        masters = list(_MASTERS.values())
+        _MASTERS.clear()
+    for master in masters:
+        master.close()
+
+
+atexit.register(close_masters)
+
+
 RECORDER_POLL_S = 0.05   # how often the launch is checked while the recorder runs (wall s)
 
 
-def _wait_recorder(rec: subprocess.Popen, launch: subprocess.Popen, timeout_s: float) -> tuple[int, str]:
-    """Wait for the recorder; stop it early when the launch dies (a required node crashed)."""
+MASTER_WATCH_S = 2.0     # how often a reused master's graph is noted while the recorder runs (wall s)
+
+
+def _wait_recorder(rec: subprocess.Popen, launch: subprocess.Popen, timeout_s: float,
+                   master: ReusedMaster | None = None) -> tuple[int, str]:
+    """Wait for the recorder; stop it early when the launch dies (a required node crashed). With a reused
+    master, its graph's nodes are noted every MASTER_WATCH_S."""
     t_end = time.monotonic() + timeout_s
+    next_watch = time.monotonic()
     while time.monotonic() < t_end:
+        if master is not None and time.monotonic() >= next_watch:
+            master.watch()
+            next_watch = time.monotonic() + MASTER_WATCH_S
         rc = rec.poll()
         if rc is not None:
             return rc, ""
@@ -377,7 +582,7 @@ BAG_TOPICS = ["/odom", "/tf", "/tf_static", "/global_path", "/local_path", "/cmd
 BAG_CLOUDS = ["points", "obstacle_points", "ground_points"]
 
 
-def _wait_param(master_uri: str, name: str, timeout_s: float) -> bool:
+def _wait_param(master_uri: str, name: str, timeout_s: float, poll_s: float = 0.5) -> bool:
     """Wait until the master answers and has parameter NAME (roslaunch sets them before it starts nodes)."""
     master = xmlrpc.client.ServerProxy(master_uri)
     t_end = time.monotonic() + timeout_s
@@ -387,7 +592,7 @@ def _wait_param(master_uri: str, name: str, timeout_s: float) -> bool:
                 return True
         except OSError:
             pass
-        time.sleep(0.5)
+        time.sleep(poll_s)
     return False
 
 
@@ -443,8 +648,10 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
 
 
 def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Path) -> dict:
-    """One start of a trial's launch and recorder on a fresh master port."""
-    port = free_port()
+    """One start of a trial's launch and recorder, on this thread's reused master (reuse_master_enabled) or
+    on a fresh master port of its own."""
+    master = thread_master() if reuse_master_enabled(rp) else None
+    port = master.port if master is not None else free_port()
     env = trial_env(trial_dir, port)
     launch_cmd = launch_command(spec, terrain, tif, port, rp)
     rec_file = trial_dir / "recording.npz"
@@ -457,14 +664,23 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
         launch = subprocess.Popen(launch_cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         bag: list[subprocess.Popen] = []
         try:
+            if master is not None:   # rospy reads /use_sim_time once, in init_node: not before roslaunch set it
+                _wait_param(env["ROS_MASTER_URI"], "/use_sim_time", rp.startup_timeout_s, poll_s=0.02)
             rec = subprocess.Popen(rec_cmd, stdout=rlog, stderr=subprocess.STDOUT, env=env)
             if spec.record_bag:
                 bag = start_bag(trial_dir, env, rp)
-            rec_rc, why = _wait_recorder(rec, launch, rp.wall_timeout_s + rp.startup_timeout_s)
+            rec_rc, why = _wait_recorder(rec, launch, rp.wall_timeout_s + rp.startup_timeout_s, master)
         finally:
             launch_rc = launch.poll()
             stop_bag(bag, trial_dir)
-            stop_launch(launch, env)
+            if master is not None:
+                master.watch()
+            stop_launch(launch, env, keep=master.pid if master is not None else None)
+            if master is not None:
+                left = master.clean()
+                master.trials += 1
+                if left:
+                    drop_thread_master(left)
     row["wall_time_s"] = time.monotonic() - t_wall
     if rec_rc != 0 or not rec_file.exists():
         row.update(status="error", error=f"{why or 'recorder exit ' + str(rec_rc)} (launch exit {launch_rc}); "
