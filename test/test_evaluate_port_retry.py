@@ -15,7 +15,8 @@ pytestmark = pytest.mark.skipif(shutil.which("roslaunch") is None or not (ROOT /
                                 reason="needs the built, sourced workspace (roslaunch on PATH)")
 
 
-def test_a_trial_whose_master_port_is_taken_runs_on_another_port(tmp_path, monkeypatch):
+@pytest.mark.parametrize("reuse_master", [False, True])   # roslaunch's own master; a runner's reused master
+def test_a_trial_whose_master_port_is_taken_runs_on_another_port(tmp_path, monkeypatch, reuse_master):
     from nanuk_evaluation import evaluation
     from nanuk_sim.procedural import CourseParams
 
@@ -28,11 +29,13 @@ def test_a_trial_whose_master_port_is_taken_runs_on_another_port(tmp_path, monke
         ports.append(real_free_port())
         return ports[-2] if len(ports) == 2 else ports[-1]
     monkeypatch.setattr(evaluation, "free_port", free_port)
-    rp = evaluation.RunParams(course=CourseParams(course_length_m=8.0), time_limit_s=40.0, wall_timeout_s=300.0)
+    rp = evaluation.RunParams(course=CourseParams(course_length_m=8.0), time_limit_s=40.0, wall_timeout_s=300.0,
+                              reuse_master=reuse_master)
     try:
         row = evaluation.run_trial(evaluation.TrialSpec("flat", 0, "baseline"), tmp_path / "trial", rp)
     finally:
         squatter.shutdown()
+        evaluation.close_masters()
     assert row["status"] == "ok", row.get("error")
     assert row["reached_goal"]
     assert len(ports) >= 3, "the first start on the taken port did not fail, so nothing was tested"

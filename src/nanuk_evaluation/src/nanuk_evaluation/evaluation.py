@@ -459,7 +459,14 @@ def thread_master() -> ReusedMaster:
         master = None
     if master is None:
         import tempfile
-        master = ReusedMaster(Path(tempfile.gettempdir()) / f"nanuk_master_{os.getpid()}_{key}")
+        for attempt in range(PORT_ATTEMPTS):   # free_port() can only pick a port that is free now
+            try:
+                master = ReusedMaster(Path(tempfile.gettempdir()) / f"nanuk_master_{os.getpid()}_{key}")
+                break
+            except MasterError as exc:
+                if attempt == PORT_ATTEMPTS - 1:
+                    raise
+                LOG.warning("%s; trying another port", exc)
         with _MASTERS_LOCK:
             _MASTERS[key] = master
     return master
