@@ -81,10 +81,44 @@ TEST(Traversability, BumpBelowTheStepLimitIsPassableAndOneAboveIsNot)
       lethal += at.cls(x, y) == CellClass::kStep;
   EXPECT_GE(lethal, 36) << "the box's edge cells must be steps (its flat top is not: it is never reached)";
   EXPECT_EQ(at.cls(-2.55, 0.05), CellClass::kStep) << "the box's edge";
-  EXPECT_EQ(at.cls(-2.45, 0.05), CellClass::kStep) << "ground beside the box's edge";
+  EXPECT_EQ(at.cls(-2.45, 0.05), CellClass::kFree) << "ground beside the box's edge: inflation keeps off it";
   EXPECT_EQ(at.cls(-1.5, 0.05), CellClass::kFree);
   // The small bump costs more than flat ground (step term), but stays finite.
   EXPECT_GT(at.cost(2.55, 0.05), at.cost(0.05, 5.05));
+}
+
+// Two walls 0.8 m apart (a passage 1.2 vehicle widths wide): the lethal cells are the walls' own cells, so a
+// planner inflating them by half the vehicle's width still finds the passage (each wall read a cell thicker
+// a side before, and passages under ~1.5 widths were refused).
+TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
+{
+  const auto wall = [](double x, double y) {
+    return scene::inBox(x, y, -0.3, 0.3, -3.0, -0.4) || scene::inBox(x, y, -0.3, 0.3, 0.4, 3.0);
+  };
+  scene::Terrain t{ [wall](double x, double y) { return wall(x, y) ? 0.6 : 0.0; } };
+  t.obstacle = wall;
+  TerrainMap map(smallMap());
+  const Eigen::Vector3d sensor(-2.5, 0.0, kSensorHeight);  // scanned from 2.5 m before it: its faces are seen
+  map.moveTo(sensor.x(), sensor.y());
+  const scene::Cloud cloud = scene::scan(t, sensor);
+  for (int i = 0; i < 3; ++i)
+    map.update(cloud.groundView(), cloud.obstacleView(), sensor, 0.1 * i);
+  Traversability trav;
+  const Lookup at{ trav.compute(map, 0.0) };
+  int face_steps = 0;
+  for (double y = -2.55; y < 2.6; y += 0.1)  // (the plane windows round the walls' far corners are steep)
+  {
+    for (double x = -1.45; x < -0.4; x += 0.1)  // the ground before the wall (its face's returns fall on -0.35)
+    {
+      EXPECT_NE(at.cls(x, y), CellClass::kStep) << x << ", " << y;
+      EXPECT_TRUE(std::isfinite(at.cost(x, y))) << x << ", " << y << " class " << int(at.cls(x, y));
+    }
+    face_steps += wall(-0.25, y) && (at.cls(-0.35, y) == CellClass::kStep || at.cls(-0.25, y) == CellClass::kStep);
+  }
+  EXPECT_GE(face_steps, 40) << "the wall's seen face is a step";
+  for (double x = -0.25; x < 0.3; x += 0.1)  // the passage: 0.8 m between the faces
+    for (double y = -0.35; y < 0.4; y += 0.1)
+      EXPECT_NE(at.cls(x, y), CellClass::kStep) << x << ", " << y;
 }
 
 TEST(Traversability, SlopeBelowTheTipLimitIsPassableAboveIsNotAndIsNoStep)

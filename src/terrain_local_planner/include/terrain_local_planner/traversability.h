@@ -8,8 +8,9 @@
 // floor = min(g, lowest obstacle return, ray upper bound).
 //  - plane: least squares z = z0 + a dx + b dy over the cells with g in the plane window (window sums
 //    kept a row at a time, window_sums.h: O(1) per cell); slope = atan(|(a, b)|); roughness = RMS residual.
-//  - step = max(top) - min(g) over the step window, minus the plane's own rise across that window
-//    ((|a| + |b|) * window width, a with |a|, |b| capped at tan(max_tip_deg)) so that a slope is not a step.
+//  - step = the cell's top - min(g) over the step window, minus the plane's own rise from the cell to the
+//    window's edge ((|a| + |b|) * half side, |a|, |b| capped at tan(max_tip_deg)) so that a slope is not a
+//    step. Only the higher side of an edge is a step: the ground beside a wall is not (inflation keeps off).
 //  - negative obstacle: floor more than max_step_m below a neighbour's ground mean (ground returns only:
 //    the top of a box is no reference) within negative_window, allowing
 //    tan(max_tip_deg) per metre beyond the first cell (an admissible slope is not a drop).
@@ -48,6 +49,11 @@ struct TraversabilityParams
                                             ///< the heights in this window (half side, metres; about the
                                             ///< vehicle's length) is a negative obstacle: a pit whose walls
                                             ///< are too gentle for the neighbour test; 0 = off
+  double depression_ground_share = 0.5;     ///< where ground returns are at least this share of the depression
+                                            ///< window's observed cells, its plane is fitted on them alone
+                                            ///< (obstacle tops, a wall, a bump, lift it and make the ground
+                                            ///< round them a depression); else on every height (a pit's
+                                            ///< floor fills its window), 0 .. 1 (> 1: always every height)
   int min_plane_cells = 6;                  ///< fewer ground cells in the window: no plane (slope 0), cells (>= 3)
   // Costs (dimensionless, added; the A* step cost is length * (1 + k * C)).
   double slope_weight = 1.0;        ///< cost at slope = max_tip_deg
@@ -144,7 +150,7 @@ private:
   void resetWindowSums(int threads);                         // the plane fits' window sums over g, per thread
   void fitPlanes(int begin, int end, int thread);            // slope, roughness, gradients per cell
   void windowInputs(int begin, int end);                     // the filters' inputs: NaN -> -inf / +inf
-  void windowExtremes(int begin, int end);                   // step-window max(top) / min(g), negative-window max(g)
+  void windowExtremes(int begin, int end);                   // step-window min(g), negative-window max(g)
   void fitDepressionPlanes(int begin, int end, int thread);  // the depression window's planes, one per block of cells
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
   float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
@@ -158,14 +164,15 @@ private:
   std::vector<float> g_, gnd_, top_, floor_;       // window order; NaN = none (floor: +inf = none); gnd_: ground
                                                    // returns only (the reference a negative obstacle is below)
   std::vector<WindowSums> plane_sums_, dep_sums_;  // per thread: the plane and depression windows' sums
+  std::vector<WindowSums> dep_gnd_sums_;           // per thread: the depression window's, ground returns only
   std::vector<float> grad_x_, grad_y_;             // plane gradients dz/dx, dz/dy (0 without a plane)
   std::vector<double> tan_slope_;                  // fitPlanes' row of tan(slope), one row per thread
   static constexpr int kBlock = 2;                 // cells per side of a block sharing a depression plane
   int dep_blocks_ = 0;                             // blocks per side: ceil(n_ / kBlock)
   std::vector<LocalPlane> dep_planes_;             // per block, row-major
-  std::vector<float> tmp_top_, tmp_g_, tmp_gnd_;   // separable window filters: after the row pass
-  std::vector<float> max_top_, min_g_, max_g_;     // and after the column pass
-  std::vector<float> top_in_, g_in_, gnd_in_;      // their inputs, -inf / +inf for none
+  std::vector<float> tmp_g_, tmp_gnd_;             // separable window filters: after the row pass
+  std::vector<float> min_g_, max_g_;               // and after the column pass
+  std::vector<float> g_in_, gnd_in_;               // their inputs, -inf / +inf for none
   std::vector<float> neg_offsets_;                 // allowance per negative-window offset, metres
   TraversabilityGrid out_;
 };

@@ -154,6 +154,7 @@ Traversability::Traversability(const TraversabilityParams& p) : params_(p)
   require(p.step_window_radius_m > 0.0, "step_window_radius_m must be > 0 (metres)");
   require(p.negative_window_radius_m > 0.0, "negative_window_radius_m must be > 0 (metres)");
   require(p.depression_window_radius_m >= 0.0, "depression_window_radius_m must be >= 0 (metres; 0 = off)");
+  require(p.depression_ground_share >= 0.0, "depression_ground_share must be >= 0 (share of cells; > 1: never)");
   require(p.min_plane_cells >= 3, "min_plane_cells must be >= 3 (a plane needs three cells)");
   require(p.roughness_scale_m > 0.0, "roughness_scale_m must be > 0 (metres)");
   require(p.slope_weight >= 0.0 && p.step_weight >= 0.0 && p.roughness_weight >= 0.0 && p.prior_weight >= 0.0,
@@ -175,8 +176,8 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   {
     n_ = map.size();
     const std::size_t cells = static_cast<std::size_t>(n_) * n_;
-    for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_top_, &tmp_g_, &tmp_gnd_, &max_top_, &min_g_,
-                     &max_g_, &top_in_, &g_in_, &gnd_in_ })
+    for (auto* v :
+         { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_g_, &tmp_gnd_, &min_g_, &max_g_, &g_in_, &gnd_in_ })
       v->assign(cells, 0.0f);
     tan_slope_.assign(static_cast<std::size_t>(kMaxThreads) * n_, 0.0);
     dep_blocks_ = (n_ + kBlock - 1) / kBlock;
@@ -211,7 +212,6 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int thread) {
     fitPlanes(begin, end, thread);
     fitDepressionPlanes(begin, end, thread);
-    slideRows(top_in_, tmp_top_, n_, step_r_, true, begin, end);
     slideRows(g_in_, tmp_g_, n_, step_r_, false, begin, end);
     slideRows(gnd_in_, tmp_gnd_, n_, neg_r_, true, begin, end);
   });
@@ -262,10 +262,12 @@ void Traversability::resetWindowSums(int threads)
   z_ref_ = z_ref;
   plane_sums_.resize(static_cast<std::size_t>(threads));
   dep_sums_.resize(static_cast<std::size_t>(threads));
+  dep_gnd_sums_.resize(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t)
   {
     plane_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, plane_r_, z_ref);
     dep_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, dep_r_, z_ref);
+    dep_gnd_sums_[static_cast<std::size_t>(t)].reset(gnd_.data(), n_, dep_r_, z_ref);
   }
 }
 
@@ -312,15 +314,19 @@ void Traversability::fitDepressionPlanes(int begin, int end, int thread)
   // One plane per block of kBlock x kBlock cells, fitted over the window centred on the block's first
   // cell: the window is 2 dep_r_ + 1 cells wide, so moving its centre by a cell changes the plane little.
   WindowSums& sums = dep_sums_[static_cast<std::size_t>(thread)];
-  double s[kPlaneSums];
+  WindowSums& gnd_sums = dep_gnd_sums_[static_cast<std::size_t>(thread)];
+  double s[kPlaneSums], s_gnd[kPlaneSums];
   for (int r = begin + (kBlock - begin % kBlock) % kBlock; r < end; r += kBlock)
   {
     sums.moveTo(r);
+    gnd_sums.moveTo(r);
     for (int bc = 0; bc < dep_blocks_; ++bc)
     {
       const int c = bc * kBlock;
       sums.window(c, s);
-      const WindowFit f = fitWindow(s, params_.min_plane_cells);
+      gnd_sums.window(c, s_gnd);
+      const bool ground_only = s_gnd[kN] >= params_.depression_ground_share * s[kN];
+      const WindowFit f = fitWindow(ground_only ? s_gnd : s, params_.min_plane_cells);
       LocalPlane& plane = dep_planes_[static_cast<std::size_t>(r / kBlock) * dep_blocks_ + bc];
       if (!f.enough)
         plane = { std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f };
@@ -342,7 +348,6 @@ void Traversability::windowInputs(int begin, int end)
   // The filters take -inf / +inf for "none": NaN would need a test per element.
   for (std::size_t i = static_cast<std::size_t>(begin) * n_; i < static_cast<std::size_t>(end) * n_; ++i)
   {
-    top_in_[i] = top_[i] == top_[i] ? top_[i] : -kInfF;
     g_in_[i] = g_[i] == g_[i] ? g_[i] : kInfF;
     gnd_in_[i] = gnd_[i] == gnd_[i] ? gnd_[i] : -kInfF;
   }
@@ -350,7 +355,6 @@ void Traversability::windowInputs(int begin, int end)
 
 void Traversability::windowExtremes(int begin, int end)
 {
-  slideColumns(tmp_top_, max_top_, n_, step_r_, true, begin, end);
   slideColumns(tmp_g_, min_g_, n_, step_r_, false, begin, end);
   slideColumns(tmp_gnd_, max_g_, n_, neg_r_, true, begin, end);
 }
@@ -379,7 +383,7 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
 {
   const double res = out_.resolution_m;
   const double tip = params_.max_tip_deg, step_max = params_.max_step_m;
-  const double step_width = 2.0 * step_r_ * res;
+  const double step_reach = step_r_ * res;  // from the cell's centre to its window's edge
   const double near_r = params_.footprint_radius_m + stopping_distance_m + params_.unknown_margin_m;
   const double near2 = near_r * near_r, foot2 = params_.footprint_radius_m * params_.footprint_radius_m;
   const Eigen::Vector2d robot = map.robot();
@@ -430,7 +434,9 @@ void Traversability::classify(const TerrainMap& map, double stopping_distance_m,
       }
       const double ax = std::min<double>(std::abs(grad_x_[w]), tan_tip_);
       const double ay = std::min<double>(std::abs(grad_y_[w]), tan_tip_);
-      const double step = std::max(0.0, static_cast<double>(max_top_[w]) - min_g_[w] - (ax + ay) * step_width);
+      // The cell's own top over its window's lowest ground: a wall is a step on its own cells, not on the ground
+      // beside it (inflation keeps the vehicle off; counting both sides made walls a cell thicker each side).
+      const double step = std::max(0.0, static_cast<double>(top_[w]) - min_g_[w] - (ax + ay) * step_reach);
       out_.step_m[w] = static_cast<float>(step);
       const double slope = out_.slope_deg[w];
       if (step > step_max)

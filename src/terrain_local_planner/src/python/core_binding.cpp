@@ -53,6 +53,7 @@ const FieldTable<TraversabilityParams>& travFields()
                                                       FIELD(step_window_radius_m),
                                                       FIELD(negative_window_radius_m),
                                                       FIELD(depression_window_radius_m),
+                                                      FIELD(depression_ground_share),
                                                       FIELD(min_plane_cells),
                                                       FIELD(slope_weight),
                                                       FIELD(step_weight),

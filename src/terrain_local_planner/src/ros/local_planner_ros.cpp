@@ -79,6 +79,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "step_window_radius_m", t.step_window_radius_m);
   param(pnh, "negative_window_radius_m", t.negative_window_radius_m);
   param(pnh, "depression_window_radius_m", t.depression_window_radius_m);
+  param(pnh, "depression_ground_share", t.depression_ground_share);
   param(pnh, "min_plane_cells", t.min_plane_cells);
   param(pnh, "slope_weight", t.slope_weight);
   param(pnh, "step_weight", t.step_weight);
