@@ -27,6 +27,8 @@
   <arg name="linear_speed" default="0.8"/>        <!-- adjuster cruise speed (m/s) -->
   <arg name="adjuster_stale_timeout" default=""/> <!-- the adjuster's watchdog age limit (s); empty: its config's (0.25) -->
   <arg name="rviz" default="false"/>              <!-- RViz with rviz/stack.rviz -->
+  <arg name="mission" default="false"/>           <!-- true: the mission node (nanuk_mission, action "mission"; needs
+                                                       planner:=dem or map); lat/lon waypoints through the bundle -->
   <arg name="checked_method" value="$(eval arg('method') if arg('method') in ('paper', 'baseline', 'fused') else method_must_be_paper_baseline_or_fused)"/>
   <arg name="use_corrector" value="$(eval arg('checked_method') == 'paper')"/>
   <arg name="use_fused" value="$(eval arg('method') == 'fused')"/>
@@ -68,6 +70,10 @@
     <arg name="config" value="$(arg adjuster_config)"/>
     <arg name="linear_speed" value="$(arg linear_speed)"/>
     <arg name="stale_timeout" value="$(arg adjuster_stale_timeout)"/>
+  </include>
+
+  <include if="$(arg mission)" file="$(find nanuk_mission)/launch/mission.launch">
+    <arg name="bundle" value="$(arg bundle)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find nanuk_bringup)/rviz/stack.rviz"/>
