@@ -24,6 +24,7 @@
 #include "dem_global_planner/costmap_bundle.h"
 #include "dem_global_planner/observed_overlay.h"
 #include "dem_global_planner/occupancy_grid_bundle.h"
+#include "dem_global_planner/path_straightening.h"
 
 namespace dem_global_planner
 {
@@ -43,6 +44,8 @@ struct GlobalPlannerRosParams
   double pose_max_age_s = 1.0;            ///< diagnostics: a robot pose (TF) older than this is stale, seconds
   double filled_cost_penalty = 1.0;       ///< added to the [0,1] cost of cells filled over DEM voids, cost units
   bool filled_traversable = true;         ///< false: cells filled over DEM voids are not traversable
+  bool path_straightening = true;         ///< any-angle post-pass over the A* path (path_straightening.h); the
+                                          ///< published path is densified to poses at most one cell apart
   // Replanning round what the vehicle saw (service `replan`, std_srvs/Trigger; DESIGN.md section 10).
   std::string observed_topic = "local_map";  ///< the local planner's OccupancyGrid (100 = lethal), merged into the
                                              ///< observed-obstacle overlay at each replan
@@ -120,7 +123,9 @@ private:
   /// `why` gets the reason of a failure, or the path's summary on success; planning_ms the A* wall time.
   bool plan(const geometry_msgs::PoseStamped& start, const geometry_msgs::PoseStamped& goal, double goal_tolerance_m,
             nav_msgs::Path& path, std::string& why, double& planning_ms, const std::vector<float>* cost = nullptr);
-  nav_msgs::Path toPath(const AStarResult& result, const geometry_msgs::PoseStamped& goal) const;
+  /// Poses at the centres of `cells`; with `densify`, consecutive cells joined by straight segments sampled at
+  /// most one cell (resolution_m) apart, so followers see the spacing of an 8-connected path.
+  nav_msgs::Path toPath(const std::vector<Cell>& cells, bool densify, const geometry_msgs::PoseStamped& goal) const;
   void buildGlobalGrid();
   void setUpDiagnostics();
   void recordGoal(const char* from);

@@ -202,6 +202,11 @@ def plan_parser() -> argparse.ArgumentParser:
                                      "band 'filled'), cost units; 1 = one whole cost range")
     p.add_argument("--filled-not-traversable", action="store_true",
                    help="treat cells interpolated over DEM voids as not traversable")
+    p.add_argument("--straighten", action="store_true",
+                   help="any-angle post-pass: replace runs of the 8-connected A* path by straight segments, each "
+                        "costed exactly over the cells it crosses, never crossing or touching an untraversable "
+                        "cell, never costlier than the run it replaces (the total stays <= the A* optimum); the "
+                        "outputs then hold the segments' vertices (path.csv: one row per vertex)")
     return p
 
 
@@ -226,8 +231,12 @@ def _run_plan(args: argparse.Namespace) -> int:
         return _fail("plan_path", str(exc), EXIT_NO_PATH)
     except (DemError, PlanError, OutputError) as exc:
         return _fail("plan_path", str(exc))
-    print(f"path: {len(result.path_rc)} cells, length {result.length_m:.1f} m, cost {result.total_cost:.3f} "
+    print(f"path: {len(result.grid_path_rc)} cells, length {result.grid_length_m:.1f} m, cost {result.grid_cost:.3f} "
           f"(k = {result.cost_weight:g}), time {result.time_s * 1000:.1f} ms, {result.expansions} expansions")
+    if result.straightened:
+        print(f"straightened: {len(result.path_rc) - 1} segments, length {result.length_m:.1f} m, cost "
+              f"{result.total_cost:.3f} ({result.total_cost / max(result.grid_cost, 1e-300):.4f} of the 8-connected "
+              f"optimum), time {result.straighten_time_s * 1000:.1f} ms")
     print(f"outputs: {Path(args.out).absolute()}/path.geojson path.gpx path.csv path.png")
     return 0
 
@@ -236,18 +245,21 @@ def _plan_and_export(args: argparse.Namespace, start, goal):
     from .bundle import load_bundle
     from .fsutil import atomic_output_dir, check_output_dir
     from .path_export import write_csv, write_geojson, write_gpx
-    from .planning import plan_on_bundle
+    from .planning import crossed_cells, plan_on_bundle
     from .quicklook import render_quicklook
     check_output_dir(Path(args.out).absolute(), "path.geojson")
     bundle = load_bundle(args.costmap)
     result = plan_on_bundle(bundle, start, goal, cost_weight=args.cost_weight, snap=args.snap,
                             filled_cost_penalty=args.filled_cost_penalty,
-                            filled_traversable=not args.filled_not_traversable)
+                            filled_traversable=not args.filled_not_traversable, straighten=args.straighten)
+    on_path = crossed_cells(result.path_rc) if result.straightened else result.path_rc
     props = {"length_m": result.length_m, "total_cost": result.total_cost, "cost_weight": result.cost_weight,
              "cells": int(len(result.path_rc)), "planning_time_s": result.time_s,
              "costmap": str(Path(args.costmap).absolute()), "start": args.start, "goal": args.goal,
-             "filled_cells_on_path": int(bundle.filled[result.path_rc[:, 0], result.path_rc[:, 1]].sum()),
-             "filled_cost_penalty": None if args.filled_not_traversable else args.filled_cost_penalty}
+             "filled_cells_on_path": int(bundle.filled[on_path[:, 0], on_path[:, 1]].sum()),
+             "filled_cost_penalty": None if args.filled_not_traversable else args.filled_cost_penalty,
+             "straightened": result.straightened, "grid_length_m": result.grid_length_m,
+             "grid_total_cost": result.grid_cost, "grid_cells": int(len(result.grid_path_rc))}
     with atomic_output_dir(args.out, marker="path.geojson") as tmp:
         write_geojson(tmp / "path.geojson", result, props)
         write_gpx(tmp / "path.gpx", result, f"dem_global_planner path {args.start} -> {args.goal}")

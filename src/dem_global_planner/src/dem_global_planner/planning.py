@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -50,6 +50,14 @@ class PlanResult:
     expansions: int
     time_s: float  # wall time of the A* call
     cost_weight: float  # k of the step cost
+    # With straighten=True: path_rc/path_xy/lat/lon/elevation_m are the straightened path's vertices (cells of
+    # the A* path joined by straight segments), length_m and total_cost its own; the A*'s 8-connected path and
+    # figures are kept below. Without: the grid_* fields repeat the A*'s and straighten_time_s is 0.
+    straightened: bool = False
+    grid_path_rc: Optional[np.ndarray] = None  # int [m, 2] (row, col): the 8-connected A* path
+    grid_length_m: float = 0.0  # its length, metres
+    grid_cost: float = 0.0  # its cost (the 8-connected optimum), metres-equivalent
+    straighten_time_s: float = 0.0  # wall time of the post-pass, seconds
 
 
 def to_map(bundle: Bundle, point: Point) -> Tuple[float, float]:
@@ -62,6 +70,11 @@ def to_map(bundle: Bundle, point: Point) -> Tuple[float, float]:
 # k of the step cost, dimensionless: AStarParams::cost_weight (astar.h) and the node's ~cost_weight
 # (test/test_dem_parameters.py keeps the three equal).
 DEFAULT_COST_WEIGHT = 1.0
+
+# Straighten the A* path by the any-angle post-pass (path_straightening.h) unless told otherwise. The library
+# and plan_path default to the A*'s own 8-connected path (what least-cost-path oracles and the per-cell CSV
+# describe); the ROS node's ~path_straightening defaults to on (README_node.md).
+DEFAULT_STRAIGHTEN = False
 
 # Added to the [0,1] cost of cells interpolated over DEM voids (band `filled`): one whole cost range, so a
 # path crosses invented terrain only where the way around costs more than the worst measured cell would.
@@ -110,13 +123,26 @@ def path_length_m(path_rc: np.ndarray, resolution_m: float) -> float:
     return float(np.hypot(d[:, 0], d[:, 1]).sum() * resolution_m)
 
 
+def crossed_cells(vertices_rc: np.ndarray) -> np.ndarray:
+    """The cells (row, col) the straight segments between consecutive vertices cross, in order, each once
+    per segment (the shared vertex cells once): int [n, 2]."""
+    astar = _astar()
+    if len(vertices_rc) < 2:
+        return np.asarray(vertices_rc, dtype=np.int64).reshape(-1, 2)
+    parts = [np.asarray(astar.segment_cells(tuple(a), tuple(b)))[(1 if i else 0):]
+             for i, (a, b) in enumerate(zip(vertices_rc[:-1], vertices_rc[1:]))]
+    return np.concatenate(parts).astype(np.int64)
+
+
 def plan_on_bundle(bundle: Bundle, start: Point, goal: Point, cost_weight: float = DEFAULT_COST_WEIGHT,
                    snap: bool = False, filled_cost_penalty: float = DEFAULT_FILLED_COST_PENALTY,
-                   filled_traversable: bool = True) -> PlanResult:
+                   filled_traversable: bool = True, straighten: bool = DEFAULT_STRAIGHTEN) -> PlanResult:
     """Plan with the C++ A*; raises PlanError on bad start/goal, NoPathError when none exists.
 
     Cells filled over DEM voids cost filled_cost_penalty (cost units) more, or are not traversable when
-    filled_traversable is False.
+    filled_traversable is False. straighten: replace runs of the 8-connected path by straight segments
+    (path_straightening.h: each costed exactly over the cells it crosses, never through or touching an
+    untraversable cell, never costlier than the run it replaces); the result then holds the vertices.
     """
     if not (np.isfinite(cost_weight) and cost_weight >= 0.0):
         raise PlanError(f"cost weight k must be >= 0, got {cost_weight}")
@@ -133,10 +159,21 @@ def plan_on_bundle(bundle: Bundle, start: Point, goal: Point, cost_weight: float
     elapsed = time.perf_counter() - t0
     if not res.found:
         raise NoPathError(f"no traversable path from cell {tuple(res.start)} to {tuple(res.goal)}: {res.reason}")
-    path = np.asarray(res.path, dtype=int).reshape(-1, 2)
+    grid_path = np.asarray(res.path, dtype=int).reshape(-1, 2)
+    grid_length = path_length_m(grid_path, bundle.resolution_m)
+    path, total, length, straighten_s = grid_path, float(res.total_cost), grid_length, 0.0
+    if straighten:
+        t0 = time.perf_counter()
+        try:
+            st = astar.straighten(cost, grid_path, resolution_m=bundle.resolution_m, cost_weight=cost_weight)
+        except ValueError as exc:
+            raise PlanError(str(exc)) from None
+        straighten_s = time.perf_counter() - t0
+        path, total, length = np.asarray(st.path, dtype=int).reshape(-1, 2), float(st.total_cost), st.length_m
     x, y = bundle.pixel_to_map(path[:, 0], path[:, 1])
     lat, lon = bundle.map_to_wgs84(x, y)
     return PlanResult(path, np.column_stack([x, y]), np.asarray(lat), np.asarray(lon),
                       bundle.elevation_m[path[:, 0], path[:, 1]].astype(float),
-                      path_length_m(path, bundle.resolution_m), float(res.total_cost), int(res.expansions),
-                      elapsed, cost_weight)
+                      length, total, int(res.expansions), elapsed, cost_weight,
+                      straightened=straighten, grid_path_rc=grid_path, grid_length_m=grid_length,
+                      grid_cost=float(res.total_cost), straighten_time_s=straighten_s)

@@ -77,6 +77,7 @@ GlobalPlannerRosParams loadGlobalPlannerParams(const ros::NodeHandle& pnh)
   pnh.param("pose_max_age_s", p.pose_max_age_s, p.pose_max_age_s);
   pnh.param("filled_cost_penalty", p.filled_cost_penalty, p.filled_cost_penalty);
   pnh.param("filled_traversable", p.filled_traversable, p.filled_traversable);
+  pnh.param("path_straightening", p.path_straightening, p.path_straightening);
   pnh.param("map_topic", p.map_topic, p.map_topic);
   p.map_topic = trim(p.map_topic);
   pnh.param("observed_topic", p.observed_topic, p.observed_topic);
@@ -324,36 +325,77 @@ bool GlobalPlanner::plan(const geometry_msgs::PoseStamped& start, const geometry
           "~snap_to_traversable or the GetPlan tolerance)";
     return false;
   }
-  planning_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const auto t1 = std::chrono::steady_clock::now();
   if (!result.found)
   {
+    planning_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     why = result.reason;
     return false;
   }
-  path = toPath(result, goal);
+  // The any-angle post-pass (path_straightening.h): never costlier than the A*'s optimum, never through or
+  // touching an untraversable cell; the published path is densified to the 8-connected path's spacing.
+  StraightenedPath straight;
+  if (params_.path_straightening)
+  {
+    PathStraighteningParams sp;
+    sp.resolution_m = bundle_.resolution_m;
+    sp.cost_weight = params_.cost_weight;
+    straight = straightenPath(grid, result.path, sp);
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  planning_ms = std::chrono::duration<double, std::milli>(t2 - t0).count();
+  const double straighten_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  path = params_.path_straightening ? toPath(straight.vertices, true, goal) : toPath(result.path, false, goal);
   double length = 0.0;
   for (std::size_t i = 1; i < path.poses.size(); ++i)
     length += std::hypot(path.poses[i].pose.position.x - path.poses[i - 1].pose.position.x,
                          path.poses[i].pose.position.y - path.poses[i - 1].pose.position.y);
-  char summary[160];
-  std::snprintf(summary, sizeof(summary), "path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms",
-                path.poses.size(), length, result.total_cost, result.expansions, planning_ms);
+  char summary[256];
+  if (params_.path_straightening)
+    std::snprintf(summary, sizeof(summary),
+                  "path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms; straightened to %zu segments "
+                  "(8-connected: %.1f m, cost %.1f) in %.1f ms",
+                  path.poses.size(), length, straight.total_cost, result.expansions, planning_ms,
+                  straight.vertices.size() > 0 ? straight.vertices.size() - 1 : 0, straight.grid_length_m,
+                  result.total_cost, straighten_ms);
+  else
+    std::snprintf(summary, sizeof(summary), "path of %zu poses, %.1f m, cost %.1f, %zu expansions in %.1f ms",
+                  path.poses.size(), length, result.total_cost, result.expansions, planning_ms);
   why = summary;  // on success the caller records the summary
   ROS_INFO("global planner: %s", summary);
   return true;
 }
 
-nav_msgs::Path GlobalPlanner::toPath(const AStarResult& result, const geometry_msgs::PoseStamped& goal) const
+nav_msgs::Path GlobalPlanner::toPath(const std::vector<Cell>& cells, bool densify,
+                                     const geometry_msgs::PoseStamped& goal) const
 {
   nav_msgs::Path path;
   path.header.frame_id = params_.map_frame;
   path.header.stamp = ros::Time::now();
-  path.poses.resize(result.path.size());
-  for (std::size_t i = 0; i < result.path.size(); ++i)
-  {
-    geometry_msgs::PoseStamped& p = path.poses[i];
+  const auto add = [&](double x, double y) {
+    geometry_msgs::PoseStamped p;
     p.header = path.header;
-    bundle_.cellCentre(result.path[i], p.pose.position.x, p.pose.position.y);
+    p.pose.position.x = x;
+    p.pose.position.y = y;
+    path.poses.push_back(p);
+  };
+  double x0 = 0.0, y0 = 0.0;
+  for (std::size_t i = 0; i < cells.size(); ++i)
+  {
+    double x = 0.0, y = 0.0;
+    bundle_.cellCentre(cells[i], x, y);
+    if (densify && i > 0)
+    {
+      // ceil(length / resolution) equal pieces: poses at most one cell apart (the relative 1e-9 keeps a
+      // straight step of exactly one cell in one piece).
+      const int pieces =
+          std::max(1, static_cast<int>(std::ceil(std::hypot(x - x0, y - y0) / bundle_.resolution_m - 1e-9)));
+      for (int k = 1; k < pieces; ++k)
+        add(x0 + (x - x0) * k / pieces, y0 + (y - y0) * k / pieces);
+    }
+    add(x, y);
+    x0 = x;
+    y0 = y;
   }
   // Orientation along the path: towards the next pose; the last pose keeps the goal's orientation.
   double yaw = 0.0;

@@ -85,18 +85,50 @@ class GlobalPlannerTest(unittest.TestCase):
         self.assertEqual(self.cell(*xy[0]), self.cell(*start_xy))
         self.assertEqual(self.cell(*xy[-1]), self.cell(*goal_xy))
         steps = np.hypot(*np.diff(xy, axis=0).T)
-        self.assertTrue(np.all(steps <= self.res * math.sqrt(2) + 1e-6), "poses are not neighbouring cells")
-        self.assertTrue(np.all(steps >= self.res - 1e-6), "repeated poses")
         for p, q in zip(path.poses[:-1], path.poses[1:]):  # orientation along the path
             dx, dy = q.pose.position.x - p.pose.position.x, q.pose.position.y - p.pose.position.y
             yaw = 2.0 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)
             self.assertAlmostEqual(math.remainder(yaw - math.atan2(dy, dx), 2 * math.pi), 0.0, places=5)
-        for x, y in xy:  # every pose is a traversable cell centre
+        for x, y in xy:  # every pose is in a traversable cell
             r, c = self.cell(x, y)
             self.assertTrue(np.isfinite(self.cost[r, c]))
-            self.assertAlmostEqual(x, self.xmin + (c + 0.5) * self.res, places=6)
-            self.assertAlmostEqual(y, self.ymax - (r + 0.5) * self.res, places=6)
+        if self.straightened():
+            # Straight segments between cell centres, densified: poses at most one cell apart, and where the
+            # heading turns (a vertex) the pose is a cell centre.
+            self.assertTrue(np.all(steps <= self.res + 1e-6), "densified poses more than a cell apart")
+            self.assertTrue(np.all(steps >= 1e-6), "repeated poses")
+            heading = np.arctan2(*np.diff(xy, axis=0).T[::-1])
+            turns = np.flatnonzero(np.abs(np.angle(np.exp(1j * np.diff(heading)))) > 1e-6) + 1
+            for x, y in xy[np.r_[0, turns, len(xy) - 1]]:
+                self.assert_cell_centre(x, y)
+            return xy
+        self.assertTrue(np.all(steps <= self.res * math.sqrt(2) + 1e-6), "poses are not neighbouring cells")
+        self.assertTrue(np.all(steps >= self.res - 1e-6), "repeated poses")
+        for x, y in xy:  # every pose is a cell centre
+            self.assert_cell_centre(x, y)
         return xy
+
+    def assert_cell_centre(self, x: float, y: float):
+        r, c = self.cell(x, y)
+        self.assertAlmostEqual(x, self.xmin + (c + 0.5) * self.res, places=6)
+        self.assertAlmostEqual(y, self.ymax - (r + 0.5) * self.res, places=6)
+
+    @staticmethod
+    def straightened() -> bool:
+        return bool(rospy.get_param("global_planner/path_straightening"))
+
+    def polyline_cost(self, xy: np.ndarray, k: float) -> float:
+        """The route's cost integrated by dense sampling (1000 points per cell length): sum of dl (1 + k C)."""
+        total = 0.0
+        for a, b in zip(xy[:-1], xy[1:]):
+            length = float(np.hypot(*(b - a)))
+            n = max(1, int(math.ceil(1000 * length / self.res)))
+            t = (np.arange(n) + 0.5) / n
+            pts = a[None, :] + t[:, None] * (b - a)[None, :]
+            rows = np.floor((self.ymax - pts[:, 1]) / self.res).astype(int)
+            cols = np.floor((pts[:, 0] - self.xmin) / self.res).astype(int)
+            total += float((length / n * (1.0 + k * self.search_cost[rows, cols].astype(np.float64))).sum())
+        return total
 
     def wait_for_status(self, name: str, accept, publish=None) -> DiagnosticStatus:
         """The first status '<node>: name' on /diagnostics that `accept` takes, calling `publish` (if given)
@@ -146,10 +178,35 @@ class GlobalPlannerTest(unittest.TestCase):
         cells = [self.cell(x, y) for x, y in xy]
         ridge = [(r, c) for r, c in cells if self.cost[r, c] >= synth.RIDGE_COST]
         self.assertEqual(ridge, [], "the path crosses ridge cells")
-        in_gap = [(x, y) for x, y in xy if synth.RIDGE_X_M[0] <= x < synth.RIDGE_X_M[1]]
+        # Where the route crosses the ridge line, by the centres of the cells its poses are in (straightened
+        # poses lie between cell centres; the ridge and the gap are made of whole cells).
+        centres = [(self.xmin + (c + 0.5) * self.res, self.ymax - (r + 0.5) * self.res) for r, c in cells]
+        in_gap = [(x, y) for x, y in centres if synth.RIDGE_X_M[0] <= x < synth.RIDGE_X_M[1]]
         self.assertTrue(in_gap, "the path never crosses the ridge line")
         self.assertTrue(all(synth.GAP_Y_M[0] <= y < synth.GAP_Y_M[1] for _, y in in_gap),
                         f"the path crosses x = 0 outside the gap: {in_gap}")
+
+    def test_straightened_route_costs_no_more_than_the_8_connected_optimum(self):
+        """With ~path_straightening the route across the plain is a few straight segments (headings that are
+        not multiples of 45 deg), cheaper than the 8-connected optimum (MCP_Geometric, independent of the
+        planner), and no longer the staircase; without it, the A*'s path at the optimum."""
+        from skimage.graph import MCP_Geometric
+        k = float(rospy.get_param("global_planner/cost_weight"))
+        start, goal = (-70.0, -50.0), (-10.0, -25.0)  # on the plain, south-west of the ridge
+        xy = self.assert_valid_path(self.make_plan(pose(*start), pose(*goal)), start, goal)
+        c = np.where(np.isfinite(self.search_cost), 1.0 + k * self.search_cost.astype(np.float64), np.inf)
+        s, g = self.cell(*start), self.cell(*goal)
+        cum, _ = MCP_Geometric(c, fully_connected=True).find_costs([s], [g])
+        optimum = cum[g] * self.res
+        cost = self.polyline_cost(xy, k)
+        heading = np.degrees(np.arctan2(*np.diff(xy, axis=0).T[::-1]))
+        off_grid = np.abs(np.remainder(heading + 22.5, 45.0) - 22.5) > 1e-3
+        if self.straightened():
+            self.assertLessEqual(cost, optimum * (1 + 1e-3))
+            self.assertTrue(off_grid.any(), "no segment off the 8 grid headings: not straightened")
+        else:
+            self.assertAlmostEqual(cost / optimum, 1.0, delta=1e-3)
+            self.assertFalse(off_grid.any())
 
     def test_start_from_tf_when_start_frame_is_empty(self):
         goal = (50.0, -40.0)
