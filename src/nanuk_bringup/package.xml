@@ -15,7 +15,6 @@
   <exec_depend>rosgraph</exec_depend>          <!-- scripts/stack_health -->
   <exec_depend>tf2_ros</exec_depend>   <!-- static_map_odom:=true -->
   <exec_depend>rviz</exec_depend>      <!-- only for rviz:=true; scripts/setup installs it with SETUP_RVIZ=1 -->
-  <exec_depend>nanuk_mission</exec_depend>  <!-- mission:=true: the mission action server (waypoints, GPS) -->
   <test_depend>nanuk_description</test_depend>   <!-- test_vehicle_dimensions: the planners' values against the URDF -->
   <test_depend>roslaunch</test_depend>
   <test_depend>python3-yaml</test_depend>
