@@ -237,7 +237,7 @@ TEST(PathStraightening, NeverCostsMoreThanTheEightConnectedOptimum)
     const double blocked = std::vector<double>{ 0.0, 0.05, 0.15, 0.3 }[trial % 4];
     const Grid g = randomGrid(rng, rows, cols, blocked, trial % 2 ? 1.0f : 20.0f, trial % 3 != 0);
     const double res = std::vector<double>{ 1.0, 0.5, 30.0 }[trial % 3],
-                 k = std::vector<double>{ 0.0, 1.0, 4.0 }[trial % 3];
+                 k = std::vector<double>{ 0.0, 1.0, 4.0 }[trial / 3 % 3];
     const Cell s = randomTraversable(rng, g.cost, rows, cols), t = randomTraversable(rng, g.cost, rows, cols);
     AStarParams ap;
     ap.resolution_m = res;
@@ -259,6 +259,29 @@ TEST(PathStraightening, NeverCostsMoreThanTheEightConnectedOptimum)
     straightened += sp.vertices.size() < r.path.size() ? 1 : 0;
   }
   EXPECT_GT(straightened, 30);  // the pass does something on most of them
+}
+
+TEST(PathStraightening, ACheapRoadIsNotCutAcrossExpensiveGround)
+{
+  // An L-shaped road of cost 0 through ground of cost 10 (k = 1): the A* follows the road; the shortcut
+  // across the corner is open (traversable) but costs far more, so the route keeps the road's corner.
+  Grid g;
+  g.rows = g.cols = 30;
+  g.cost.assign(900, 10.0f);
+  for (int i = 0; i < 30; ++i)
+  {
+    g.cost[2 * 30 + i] = 0.0f;   // row 2
+    g.cost[i * 30 + 27] = 0.0f;  // col 27
+  }
+  AStar astar;
+  const AStarResult r = astar.plan(g.view(), Cell{ 2, 0 }, Cell{ 29, 27 });
+  ASSERT_TRUE(r.found);
+  const StraightenedPath sp = straightenPath(g.view(), r.path);
+  // (the A* cuts the road's corner cell by one diagonal step between two road cells)
+  const std::vector<Cell> expected{ { 2, 0 }, { 2, 26 }, { 3, 27 }, { 29, 27 } };
+  EXPECT_EQ(sp.vertices, expected);
+  EXPECT_NEAR(sp.total_cost, r.total_cost, 1e-9);
+  EXPECT_TRUE(segmentCost(g.view(), Cell{ 2, 0 }, Cell{ 29, 27 }, 1.0, 1.0).passable);
 }
 
 TEST(PathStraightening, OpenUniformGroundIsOneSegment)
