@@ -19,12 +19,19 @@ WheelOdometry: the true body motion of each odom tick plus errors, integrated li
     modelled); z is the true height change plus the distance error along the climb (the settling at the
     spawn and the bounce of the suspension are not wheel travel; a climb measured too long is too high).
 Gnss: a fix of the true horizontal position at `rate_hz` with white noise plus a first-order
-Gauss-Markov bias (GNSS errors are correlated over tens of seconds: multipath, atmosphere).
+Gauss-Markov bias (GNSS errors are correlated over tens of seconds: multipath, atmosphere). Outages (no
+fix) and multipath episodes (biased fixes) on top of it: nanuk_sim.gnss (off by default; `preset outage`).
 Localiser: the smallest honest filter (robot_localization is not in Debian): a 3-state EKF on the
 vehicle's map pose (x, y, yaw), predicted at each fix with the odometry increment since the previous
 fix and updated with the fix; map -> odom = map pose (+) inverse(odom pose). Yaw is observed only
 through the track (single antenna, no heading). It treats the fixes as independent, so with a GNSS bias
-it is overconfident and the localised pose carries the bias: as on a robot with that receiver.
+it is overconfident and the localised pose carries the bias: as on a robot with that receiver. Without a
+fix (an outage) it dead-reckons on the odometry and its covariance grows. An optional Mahalanobis gate
+(`gate_chi2`, off by default) rejects a fix whose innovation nu = fix - predicted position has
+nu' S^-1 nu > gate_chi2, with S = H P H' + R + (gate_scale_std * D)^2 I, D the odometry distance since the
+last accepted fix (the odometry scale error, which the 3-state filter does not model, over what it
+dead-reckoned); after gate_max_rejected_s of rejecting every fix it takes the next one, with its
+innovation added to the position covariance (the filter, not the fixes, is then taken to be wrong).
 
 Everything is seeded from the trial seed (numpy Generator) and deterministic for it. The per-tick cost is
 scalar arithmetic (no numpy array maths at the odom rate); the EKF runs at the fix rate.
@@ -37,6 +44,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from nav_geometry.angles import yaw_of_quaternion
+
+from .gnss import Degradations, apply_preset
 
 LOG = logging.getLogger(__name__)
 
@@ -79,12 +88,34 @@ class GnssParams:
     white_sigma_m: float = 0.25     # independent noise of each fix, per axis, m (1 sigma)
     bias_sigma_m: float = 0.25      # slowly varying error common to successive fixes, per axis, m (1 sigma)
     bias_time_s: float = 100.0      # correlation time of that error (first-order Gauss-Markov), s
+    # Degradations (nanuk_sim.gnss; all 0 = none, the default). preset: '' or a name of gnss.GNSS_PRESETS.
+    preset: str = ""
+    outage_first_m: float = 0.0     # distance schedule: first outage after this distance driven, m
+    outage_every_m: float = 0.0     # ... then one every this distance, m (0 = no distance schedule)
+    outage_first_s: float = 0.0     # time schedule: first outage this long after the start, s (sim)
+    outage_every_s: float = 0.0     # ... then one every this long, s (0 = no time schedule)
+    outage_length_s: float = 60.0   # length of each scheduled outage, s (sim)
+    random_outage_rate_per_h: float = 0.0   # random outages, Poisson, per hour of sim time (0 = none)
+    random_outage_min_s: float = 5.0        # their length, uniform in [min, max], s
+    random_outage_max_s: float = 30.0
+    multipath_rate_per_h: float = 0.0       # multipath episodes, Poisson, per hour of sim time (0 = none)
+    multipath_bias_m: float = 3.0           # bias of every fix in an episode (random direction), m
+    multipath_min_s: float = 2.0            # episode length, uniform in [min, max], s
+    multipath_max_s: float = 8.0
 
     def validate(self) -> None:
         if self.rate_hz <= 0 or self.bias_time_s <= 0:
             raise ValueError(f"gnss/rate_hz and gnss/bias_time_s must be > 0, got {self.rate_hz}, {self.bias_time_s}")
         if self.white_sigma_m < 0 or self.bias_sigma_m < 0:
             raise ValueError("gnss/white_sigma_m and gnss/bias_sigma_m must be >= 0 m")
+        negative = [k for k, v in vars(self).items() if isinstance(v, float) and v < 0]
+        if negative:
+            raise ValueError(f"gnss parameters must be >= 0: {', '.join(negative)}")
+        if (self.outage_every_m > 0 or self.outage_every_s > 0) and self.outage_length_s <= 0:
+            raise ValueError("gnss/outage_length_s must be > 0 s when an outage schedule is set")
+        for lo, hi in (("random_outage_min_s", "random_outage_max_s"), ("multipath_min_s", "multipath_max_s")):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ValueError(f"gnss/{lo} ({getattr(self, lo)}) must be <= gnss/{hi} ({getattr(self, hi)})")
 
     @property
     def sigma_m(self) -> float:
@@ -103,6 +134,11 @@ class LocaliserParams:
     yaw_rad_per_sqrt_rad: float = 0.01        # ... per angle turned, rad per sqrt(rad)
     xy_m_per_sqrt_s: float = 0.005            # standstill: position uncertainty growth, m per sqrt(s)
     init_yaw_sigma_deg: float = 1.0           # initial heading error (start heading known to this), deg (1 sigma)
+    gate_chi2: float = 0.0                    # Mahalanobis gate on the fix innovation, chi-square 2 dof (0 = off;
+                                              # 13.8 = 99.9 %, 9.21 = 99 %)
+    gate_scale_std: float = 0.03              # gate: odometry scale error allowed over the distance dead-reckoned
+                                              # since the last accepted fix, fraction (1 sigma)
+    gate_max_rejected_s: float = 15.0         # gate: after rejecting every fix this long, take the next one, s
 
     def validate(self) -> None:
         negative = [k for k, v in vars(self).items() if v < 0]
@@ -302,6 +338,10 @@ class Localiser:
         self.x = np.array([fix[0], fix[1], yaw])
         self.P = np.diag([self.r, self.r, (self.p.init_yaw_sigma_deg * DEG) ** 2])
         self.last_odom = odom_pose
+        self.dr_m = 0.0             # odometry distance since the last accepted fix, m
+        self.rejecting_s = 0.0      # time since the first of the fixes rejected in a row, s (0: none rejected)
+        self.rejected = self.reacquired = 0
+        self.d2 = 0.0               # squared Mahalanobis distance of the last fix's innovation (gate on)
 
     def predict(self, odom_pose: tuple[float, float, float], dt: float) -> None:
         """Move the map pose by the odometry increment since the last call (odom poses x, y, yaw)."""
@@ -323,14 +363,39 @@ class Localiser:
         Q = np.diag([p.along_m_per_sqrt_m ** 2 * d + stand, p.lateral_m_per_sqrt_m ** 2 * d + stand,
                      p.yaw_rad_per_sqrt_m ** 2 * d + p.yaw_rad_per_sqrt_rad ** 2 * abs(dth) + 1e-9 * dt])
         self.P = F @ self.P @ F.T + G @ Q @ G.T
+        self.dr_m += d
+        if self.rejecting_s > 0:
+            self.rejecting_s += dt
 
-    def update(self, fix: tuple[float, float]) -> None:
+    def update(self, fix: tuple[float, float]) -> bool:
+        """Update with a fix (m, map); False when the gate rejected it (the state is then unchanged)."""
         H = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
         S = H @ self.P @ H.T + self.r * np.eye(2)
+        nu = np.array(fix) - self.x[:2]
+        p = self.p
+        if p.gate_chi2 > 0:
+            S_gate = S + (p.gate_scale_std * self.dr_m) ** 2 * np.eye(2)
+            self.d2 = float(nu @ np.linalg.solve(S_gate, nu))
+            if self.d2 > p.gate_chi2:
+                if self.rejecting_s < p.gate_max_rejected_s:
+                    self.rejected += 1
+                    self.rejecting_s = max(self.rejecting_s, 1e-9)
+                    return False
+                LOG.info("localiser: %.1f s of rejected fixes; taking this one (innovation %.2f m)",
+                         self.rejecting_s, float(np.hypot(*nu)))
+                self.P[:2, :2] += np.outer(nu, nu)
+                S = H @ self.P @ H.T + self.r * np.eye(2)
+                self.reacquired += 1
         K = self.P @ H.T @ np.linalg.inv(S)
-        self.x = self.x + K @ (np.array(fix) - self.x[:2])
+        self.x = self.x + K @ nu
         self.x[2] = wrap(self.x[2])
         self.P = (np.eye(3) - K @ H) @ self.P
+        self.dr_m = self.rejecting_s = 0.0
+        return True
+
+    def position_sigma_m(self) -> float:
+        """Radial 1 sigma of the position estimate, sqrt(var x + var y), m."""
+        return math.sqrt(float(self.P[0, 0] + self.P[1, 1]))
 
     def map_to_odom(self, odom_pose: tuple[float, float, float]) -> tuple[float, float, float]:
         """map -> odom (x m, y m, yaw rad) that puts odom_pose at the estimated map pose."""
@@ -345,7 +410,9 @@ class SimulatedNavigation:
 
     def __init__(self, p: NavigationParams) -> None:
         p.validate()
-        self.p = p
+        gnss, localiser = apply_preset(p.gnss.preset, p.gnss, p.localiser)
+        self.p = NavigationParams(odometry=p.odometry, gnss=gnss, localiser=localiser)
+        self.p.validate()
 
     def reset(self, seed: int, t: float, pos, quat) -> None:
         """New trial at sim time t (s), the vehicle at its true pose (position m, quaternion xyzw)."""
@@ -362,6 +429,11 @@ class SimulatedNavigation:
         self.next_fix = t + 1.0 / self.p.gnss.rate_hz
         self.tf = self.loc.map_to_odom(self.odom_pose2d())
         self.fixes = 1
+        self.slots = 0                 # fix slots since the start (a fix, or none in an outage)
+        self.fix: tuple[float, float] | None = first   # the last slot's fix (m, map); None: no fix (outage)
+        self.degradations = Degradations(self.p.gnss, seed, t)
+        self.truth_distance = 0.0      # true horizontal path length since the start, m (the outage schedule)
+        self.last_xy = (float(pos[0]), float(pos[1]))
 
     def odom_pose2d(self) -> tuple[float, float, float]:
         return self.odom.x, self.odom.y, self.odom.yaw
@@ -372,16 +444,35 @@ class SimulatedNavigation:
         dt = t - self.t
         self.t = t
         self.odom.step(dt, float(pos[2]), quat, float(lin_body[0]), float(lin_body[1]), v_wheels)
+        x, y = float(pos[0]), float(pos[1])
+        self.truth_distance += math.hypot(x - self.last_xy[0], y - self.last_xy[1])
+        self.last_xy = (x, y)
         if t + 1e-9 < self.next_fix:
             return False
         self.next_fix += 1.0 / self.p.gnss.rate_hz
         pose = self.odom_pose2d()
         self.loc.predict(pose, t - self.t_fix)
-        self.loc.update(self.gnss.fix(float(pos[0]), float(pos[1]), t - self.t_fix))
+        fix = self.gnss.fix(x, y, t - self.t_fix)   # computed in an outage too: the same noise draws follow
         self.t_fix = t
+        self.slots += 1
+        deg = self.degradations
+        deg.step(t, self.truth_distance)
+        updated = False
+        if deg.in_outage(t):
+            self.fix = None
+        else:
+            bx, by = deg.multipath(t)
+            if bx or by:
+                fix = (fix[0] + bx, fix[1] + by)
+            self.fix = fix
+            updated = self.loc.update(fix)
+            self.fixes += 1
         self.tf = self.loc.map_to_odom(pose)
-        self.fixes += 1
-        return True
+        return updated
+
+    def in_outage(self) -> bool:
+        """Whether the receiver has no fix now (the last slot was in an outage)."""
+        return self.fix is None
 
     def map_pose(self) -> tuple[float, float, float]:
         """The localised base_link pose in map (x m, y m, yaw rad): map -> odom applied to odom."""
