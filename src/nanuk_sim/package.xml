@@ -19,6 +19,7 @@
   <exec_depend>diagnostic_updater</exec_depend>   <!-- /diagnostics (sim_node) -->
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>   <!-- sim/movers -->
   <exec_depend>nanuk_description</exec_depend>   <!-- urdf/nanuk.urdf and its dimensions -->
   <exec_depend>nav_geometry</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

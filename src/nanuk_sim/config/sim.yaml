@@ -3,6 +3,8 @@ terrain: pits               # flat|pits|slopes|rugged|mixed|file:/abs/path.tif|b
 seed: 0                     # terrain and LiDAR-noise seed (integer)
 course_length_m: 40.0       # procedural: goal at (course_length_m, 0) m; bundle: length of path cropped, m
 course_width_m: 24.0        # lateral extent of procedural terrains / width of a bundle crop, m
+movers: auto                # moving bodies (movers.py): auto = kind dynamic / a file carrying them, on = every terrain, off = none
+movers_rate_hz: 10.0        # sim/movers (ground-truth boxes) publications per sim second, Hz
 terrain_resolution_m: 0.1   # heightfield cell size, m
 hazard_density: 0.5         # hazards per 100 m^2 besides those on the start-goal line (1/100 m^2)
 on_line_hazards: 3          # hazards centred on the start-goal line (count)
@@ -63,6 +65,25 @@ gnss:
   white_sigma_m: 0.25               # independent noise of each fix, per axis, m (1 sigma)
   bias_sigma_m: 0.25                # slowly varying error (multipath, atmosphere), per axis, m (1 sigma)
   bias_time_s: 100.0                # its correlation time (first-order Gauss-Markov), s
+  # Degradations (nanuk_sim/gnss.py; README "GNSS outages and multipath"): all off by default. gnss/fix is
+  # NO_FIX in an outage; the localiser then dead-reckons on the wheel odometry.
+  preset: ""                        # "" (none) | outage: the long-mission model (gnss.GNSS_PRESETS: 60 s every
+                                    # 300 m from 100 m, random 4/h of 5-30 s, multipath 12/h of 4 m for 2-8 s,
+                                    # the localiser's gate on); a parameter below set to other than its
+                                    # default wins over the preset
+  outage_first_m: 0.0               # distance schedule: the first outage after this distance driven, m
+  outage_every_m: 0.0               # ... then one every this distance, m (0 = no distance schedule)
+  outage_first_s: 0.0               # time schedule: the first outage this long after the start, s (sim)
+  outage_every_s: 0.0               # ... then one every this long, s (0 = no time schedule)
+  outage_length_s: 60.0             # length of each scheduled outage, s (sim)
+  random_outage_rate_per_h: 0.0     # random outages (Poisson) per hour of sim time (0 = none)
+  random_outage_min_s: 5.0          # their length, uniform in [min, max], s
+  random_outage_max_s: 30.0
+  multipath_rate_per_h: 0.0         # multipath episodes (Poisson) per hour of sim time (0 = none): every fix of an
+                                    # episode is biased; the receiver still reports its usual sigma
+  multipath_bias_m: 3.0             # the bias, in a random direction, m
+  multipath_min_s: 2.0              # episode length, uniform in [min, max], s
+  multipath_max_s: 8.0
 localisation:
   # The smallest honest filter (robot_localization is not in Debian): a 3-state EKF (map x, y, yaw)
   # predicted with the odometry increment between fixes, updated with each fix; map->odom jumps a
@@ -75,6 +96,11 @@ localisation:
   yaw_rad_per_sqrt_rad: 0.01        # ... and per sqrt(rad turned)
   xy_m_per_sqrt_s: 0.005            # position uncertainty growth at standstill, m per sqrt(s)
   init_yaw_sigma_deg: 1.0           # the start heading is known to this, deg (1 sigma; position from the first fix)
+  gate_chi2: 0.0                    # Mahalanobis gate on each fix's innovation, chi-square 2 dof (0 = off;
+                                    # 13.8 = 99.9 %): a fix beyond it is rejected (multipath)
+  gate_scale_std: 0.03              # gate: odometry scale error allowed over the distance dead-reckoned since
+                                    # the last accepted fix, fraction (1 sigma; the 3-state EKF has no scale state)
+  gate_max_rejected_s: 15.0         # gate: after rejecting every fix this long, take the next one, s (sim)
 cmd_timeout_s: 0.2          # hold the last cmd_vel this long, then zero, s (sim time): the base's watchdog
 stuck_time_s: 5.0           # STUCK after this long without progress while commanded to move, s
 stuck_distance_m: 0.2       # progress = moving more than this, m ...

@@ -85,6 +85,8 @@ def write_terrain_tif(terrain: Terrain, path: str | Path, crs: str | None = None
         dst.set_band_description(2, "hazard")
         dst.update_tags(nanuk_start=json.dumps(list(terrain.start)), nanuk_goal=json.dumps(list(terrain.goal)),
                         nanuk_source=terrain.source, nanuk_crs_from=crs_from)
+        if terrain.info.get("movers"):   # moving bodies (movers.py specs) travel with the terrain
+            dst.update_tags(nanuk_movers=json.dumps(terrain.info["movers"]))
     return path
 
 
@@ -132,6 +134,8 @@ def read_terrain_tif(path: str | Path, thresholds: HazardThresholds | None = Non
     if "nanuk_start" in tags and "nanuk_goal" in tags:
         start = tuple(float(v) for v in json.loads(tags["nanuk_start"]))
         goal = tuple(float(v) for v in json.loads(tags["nanuk_goal"]))
+    info = {"hazards_from": "band 2" if hazard_band is not None else "derived", "crs": crs}
+    if "nanuk_movers" in tags:
+        info["movers"] = json.loads(tags["nanuk_movers"])
     return Terrain(h.astype(np.float32), hazard, res, xw, yn, start=start, goal=goal,
-                   source=f"file:{path}", info={"hazards_from": "band 2" if hazard_band is not None else "derived",
-                                                "crs": crs})
+                   source=f"file:{path}", info=info)

@@ -239,8 +239,10 @@ class Lidar:
         """World position and rotation of the lidar frame for a base_link pose."""
         return base_pos + base_R @ self.mount_t, base_R @ self.mount_R
 
-    def scan(self, base_pos: np.ndarray, base_R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One sweep: points [m, 3] in the lidar frame (metres), intensity [m] (0-255) and ring [m]."""
+    def scan(self, base_pos: np.ndarray, base_R: np.ndarray, boxes=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One sweep: points [m, 3] in the lidar frame (metres), intensity [m] (0-255) and ring [m].
+        boxes: upright boxes (centre xyz m, yaw rad, half extents m) besides the terrain (the movers), cast
+        analytically (cast_boxes) and merged with the terrain's hits by nearest range."""
         if self.caster is None:
             raise RuntimeError("Lidar.scan without a ray caster (the scans are cast in the worker process)")
         p = self.p
@@ -250,6 +252,17 @@ class Lidar:
         idx = np.nonzero(crosses)[0]
         d = world_dirs[idx]
         dist, normals = self.caster.cast(origin + d * enter[idx, None], d, leave[idx] - enter[idx])
+        if len(boxes):
+            # Terrain ranges of every ray (inf: no hit), then the nearer of terrain and box per ray.
+            t_all = np.full(len(world_dirs), np.inf)
+            n_all = np.zeros((len(world_dirs), 3))
+            t_all[idx] = enter[idx] + dist
+            n_all[idx] = normals
+            t_box, n_box = cast_boxes(origin, world_dirs, p.min_range_m, p.max_range_m, boxes)
+            nearer = t_box < t_all
+            t_all[nearer], n_all[nearer] = t_box[nearer], n_box[nearer]
+            idx = np.nonzero(np.isfinite(t_all))[0]   # ranges from the sensor now: no entry offset
+            d, dist, normals, enter = world_dirs[idx], t_all[idx], n_all[idx], np.zeros(len(world_dirs))
         hit = np.isfinite(dist)
         idx, cos_inc = idx[hit], np.abs(np.einsum("ij,ij->i", normals[hit], d[hit]))
         rng_m = enter[idx] + dist[hit]
@@ -261,6 +274,63 @@ class Lidar:
         # Intensity: Lambertian return falling off with range, 0-255 like a Velodyne's reflectivity byte.
         intensity = np.clip(255.0 * cos_inc / (1.0 + (rng_m / 30.0) ** 2), 0, 255)
         return pts, intensity, self.rings[idx]
+
+
+def cast_boxes(origin: np.ndarray, dirs: np.ndarray, t0: float, t1: float, boxes) -> tuple[np.ndarray, np.ndarray]:
+    """Rays origin + t * dirs (unit [n, 3], world), t in [t0, t1], against upright boxes (centre xyz m, yaw rad,
+    half extents xyz m): range to the nearest box face hit (m, inf = none) and its unit normal [n, 3] (world).
+    Analytic slab test in each box's frame (the movers are few: a second ray world would cost more to rebuild
+    at every scan than this costs, see scripts/bench_sim --movers)."""
+    n = len(dirs)
+    best = np.full(n, np.inf)
+    normal = np.zeros((n, 3))
+    horiz = None
+    for centre, yaw, half in boxes:
+        c, s = math.cos(yaw), math.sin(yaw)
+        rel = np.asarray(origin, float) - np.asarray(centre, float)
+        reach = math.hypot(half[0], half[1])   # the box's bounding circle in plan view
+        dist_xy = math.hypot(rel[0], rel[1])
+        if dist_xy - reach > t1:
+            continue   # beyond the longest ray
+        if dist_xy > reach:
+            # only the rays whose azimuth points into the bounding circle can hit (a cone of half angle
+            # asin(reach / distance) about the box's direction, with a little slack)
+            if horiz is None:
+                horiz = dirs[:, :2] / np.maximum(np.hypot(dirs[:, 0], dirs[:, 1]), 1e-12)[:, None]
+            cos_half = math.cos(min(math.pi / 2, math.asin(reach / dist_xy) + 1e-3))
+            sel = np.nonzero(horiz @ (-rel[:2] / dist_xy) >= cos_half)[0]
+        else:
+            sel = np.arange(n)
+        if len(sel) == 0:
+            continue
+        o = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], rel[2]])
+        ds = dirs[sel]
+        dl = np.stack([c * ds[:, 0] + s * ds[:, 1], -s * ds[:, 0] + c * ds[:, 1], ds[:, 2]], axis=1)
+        m = len(sel)
+        enter = np.full(m, float(t0))
+        leave = np.full(m, float(t1))
+        axis = np.zeros(m, np.int64)
+        sign = np.zeros(m)
+        for k in range(3):
+            dk = dl[:, k]
+            safe = np.where(dk == 0.0, 1e-12, dk)
+            ta, tb = (-half[k] - o[k]) / safe, (half[k] - o[k]) / safe
+            near = np.minimum(ta, tb)
+            better = near > enter
+            enter = np.where(better, near, enter)
+            axis = np.where(better, k, axis)
+            sign = np.where(better, -np.sign(safe), sign)   # the face the ray enters faces against it
+            np.minimum(leave, np.maximum(ta, tb), out=leave)
+        # A hit enters the box through a face (sign set) inside [t0, t1]; a ray starting inside is ignored.
+        hit = (enter <= leave) & (sign != 0) & (enter < best[sel])
+        if not hit.any():
+            continue
+        rows = sel[hit]
+        best[rows] = enter[hit]
+        ln = np.zeros((len(rows), 3))
+        ln[np.arange(len(rows)), axis[hit]] = sign[hit]
+        normal[rows] = np.stack([c * ln[:, 0] - s * ln[:, 1], s * ln[:, 0] + c * ln[:, 1], ln[:, 2]], axis=1)
+    return best, normal
 
 
 def add_ray_mesh(pb, client: int, verts: np.ndarray, tris: np.ndarray) -> int:

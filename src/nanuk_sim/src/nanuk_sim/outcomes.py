@@ -19,6 +19,8 @@ from .terrain import Terrain
 
 HAZARD_ENTERED, HAZARD_EXITED = "HAZARD_ENTERED", "HAZARD_EXITED"
 TIPPED_OVER, STUCK, GOAL_REACHED, RESET = "TIPPED_OVER", "STUCK", "GOAL_REACHED", "RESET"
+COLLISION = "COLLISION"   # the vehicle's footprint started to overlap a moving body (detail "mover I NAME")
+_MOVER_DETAIL = re.compile(r"mover (\d+)")
 _HAZARD_DETAIL = re.compile(r"hazard (\d+)")
 
 
@@ -121,6 +123,8 @@ class Outcome:
     stuck_time_s: float | None = None      # first STUCK
     tipped_time_s: float | None = None     # first TIPPED_OVER
     hazards_entered: set[int] = field(default_factory=set)   # ids of HAZARD_ENTERED events
+    collisions: int = 0                    # COLLISION events (contacts started with moving bodies)
+    movers_hit: set[int] = field(default_factory=set)         # indices of the movers of those events
 
 
 def outcome_from_events(events: list[dict], t0: float) -> Outcome:
@@ -136,4 +140,9 @@ def outcome_from_events(events: list[dict], t0: float) -> Outcome:
             m = _HAZARD_DETAIL.search(str(e.get("detail", "")))
             if m:
                 o.hazards_entered.add(int(m.group(1)))
+        elif e["type"] == COLLISION:
+            o.collisions += 1
+            m = _MOVER_DETAIL.search(str(e.get("detail", "")))
+            if m:
+                o.movers_hit.add(int(m.group(1)))
     return o

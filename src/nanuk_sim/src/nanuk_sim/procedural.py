@@ -1,6 +1,7 @@
 """Seeded procedural terrains (ROS-free): the kinds flat, pits, slopes, rugged, mixed and the terrain
 families side_slope, trench, holes, steps, narrow, dead_end (issue 19; each family's parameters are the
-commented dataclass of the same name below, in CourseParams).
+commented dataclass of the same name below, in CourseParams), and `dynamic` (issue 22: moving bodies on
+hazard-free ground; CourseParams.movers adds them to any kind).
 
 The course runs along +x from the start (0, 0) to the goal (course_length_m, 0). Several hazards are put
 ON that straight line (the baseline must meet them) and the generator checks that a vehicle-wide way
@@ -23,14 +24,19 @@ from nanuk_description.dimensions import vehicle_footprint_m
 from nav_geometry.polyline import arc_lengths
 from scipy import ndimage
 
+from . import movers as movers_mod
+from .movers import MoverParams
 from .terrain import HazardThresholds, Terrain, slope_deg
 
 LOG = logging.getLogger(__name__)
 
 # New kinds go at the END: a kind's seed stream is SeedSequence([seed, KINDS.index(kind)]), so the terrains of
 # the kinds before them stay bit-identical.
-KINDS = ("flat", "pits", "slopes", "rugged", "mixed", "side_slope", "trench", "holes", "steps", "narrow", "dead_end")
-FAMILIES = KINDS[5:]   # the terrain families of issue 19 (parameters: the dataclasses below)
+KINDS = ("flat", "pits", "slopes", "rugged", "mixed", "side_slope", "trench", "holes", "steps", "narrow", "dead_end",
+         "dynamic")
+FAMILIES = KINDS[5:11]   # the terrain families of issue 19 (parameters: the dataclasses below)
+# `dynamic` (issue 22): gently rolling, lightly rough ground with no static hazard, and moving bodies across the
+# route (movers.py: walkers, a parked vehicle that leaves, a sliding gate; CourseParams.mover).
 # Fine roughness is clipped to this share of the pit depth threshold, so rough ground never looks like
 # a pit by itself (and a pit cell's depth below its surroundings is off by at most this much).
 ROUGHNESS_CLIP_SHARE = 0.4
@@ -201,6 +207,8 @@ class CourseParams:
     steps: StepsParams = field(default_factory=StepsParams)
     narrow: NarrowParams = field(default_factory=NarrowParams)
     dead_end: DeadEndParams = field(default_factory=DeadEndParams)
+    movers: str = "auto"               # moving bodies: auto = only kind `dynamic` has them | on = every kind | off = none
+    mover: MoverParams = field(default_factory=MoverParams)   # their mix, sizes, speeds and times (movers.py)
 
 
 def generate(kind: str, seed: int, params: CourseParams | None = None) -> Terrain:
@@ -211,8 +219,21 @@ def generate(kind: str, seed: int, params: CourseParams | None = None) -> Terrai
     if p.course_length_m <= 2 * p.clear_radius_m:
         raise ValueError(f"course_length_m {p.course_length_m} must exceed twice clear_radius_m {p.clear_radius_m}")
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), KINDS.index(kind)]))
+    if p.movers not in movers_mod.MODES:
+        raise ValueError(f"CourseParams.movers must be one of {', '.join(movers_mod.MODES)}, got {p.movers!r}")
     if kind in FAMILIES:
-        return _generate_family(kind, int(seed), rng, p)
+        t = _generate_family(kind, int(seed), rng, p)
+    else:
+        t = _generate_kind(kind, int(seed), rng, p)
+    if p.movers == "on" or (p.movers == "auto" and kind == "dynamic"):
+        # their own stream: the terrain's heights are the same with and without them
+        mrng = np.random.default_rng(np.random.SeedSequence([int(seed), KINDS.index(kind), 22]))
+        t.info["movers"] = movers_mod.generate(mrng, t.start[:2], t.goal, p.mover)
+    return t
+
+
+def _generate_kind(kind: str, seed: int, rng: np.random.Generator, p: CourseParams) -> Terrain:
+    """The kinds flat, pits, slopes, rugged, mixed and dynamic (the ground only: generate adds the movers)."""
     g = _Grid.for_course(p)
     line = np.array([[0.0, 0.0], [p.course_length_m, 0.0]])
     base = np.zeros(g.shape)
@@ -221,6 +242,9 @@ def generate(kind: str, seed: int, params: CourseParams | None = None) -> Terrai
     specs: list[dict] = []
     if kind in ("slopes", "mixed"):
         base += _gradual_inclines(g, rng, steep=(kind == "slopes"))
+    if kind == "dynamic":
+        base += 0.5 * _gradual_inclines(g, rng, steep=False) + _roughness(
+            g, rng, amp_m=0.015, undulation_m=0.1, clip_m=ROUGHNESS_CLIP_SHARE * p.thresholds.depth_m)
     if kind in ("rugged", "mixed"):
         base += _roughness(g, rng, amp_m=0.04 if kind == "rugged" else 0.025, undulation_m=0.25,
                            clip_m=ROUGHNESS_CLIP_SHARE * p.thresholds.depth_m)

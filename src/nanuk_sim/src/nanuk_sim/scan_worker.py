@@ -26,7 +26,7 @@ LOG = logging.getLogger(__name__)
 
 def _serve(conn: Connection) -> None:
     """Worker loop: ('params', LidarParams) first, then ('load', verts, tris, lo, hi, seed) |
-    ('scan', pos, R) | ('close',)."""
+    ('scan', pos, R[, boxes]) | ('close',)."""
     caster = None
     lidar = None
     params = LidarParams()
@@ -53,7 +53,7 @@ def _serve(conn: Connection) -> None:
             elif msg[0] == "scan":
                 if lidar is None:
                     raise RuntimeError("scan before load")
-                conn.send(("ok", lidar.scan(msg[1], msg[2])))
+                conn.send(("ok", lidar.scan(msg[1], msg[2], msg[3] if len(msg) > 3 else ())))
             else:
                 return
         except Exception:  # noqa: BLE001 -- reported to the simulator, which raises it
@@ -96,11 +96,12 @@ class ScanWorker:
         self._send(("load", verts, tris, np.asarray(lo, float), np.asarray(hi, float), int(seed)))
         self._reply()
 
-    def submit(self, pos: np.ndarray, R: np.ndarray) -> None:
-        """Start a scan from base_link at pos (m) with rotation R (world); one at a time."""
+    def submit(self, pos: np.ndarray, R: np.ndarray, boxes=()) -> None:
+        """Start a scan from base_link at pos (m) with rotation R (world), and the movers' boxes then
+        (lidar.cast_boxes); one at a time."""
         if self.pending:
             raise RuntimeError("a scan is already in flight: collect() it first")
-        self._send(("scan", np.asarray(pos, float), np.asarray(R, float)))
+        self._send(("scan", np.asarray(pos, float), np.asarray(R, float), list(boxes)))
         self.pending = True
 
     def ready(self) -> bool:

@@ -7,6 +7,9 @@ client). Bullet's heightfield ray test walks every triangle under the ray's boun
 slower here than the BVH mesh; the ray world also cannot see the vehicle, so the LiDAR never returns
 points on its own body. Deterministic: fixed time step, one seeded RNG for the noise.
 With `lidar_worker` the ray world lives in a worker process (scan_worker.py) and scans overlap physics.
+Moving bodies (movers.py) are mass-0 boxes in the physics world placed at every step (solid for the vehicle),
+cast analytically by the LiDAR beside the terrain mesh (lidar.cast_boxes), and checked against the vehicle's
+footprint with the events (COLLISION, naming the body).
 """
 from __future__ import annotations
 
@@ -20,7 +23,8 @@ from nav_geometry.angles import tilt_of_quaternion, yaw_of_quaternion
 
 from .lidar import Lidar, LidarParams, make_caster
 from . import outcomes
-from .outcomes import GOAL_REACHED, HAZARD_ENTERED, HAZARD_EXITED, RESET, STUCK, TIPPED_OVER  # noqa: F401
+from .movers import Mover, boxes_overlap
+from .outcomes import COLLISION, GOAL_REACHED, HAZARD_ENTERED, HAZARD_EXITED, RESET, STUCK, TIPPED_OVER  # noqa: F401
 from .scan_worker import ScanWorker
 from .terrain import Terrain
 from .vehicle import BulletVehicle, CommandLimiter, VehicleParams, wheel_rates
@@ -81,11 +85,15 @@ class Simulation:
         self.lidar: Lidar | None = None
         self.limiter = CommandLimiter(params.vehicle)
         self.events: list[Event] = []
+        self.movers: list[Mover] = []
+        self.mover_bodies: list[int] = []
+        self.touching: set[int] = set()
 
     # ---- set-up -------------------------------------------------------------------------------
     def load(self, terrain: Terrain, start: tuple[float, float, float], goal: tuple[float, float],
-             seed: int | None = None) -> None:
-        """(Re)build both worlds on `terrain`, put the vehicle at `start` (x, y m, yaw rad) at rest."""
+             seed: int | None = None, movers: list[dict] | None = None) -> None:
+        """(Re)build both worlds on `terrain`, put the vehicle at `start` (x, y m, yaw rad) at rest; `movers`:
+        specs of moving bodies (movers.py), their clocks starting now."""
         pb, p = self.pb, self.p
         for xy, what in ((start[:2], "start"), (goal, "goal")):
             if not (terrain.x_west <= xy[0] <= terrain.x_east and terrain.y_south <= xy[1] <= terrain.y_north):
@@ -113,8 +121,68 @@ class Simulation:
             self.caster.load(verts, tris)
         self._scan = None
         self.vehicle = BulletVehicle(pb, self.phys, p.vehicle)
+        self._add_movers(movers or [])
         self.reset_vehicle(start)
         self.events.append(Event(self.time, RESET, f"terrain {terrain.source} seed {p.seed}", self.position()))
+
+    def _add_movers(self, specs: list[dict]) -> None:
+        pb = self.pb
+        self.movers = [Mover(i, s) for i, s in enumerate(specs)]
+        self.mover_bodies = []
+        for m in self.movers:
+            shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=m.half.tolist(), physicsClientId=self.phys)
+            body = pb.createMultiBody(0, shape, basePosition=self._mover_box(m)[0].tolist(), physicsClientId=self.phys)
+            self.mover_bodies.append(body)
+        self.touching: set[int] = set()
+        self._place_movers()
+
+    def _mover_box(self, m: Mover) -> tuple[np.ndarray, float, np.ndarray]:
+        """Mover m's box standing on the terrain: its bottom at the lowest ground under its centre and
+        corners, less 2 cm (no gap under it on rough ground)."""
+        c, s = math.cos(m.yaw), math.sin(m.yaw)
+        hx, hy = m.half[0], m.half[1]
+        xs = m.x + np.array([0.0, hx, hx, -hx, -hx]) * c - np.array([0.0, hy, -hy, hy, -hy]) * s
+        ys = m.y + np.array([0.0, hx, hx, -hx, -hx]) * s + np.array([0.0, hy, -hy, hy, -hy]) * c
+        return m.box(float(self.terrain.height_at(xs, ys).min()) - 0.02)
+
+    def _place_movers(self) -> None:
+        pb = self.pb
+        for m, body in zip(self.movers, self.mover_bodies):
+            centre, yaw, _ = self._mover_box(m)
+            pb.resetBasePositionAndOrientation(body, centre.tolist(), [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)],
+                                               physicsClientId=self.phys)
+
+    def mover_boxes(self) -> list[tuple[np.ndarray, float, np.ndarray]]:
+        """Every mover's box now: (centre xyz m, yaw rad, half extents m), in map (ground truth)."""
+        return [self._mover_box(m) for m in self.movers]
+
+    def _vehicle_rect(self) -> tuple[np.ndarray, float, tuple[float, float]]:
+        pos, quat, _, _ = self.vehicle.state()
+        length, width = vehicle_footprint_m(self.p.vehicle.urdf)
+        return pos[:2], yaw_of_quaternion(*quat), (length / 2, width / 2)
+
+    def _step_movers(self) -> None:
+        if not self.movers:
+            return
+        vxy, vyaw, vhalf = self._vehicle_rect()
+
+        def blocked(x: float, y: float, yaw: float, half: np.ndarray, grow: float) -> bool:
+            return boxes_overlap((x, y), yaw, half[:2], vxy, vyaw, vhalf, grow)
+
+        for m in self.movers:
+            m.step(self.dt, blocked)
+        self._place_movers()
+
+    def movers_touching(self) -> set[int]:
+        """Indices of the movers in contact with the vehicle now: the box overlaps the vehicle's footprint
+        (2-D, the URDF's) or Bullet reports a contact between the two bodies (solid: the body may stop the
+        vehicle before the footprints overlap)."""
+        if not self.movers:
+            return set()
+        vxy, vyaw, vhalf = self._vehicle_rect()
+        return {m.index for m, body in zip(self.movers, self.mover_bodies)
+                if boxes_overlap((m.x, m.y), m.yaw, m.half[:2], vxy, vyaw, vhalf)
+                or self.pb.getContactPoints(self.vehicle.body, body, physicsClientId=self.phys)}
 
     def _add_heightfield(self, t: Terrain) -> None:
         pb = self.pb
@@ -163,6 +231,7 @@ class Simulation:
             self.vehicle.drive(*rates)
             self.rates = rates
         self.vehicle.assist_yaw(self.applied[1], self.dt)
+        self._step_movers()
         self.pb.stepSimulation(physicsClientId=self.phys)
         self.vehicle.stepped()
         self.steps += 1
@@ -186,12 +255,13 @@ class Simulation:
     def scan_submit(self) -> None:
         """Start a scan from the pose now (in the worker, if any: the caller may go on stepping)."""
         pos, quat, _, _ = self.vehicle.state()
+        boxes = self.mover_boxes()
         if self.worker is not None:
-            self.worker.submit(pos, self.vehicle.rotation())
+            self.worker.submit(pos, self.vehicle.rotation(), boxes)
         elif self._scan is not None:
             raise RuntimeError("a scan is already in flight: scan_collect() it first")
         else:
-            self._scan = self.lidar.scan(pos, self.vehicle.rotation())
+            self._scan = self.lidar.scan(pos, self.vehicle.rotation(), boxes)
 
     def scan_pending(self) -> bool:
         return self.worker.pending if self.worker is not None else self._scan is not None
@@ -286,6 +356,11 @@ class Simulation:
         for i in sorted(self.inside - now):
             self.events.append(Event(self.time, HAZARD_EXITED, f"hazard {i}", here))
         self.inside = now
+        touching = self.movers_touching()
+        for i in sorted(touching - self.touching):
+            m = self.movers[i]
+            self.events.append(Event(self.time, COLLISION, f"mover {i} {m.name}", here))
+        self.touching = touching
         tilt = tilt_of_quaternion(*quat)
         if not self.tipped and outcomes.is_tipped(tilt, self.p.tip_over_deg):
             self.tipped = True
