@@ -27,6 +27,9 @@ keep_radius_m: 3.0           # cells this close to the robot never age out: blin
 max_age_s: 30.0              # other cells not seen for this long are cleared (s; <= 0 never)
 max_ground_weight: 200       # the ground mean weighs a new return at least 1/this (count)
 ray_margin_m: 0.03           # added to a ray's height before it lowers an upper bound: range noise (m)
+clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays ending on ground passed through in this many
+                             # scans (no new return of its own between) are cleared (scans; 0 = never; 0.3 s at 10 Hz)
+clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)

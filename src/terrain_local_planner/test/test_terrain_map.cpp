@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -362,4 +363,184 @@ TEST(TerrainMap, GroundPlaneRoundTheBlindZoneIsTheHillsidesPlane)
   EXPECT_NEAR(plane->z(), gy, 0.005);
   EXPECT_FALSE(map.groundPlane(0.0, 0.0, 2.5, 5.0, 1000000).has_value());
   EXPECT_FALSE(map.groundPlane(0.0, 0.0, 5.0, 2.5, 10).has_value());
+}
+
+// ---- forgetting what has gone (issue 22) -------------------------------------------------------------
+namespace
+{
+// A box 0.6 x 0.6 m, 1.7 m high (a walker) standing with its south-west corner at (x0, y0), as the segmenter
+// sees it: hits on it are obstacle returns.
+scene::Terrain walkerAt(double x0, double y0, bool present = true)
+{
+  scene::Terrain t{
+    [=](double x, double y) { return present && scene::inBox(x, y, x0, x0 + 0.6, y0, y0 + 0.6) ? 1.7 : 0.0; },
+    [=](double x, double y) { return present && scene::inBox(x, y, x0 - 0.02, x0 + 0.62, y0 - 0.02, y0 + 0.62); }
+  };
+  return t;
+}
+
+// Range noise (metres, 1 sigma) on every point of a cloud, along its ray from the sensor: what the simulator adds.
+void addRangeNoise(scene::Cloud& cloud, const Eigen::Vector3d& sensor, double sigma, unsigned seed)
+{
+  std::srand(seed);
+  const auto gauss = [] {
+    double s = 0.0;  // Irwin-Hall: 12 uniforms, mean 6, variance 1
+    for (int k = 0; k < 12; ++k)
+      s += std::rand() / static_cast<double>(RAND_MAX);
+    return s - 6.0;
+  };
+  for (std::vector<float>* pts : { &cloud.ground, &cloud.obstacle })
+    for (std::size_t i = 0; i + 2 < pts->size(); i += 3)
+    {
+      Eigen::Vector3d p((*pts)[i], (*pts)[i + 1], (*pts)[i + 2]);
+      const Eigen::Vector3d d = (p - sensor).normalized();
+      p += d * sigma * gauss();
+      for (int k = 0; k < 3; ++k)
+        (*pts)[i + k] = static_cast<float>(p[k]);
+    }
+}
+
+// Cells of the map with obstacle returns inside [x0, x1] x [y0, y1].
+int obstacleCells(const TerrainMap& map, double x0, double x1, double y0, double y1)
+{
+  int n = 0;
+  for (int r = 0; r < map.size(); ++r)
+    for (int c = 0; c < map.size(); ++c)
+    {
+      const Eigen::Vector2d p = centre(map, r, c);
+      const CellState s = map.cell(r, c);
+      n += scene::inBox(p.x(), p.y(), x0, x1, y0, y1) && s.count > s.ground_count;
+    }
+  return n;
+}
+
+scene::Beams shortBeams()
+{
+  scene::Beams b;
+  b.max_range_m = 20.0;  // the scenes lie within 12 m: shorter marching
+  return b;
+}
+}  // namespace
+
+TEST(TerrainMap, AWalkerThatMovesAwayIsClearedWithinClearAfterScansAndNotBefore)
+{
+  TerrainMapParams p;
+  p.clear_after_scans = 3;
+  TerrainMap map(p);
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  map.moveTo(0.0, 0.0);
+  double stamp = 0.0;
+  const auto scanOnce = [&](const scene::Terrain& t, unsigned seed) {
+    scene::Cloud cloud = scene::scan(t, sensor, shortBeams());
+    addRangeNoise(cloud, sensor, 0.02, seed);
+    map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+  };
+  for (unsigned k = 0; k < 3; ++k)
+    scanOnce(walkerAt(5.0, -0.3), k);  // standing 5 m ahead
+  const int seen = obstacleCells(map, 4.8, 5.8, -0.5, 0.5);
+  ASSERT_GE(seen, 5) << "the walker's face should be in the map";
+  // It walks away to the side: the ground behind where it stood is now in view.
+  const scene::Terrain gone = walkerAt(5.0, 3.0);
+  for (int k = 1; k < p.clear_after_scans; ++k)
+  {
+    scanOnce(gone, 10 + k);
+    EXPECT_GT(obstacleCells(map, 4.8, 5.8, -0.5, 0.5), seen / 2) << "cleared before clear_after_scans, at scan " << k;
+  }
+  scanOnce(gone, 20);
+  EXPECT_EQ(obstacleCells(map, 4.8, 5.8, -0.5, 0.5), 0)
+      << "a ghost of the walker is left after " << p.clear_after_scans << " scans seeing the ground through it";
+  EXPECT_GE(obstacleCells(map, 4.8, 5.8, 2.8, 3.8), 3) << "the walker where it is now is in the map";
+
+  // The same with clearing off: the ghost stays (the test's scene does contradict the cells).
+  p.clear_after_scans = 0;
+  TerrainMap keeps(p);
+  keeps.moveTo(0.0, 0.0);
+  scene::Cloud there = scene::scan(walkerAt(5.0, -0.3), sensor, shortBeams());
+  keeps.update(there.groundView(), there.obstacleView(), sensor, 0.1);
+  scene::Cloud after = scene::scan(gone, sensor, shortBeams());
+  for (int k = 0; k < 5; ++k)
+    keeps.update(after.groundView(), after.obstacleView(), sensor, 0.2 + 0.1 * k);
+  EXPECT_GE(obstacleCells(keeps, 4.8, 5.8, -0.5, 0.5), 5);
+}
+
+TEST(TerrainMap, APitAndABoxOutOfViewAreKept)
+{
+  // A pit 0.8 m deep, 1.5 m long, 4-5.5 m ahead: its floor and walls are obstacle returns (the segmenter
+  // keeps pit floors out of the ground); rays into it end on them, rays beyond it end on the far ground.
+  const double pit_x0 = 4.0, pit_x1 = 5.5;
+  scene::Terrain pit{ [=](double x, double y) { return scene::inBox(x, y, pit_x0, pit_x1, -1.0, 1.0) ? -0.8 : 0.0; },
+                      [=](double x, double y) {
+                        return scene::inBox(x, y, pit_x0 - 0.02, pit_x1 + 0.02, -1.02, 1.02);
+                      } };
+  TerrainMapParams p;
+  // Twice: the floor as obstacle returns, then as ground returns (a segmenter that takes a wide floor for
+  // ground), its walls (the 0.2 m next to the rim) obstacle returns either way.
+  scene::Terrain floor_ground = pit;
+  floor_ground.obstacle = [=](double x, double y) {
+    return scene::inBox(x, y, pit_x0 - 0.02, pit_x1 + 0.02, -1.02, 1.02) &&
+           !scene::inBox(x, y, pit_x0 + 0.2, pit_x1 - 0.2, -0.8, 0.8);
+  };
+  for (const scene::Terrain* terrain : { &pit, &floor_ground })
+  {
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    double stamp = 0.0;
+    // The vehicle drives up to 2 m short of the pit, 20 scans, and the pit stays in the map the whole way.
+    int first = -1;
+    for (int k = 0; k < 20; ++k)
+    {
+      const Eigen::Vector3d sensor(0.1 * k, 0.05 * std::sin(k), kSensorHeight);
+      map.moveTo(sensor.x(), sensor.y());
+      scene::Cloud cloud = scene::scan(*terrain, sensor, shortBeams());
+      addRangeNoise(cloud, sensor, 0.02, 100 + k);
+      const auto stats = map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+      const int now = obstacleCells(map, pit_x0, pit_x1, -1.0, 1.0);
+      if (first < 0)
+        first = now;
+      EXPECT_GE(now, first) << "pit cells were forgotten at scan " << k << " (" << stats.cells_cleared << " cleared)";
+    }
+    EXPECT_GT(first, 10);
+  }
+
+  // A box seen once, then gone while the sensor looks the other way: nothing contradicts it, it stays.
+  TerrainMap away(p);
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  away.moveTo(0.0, 0.0);
+  scene::Cloud there = scene::scan(walkerAt(5.0, -0.3), sensor, shortBeams());
+  away.update(there.groundView(), there.obstacleView(), sensor, 0.1);
+  const int seen = obstacleCells(away, 4.8, 5.8, -0.5, 0.5);
+  ASSERT_GE(seen, 5);
+  scene::Beams behind = shortBeams();
+  behind.azimuth_min_deg = 90.0;  // looking backwards only
+  behind.azimuth_max_deg = 270.0;
+  scene::Cloud back = scene::scan(walkerAt(5.0, 3.0, false), sensor, behind);
+  for (int k = 0; k < 10; ++k)
+    away.update(back.groundView(), back.obstacleView(), sensor, 0.2 + 0.1 * k);
+  EXPECT_EQ(obstacleCells(away, 4.8, 5.8, -0.5, 0.5), seen);
+}
+
+TEST(TerrainMap, AStaticWallIsNeverClearedOnADriveBy)
+{
+  // A wall 0.4 m thick, 1.0 m high, 6 m long, 3 m to the left of a straight drive of 8 m: seen head-on,
+  // obliquely and from behind, with range noise; every cell of it that ever had obstacle returns keeps them.
+  const auto wallCells = [](double x, double y) { return scene::inBox(x, y, 2.0, 8.0, 3.0, 3.4); };
+  scene::Terrain wall{ [=](double x, double y) { return wallCells(x, y) ? 1.0 : 0.0; },
+                       [=](double x, double y) { return scene::inBox(x, y, 1.98, 8.02, 2.98, 3.42); } };
+  TerrainMapParams p;
+  p.max_age_s = 0.0;  // nothing ages out: only rays could clear
+  TerrainMap map(p);
+  double stamp = 0.0;
+  int most = 0;
+  for (int k = 0; k < 40; ++k)
+  {
+    const Eigen::Vector3d sensor(-2.0 + 0.25 * k, 0.0, kSensorHeight);
+    map.moveTo(sensor.x(), sensor.y());
+    scene::Cloud cloud = scene::scan(wall, sensor, shortBeams());
+    addRangeNoise(cloud, sensor, 0.02, 200 + k);
+    map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+    const int now = obstacleCells(map, 2.0, 8.0, 3.0, 3.4);
+    EXPECT_GE(now, most) << "wall cells were cleared at scan " << k;
+    most = std::max(most, now);
+  }
+  EXPECT_GT(most, 60) << "the wall's face and top should be in the map";
 }

@@ -9,6 +9,18 @@
 // bound on the terrain height from the rays that passed over the cell (a beam's line of sight proves the
 // ground below it is lower). Cells within keep_radius_m of the robot are kept while inside the map; the
 // others age out after max_age_s without being seen.
+//
+// Forgetting what has gone (issue 22): a ray that ends on a ground return and passes through a cell's
+// obstacle returns contradicts them: the obstacle is no longer there. "Through" = below their highest
+// return (by clear_margin_m), not ending lower than their lowest (by clear_margin_m), and either above their
+// lowest (by clear_margin_m) or anywhere when their lowest lies within 2 clear_margin_m of the ground the
+// ray ended on (an obstacle that stood on that ground: the ray skims the ground where it stood). A cell contradicted in clear_after_scans updates with
+// no obstacle return of its own in between loses its obstacle returns (its ground returns and ray bound
+// stay). What a ray cannot pass through is never cleared: a static wall or box (rays end on its face), a
+// pit or hole (rays that end on ground beyond it pass above it; rays into it end on its floor, lower than
+// its walls' returns, or on obstacle returns, which clear nothing), an overhang the rays pass under (a
+// bar), and anything out of view (no ray). At 10 scans per second a cell seen free is cleared within
+// clear_after_scans / 10 s.
 #pragma once
 
 #include <array>
@@ -64,6 +76,11 @@ struct TerrainMapParams
                                           ///< the map's corner: 2048 for 300 x 0.1 m, >= 0
   int num_threads = 2;                    ///< threads of one update, the caller's included (bands of rows;
                                           ///< the map is the same for any count), 1 .. kMaxThreads
+  int clear_after_scans = 3;              ///< a cell's obstacle returns are cleared after rays ending on ground passed
+                                          ///< through them in this many updates without a new obstacle return in the
+                                          ///< cell, updates (scans; 0 = never: a map that only ages out), 0 .. 255
+  double clear_margin_m = 0.1;            ///< such a ray passes at least this far above the cell's lowest and below its
+                                          ///< highest obstacle return, metres (range noise, grazing rays; >= 0)
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -75,18 +92,20 @@ struct UpdateStats
                                    ///< left to walk (after decimation and the gap walk), and no-return beams
   std::size_t cells_visited = 0;   ///< cells the rays crossed
   std::size_t cells_expired = 0;   ///< cells cleared by age
+  std::size_t cells_cleared = 0;   ///< cells whose obstacle returns were cleared by rays through them
 };
 
 /// One cell's state (a copy), as the tests and the binding read it.
 struct CellState
 {
-  float ground = 0.0f;             ///< mean height of the ground returns, metres (valid when ground_count > 0)
-  float obstacle_min_z = 0.0f;     ///< lowest obstacle return, metres (valid when count > ground_count)
-  float obstacle_max_z = 0.0f;     ///< highest obstacle return, metres (valid when count > ground_count)
-  float upper_bound = 0.0f;        ///< rays passed above the cell at this height, metres (+inf: no ray)
-  std::uint32_t ground_count = 0;  ///< ground returns
-  std::uint32_t count = 0;         ///< all returns (ground + obstacle)
-  double last_seen = 0.0;          ///< stamp of the last return or ray, seconds (-inf: never)
+  float ground = 0.0f;              ///< mean height of the ground returns, metres (valid when ground_count > 0)
+  float obstacle_min_z = 0.0f;      ///< lowest obstacle return, metres (valid when count > ground_count)
+  float obstacle_max_z = 0.0f;      ///< highest obstacle return, metres (valid when count > ground_count)
+  float upper_bound = 0.0f;         ///< rays passed above the cell at this height, metres (+inf: no ray)
+  std::uint32_t ground_count = 0;   ///< ground returns
+  std::uint32_t count = 0;          ///< all returns (ground + obstacle)
+  double last_seen = 0.0;           ///< stamp of the last return or ray, seconds (-inf: never)
+  std::uint8_t contradictions = 0;  ///< updates whose rays passed through its obstacle returns since its last one
 };
 
 class TerrainMap
@@ -126,6 +145,10 @@ public:
 
   /// Clears every cell.
   void clear();
+
+  /// Changes the forgetting thresholds (TerrainMapParams::clear_after_scans, clear_margin_m) of a running map
+  /// (dynamic_reconfigure); throws std::invalid_argument naming a bad value, the map keeping its old ones.
+  void setClearing(int clear_after_scans, double clear_margin_m);
 
   const TerrainMapParams& params() const { return params_; }
   int size() const { return n_; }
@@ -182,11 +205,15 @@ private:
   void clearStorageColumn(int storage_col);
   void clearStorageRow(int storage_row);
   void addReturn(std::size_t i, float z, bool ground, double stamp);
+  // A ray ending on ground at height end_z passed over cell i at heights [lo, hi] (metres): counts against
+  // its obstacle returns when it passed through where they were (see the class comment).
+  void contradict(std::size_t i, float lo, float hi, float end_z, UpdateStats& stats);
   struct RaySegment
   {
     Eigen::Vector3f end = Eigen::Vector3f::Zero();  // the return (odom)
     float t_begin = 0.0f, t_end = 0.0f;             // the part walked: horizontal distance from the sensor, metres
     int bin = 0;                                    // azimuth bin
+    bool ground_end = false;                        // the return is a ground point: the ray may clear obstacles
     float dir_y = 0.0f;          // y of the ray's horizontal unit direction (its rows from its t range)
     int row_lo = 0, row_hi = 0;  // window rows the part spans, with a row of slack either side
   };
@@ -237,7 +264,7 @@ private:
   // Lowers the upper bounds of the band's cells under the segment from `from` to `to` (odom) over the
   // part t in [t_begin, t_end] of its horizontal length (metres).
   void walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end, double stamp,
-               const RowBand& band, UpdateStats& stats);
+               const RowBand& band, UpdateStats& stats, bool clears = false);
   void expire(double stamp, const RowBand& band, UpdateStats& stats);
 
   TerrainMapParams params_;
@@ -250,6 +277,10 @@ private:
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
+  std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns
+  std::vector<std::uint32_t> hit_seq_;          // update_seq_ of the cell's last obstacle return
+  std::vector<std::uint32_t> miss_seq_;         // update_seq_ of its last contradiction
+  std::uint32_t update_seq_ = 0;                // update() calls so far (wraps)
   std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
   int point_chunks_ = 0;                        // chunks of the last planRays
   std::vector<int> band_of_row_;                // update()'s band of each window row (set at construction)

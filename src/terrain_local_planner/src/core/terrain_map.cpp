@@ -48,6 +48,9 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   require(p.ray_decimation >= 1, "ray_decimation must be >= 1 (walk every n-th return's ray)");
   require(p.ray_azimuth_bins >= 0 && p.ray_azimuth_bins <= 1 << 20,
           "ray_azimuth_bins must be in [0, 2^20] (azimuth bins of the ray walk; 0 = every ray whole)");
+  require(p.clear_after_scans >= 0 && p.clear_after_scans <= 255,
+          "clear_after_scans must be in [0, 255] (updates; 0 = never clear by rays)");
+  require(std::isfinite(p.clear_margin_m) && p.clear_margin_m >= 0.0, "clear_margin_m must be >= 0 (metres)");
   require(
       p.num_threads >= 1 && p.num_threads <= kMaxThreads,
       "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one update, the caller's included)");
@@ -61,6 +64,9 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   ground_count_.resize(cells);
   count_.resize(cells);
   last_seen_.resize(cells);
+  contradictions_.resize(cells);
+  hit_seq_.resize(cells);
+  miss_seq_.resize(cells);
   clear();
   // Which of update()'s bands (one per thread) holds each window row, so that the pass over the points
   // can sort the returns to the bands.
@@ -88,6 +94,17 @@ void TerrainMap::clearStorage(std::size_t i)
   ground_count_[i] = 0;
   count_[i] = 0;
   last_seen_[i] = kNever;
+  contradictions_[i] = 0;
+  hit_seq_[i] = miss_seq_[i] = ~0u;
+}
+
+void TerrainMap::setClearing(int clear_after_scans, double clear_margin_m)
+{
+  require(clear_after_scans >= 0 && clear_after_scans <= 255,
+          "clear_after_scans must be in [0, 255] (updates; 0 = never clear by rays)");
+  require(std::isfinite(clear_margin_m) && clear_margin_m >= 0.0, "clear_margin_m must be >= 0 (metres)");
+  params_.clear_after_scans = clear_after_scans;
+  params_.clear_margin_m = clear_margin_m;
 }
 
 void TerrainMap::clear()
@@ -158,6 +175,7 @@ CellState TerrainMap::cell(int row, int col) const
   s.ground_count = ground_count_[i];
   s.count = count_[i];
   s.last_seen = last_seen_[i];
+  s.contradictions = contradictions_[i];
   return s;
 }
 
@@ -175,12 +193,38 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   {
     min_z_[i] = std::min(min_z_[i], z);
     max_z_[i] = std::max(max_z_[i], z);
+    contradictions_[i] = 0;  // seen again: whatever contradicted it before is outdated
+    hit_seq_[i] = update_seq_;
   }
   last_seen_[i] = stamp;
 }
 
+inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, UpdateStats& stats)
+{
+  // Only cells with obstacle returns, none of them from this update, counted once per update.
+  if (count_[i] == ground_count_[i] || hit_seq_[i] == update_seq_ || miss_seq_[i] == update_seq_)
+    return;
+  const float margin = static_cast<float>(params_.clear_margin_m);
+  const float bottom = min_z_[i], top = max_z_[i];
+  // The ray passed below the top of the returns; and either through their span, or over the ground under
+  // an obstacle that stood on it (its lowest return at the level of the ground the ray ended on). Never a
+  // ray ending lower than the returns (into a pit or hole: the floor is no contradiction of its walls).
+  if (!(hi < top - margin && end_z >= bottom - margin))
+    return;
+  if (!(lo > bottom + margin || bottom <= end_z + 2.0f * margin))
+    return;  // under an overhang (a bar, a branch): the ray passed below what it saw
+  miss_seq_[i] = update_seq_;
+  if (++contradictions_[i] < params_.clear_after_scans)
+    return;
+  count_[i] = ground_count_[i];
+  min_z_[i] = kInfF;
+  max_z_[i] = -kInfF;
+  contradictions_[i] = 0;
+  ++stats.cells_cleared;
+}
+
 void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end,
-                         double stamp, const RowBand& band, UpdateStats& stats)
+                         double stamp, const RowBand& band, UpdateStats& stats, bool clears)
 {
   const Eigen::Vector2d o = from.head<2>();
   const Eigen::Vector2d delta = to.head<2>() - o;
@@ -243,6 +287,9 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       // Highest point of the ray over this cell: the ground under that part of the ray lies lower.
       const float bound = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t_out : t)) + margin;
       const std::size_t i = static_cast<std::size_t>(sr) * n_ + sc;
+      if (clears && count_[i] != ground_count_[i])
+        contradict(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)), bound - margin,
+                   static_cast<float>(to.z()), stats);
       float& ub = upper_bound_[i];
       if (bound <= ub + margin)
       {
@@ -379,6 +426,7 @@ void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstac
     ray.dir_y = static_cast<float>(dy / length);
     ray.t_begin = t_begin;
     ray.t_end = t_end;
+    ray.ground_end = is_ground;
     ray.bin = bins > 0 ? std::min(bins - 1, static_cast<int>(diamondAngle(dx, dy) * 0.25 * bins)) : 0;
     ++chunk.bin_count[static_cast<std::size_t>(ray.bin)];
   }
@@ -456,6 +504,9 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
     moveTo(sensor_origin.x(), sensor_origin.y());
   if (ground.count + obstacle.count > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw std::invalid_argument("TerrainMap::update: more than 2^31 - 1 points in one cloud");
+  ++update_seq_;
+  if (update_seq_ == ~0u)
+    update_seq_ = 0;  // ~0u marks "never" in hit_seq_ / miss_seq_
   planRays(ground, obstacle, sensor_origin);
   // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
   // rows, so no cell is written by two threads and the result does not depend on num_threads.
@@ -477,6 +528,7 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
     stats.points_binned += b.points_binned;
     stats.cells_visited += b.cells_visited;
     stats.cells_expired += b.cells_expired;
+    stats.cells_cleared += b.cells_cleared;
   }
   return stats;
 }
@@ -495,7 +547,8 @@ void TerrainMap::updateBand(const Eigen::Vector3d& sensor_origin, double stamp, 
   }
   for (const RaySegment& ray : rays_)
     if (ray.row_hi >= band.begin && ray.row_lo < band.end)
-      walkRay(sensor_origin, ray.end.cast<double>(), ray.t_begin, ray.t_end, stamp, band, stats);
+      walkRay(sensor_origin, ray.end.cast<double>(), ray.t_begin, ray.t_end, stamp, band, stats,
+              ray.ground_end && params_.clear_after_scans > 0);
   for (std::size_t k = 0; k < no_return_directions.count; ++k)
   {
     const Eigen::Vector3d end = noReturnEnd(no_return_directions, k, sensor_origin);

@@ -39,7 +39,8 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(ray_end_skip_m),    FIELD(ray_walk_height_m),
                                                   FIELD(max_ray_length_m),  FIELD(max_point_above_sensor_m),
                                                   FIELD(ray_decimation),    FIELD(ray_azimuth_bins),
-                                                  FIELD(num_threads) };
+                                                  FIELD(num_threads),       FIELD(clear_after_scans),
+                                                  FIELD(clear_margin_m) };
   return t;
 }
 
@@ -291,6 +292,7 @@ PYBIND11_MODULE(core, m)
             d["rays_walked"] = s.rays_walked;
             d["cells_visited"] = s.cells_visited;
             d["cells_expired"] = s.cells_expired;
+            d["cells_cleared"] = s.cells_cleared;
             return d;
           },
           py::arg("ground"), py::arg("obstacle"), py::arg("sensor_origin"), py::arg("stamp"),

@@ -69,6 +69,8 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "ray_decimation", m.ray_decimation);
   param(pnh, "ray_azimuth_bins", m.ray_azimuth_bins);
   param(pnh, "num_threads", m.num_threads);
+  param(pnh, "clear_after_scans", m.clear_after_scans);  // forgetting (issue 22): updates; dynamic_reconfigure too
+  param(pnh, "clear_margin_m", m.clear_margin_m);
   t.num_threads = m.num_threads;  // one parameter for both cores
   // Traversability
   param(pnh, "max_step_m", t.max_step_m);
@@ -230,6 +232,12 @@ void LocalPlannerRos::onReconfigure(terrain_local_planner::LocalPlannerConfig& c
   l.corridor_half_width_m = config.corridor_half_width_m;
   try
   {
+    {  // the map's forgetting thresholds (issue 22): changed in place, the map keeps what it holds
+      std::lock_guard<std::mutex> lock(mutex_);
+      map_->setClearing(config.clear_after_scans, config.clear_margin_m);
+      map_params_.clear_after_scans = config.clear_after_scans;
+      map_params_.clear_margin_m = config.clear_margin_m;
+    }
     auto trav = std::make_unique<Traversability>(t);
     auto planner = std::make_unique<LocalPlanner>(l);
     std::lock_guard<std::mutex> lock(mutex_);
