@@ -26,6 +26,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pyproj</exec_depend>   <!-- gnss/fix: map -> WGS84 (sim_node) -->
   <exec_depend>python3-pybullet-pip</exec_depend>   <!-- Bullet: rosdep installs it with pip (scripts/setup: the venv) -->
   <!-- embreex (Embree ray casting) is optional: without it the LiDAR casts rays with Bullet (lidar.py). -->
   <!-- No package of the stack: nanuk_evaluation's sim_stack.launch puts the stack (nanuk_bringup) on the
