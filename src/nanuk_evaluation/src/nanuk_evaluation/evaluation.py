@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial
+from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial, mover_inputs
 from nanuk_sim.geotiff import read_terrain_tif, write_terrain_tif
 from nanuk_sim.procedural import KINDS, CourseParams
 from nanuk_sim.sources import make_terrain
@@ -710,7 +710,8 @@ def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:
     traj = Trajectory(t=poses[:, 0], x=poses[:, 1], y=poses[:, 2], yaw=poses[:, 3], tilt=poses[:, 4])
     reference = rec["path"] if len(rec["path"]) >= 2 else np.array([terrain.start[:2], terrain.goal])
     events = json.loads(str(rec["events"]))
-    m = evaluate_trial(terrain, traj, reference, events, rp.time_limit_s, rp.metrics, str(rec["end_reason"]))
+    m = evaluate_trial(terrain, traj, reference, events, rp.time_limit_s, rp.metrics, str(rec["end_reason"]),
+                       **mover_inputs(rec))
     states = rec["states"]
     override_share = float(np.mean(states[:, 1] > 0)) if len(states) else 0.0
     return {"status": "ok", "end_reason": str(rec["end_reason"]), **m.as_dict(),

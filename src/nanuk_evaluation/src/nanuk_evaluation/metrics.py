@@ -35,6 +35,12 @@ class MetricParams:
                                           # this between two hazard checks (m)
     max_first_pose_s: float = 0.5         # a recording whose first pose is later (sim s) missed the start of
                                           # the drive: not scored, the trial is an error to rerun
+    ghost_grace_s: float = 1.0            # a lethal local_map cell a moving body covered is a ghost this long
+                                          # (sim s) after the last body left it (issue 22)
+    ghost_margin_m: float = 0.75          # a body "covers" the cells within this of its box (m): the planner's
+                                          # inflation (0.45) plus 0.3 of range noise and cell rounding
+    lost_radius_m: float = 8.0            # standing still with a moving body this close counts as time lost (m)
+    standing_mps: float = 0.1             # "standing": ground-truth speed below this (m/s)
 
 
 @dataclass
@@ -66,7 +72,7 @@ class TrialMetrics:
     reached_goal: bool               # the simulator's GOAL_REACHED within the time limit
     time_to_goal_s: float | None     # sim s from the first recorded pose to GOAL_REACHED (None: not reached)
     time_limit_s: float              # the trial's limit (s): non-arrivals count as this in censored summaries
-    success: bool                    # reached, and no hazard entered, not tipped, not stuck
+    success: bool                    # reached, and no hazard entered, not tipped, not stuck, no collision
     stuck: bool                      # the simulator's STUCK before the goal
     tipped: bool                     # the simulator's TIPPED_OVER before the goal
     end: str                         # goal | tipped | stuck | no_route | time_limit: how the trial ended
@@ -89,6 +95,11 @@ class TrialMetrics:
                                      # are measured over this part of the route
     min_clearance_m: float | None
     max_tilt_deg: float | None       # largest recorded body tilt from vertical (deg)
+    collisions: int = 0              # the simulator's COLLISION events (contacts with moving bodies): fail the trial
+    ghost_cells: int | None = None   # most lethal local_map cells at once that moving bodies left > ghost_grace_s
+                                     # before (None: no movers or no local_map recorded)
+    time_lost_s: float | None = None  # sim s standing (< standing_mps) after the first motion, before the end, with
+                                      # a moving body within lost_radius_m (None: no movers)
     metrics_version: int = METRICS_VERSION
     slope_profile: list[tuple[float, float]] = field(default_factory=list)  # (distance m, slope deg)
 
@@ -181,13 +192,79 @@ def min_clearance_m(terrain: Terrain, fp: np.ndarray) -> float | None:
     return float(max(0.0, d.min()))
 
 
+def _box_cells(terrain: Terrain, x: float, y: float, yaw: float, sx: float, sy: float, grow: float):
+    """Rows, columns of the terrain cells whose centres lie within the box (x, y, yaw, size sx, sy m) grown by grow."""
+    reach = math.hypot(sx, sy) / 2 + grow
+    xs, ys = terrain.cell_centres()
+    c0, c1 = np.searchsorted(xs, [x - reach, x + reach])
+    r0, r1 = np.searchsorted(-ys, [-(y + reach), -(y - reach)])
+    if c1 <= c0 or r1 <= r0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    gx, gy = np.meshgrid(xs[c0:c1] - x, ys[r0:r1] - y)
+    c, s = math.cos(yaw), math.sin(yaw)
+    inside = (np.abs(c * gx + s * gy) <= sx / 2 + grow) & (np.abs(-s * gx + c * gy) <= sy / 2 + grow)
+    r, cc = np.nonzero(inside)
+    return r + r0, cc + c0
+
+
+def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, np.ndarray]],
+                p: MetricParams) -> int:
+    """Most ghost cells in one local_map sample: lethal cells (map x, y) that some moving body covered (its
+    box grown by ghost_margin_m, movers rows t, id, x, y, yaw, size x, size y) and that no body has covered
+    for ghost_grace_s, away (ghost_margin_m) from every static hazard."""
+    last = np.full(terrain.hazard.shape, -np.inf)
+    near_static = ndimage.distance_transform_edt(~terrain.hazard) * terrain.resolution <= p.ghost_margin_m \
+        if terrain.hazard.any() else np.zeros(terrain.hazard.shape, bool)
+    movers = movers[np.argsort(movers[:, 0], kind="stable")] if len(movers) else movers
+    k, worst = 0, 0
+    for t, xy in sorted(lethal, key=lambda s: s[0]):
+        while k < len(movers) and movers[k, 0] <= t:
+            _, _, x, y, yaw, sx, sy = movers[k]
+            r, c = _box_cells(terrain, x, y, yaw, sx, sy, p.ghost_margin_m)
+            last[r, c] = movers[k, 0]
+            k += 1
+        if len(xy) == 0:
+            continue
+        r, c, inside = terrain.to_cell(xy[:, 0], xy[:, 1])
+        r, c = r[inside], c[inside]
+        ghost = (last[r, c] > -np.inf) & (last[r, c] < t - p.ghost_grace_s) & ~near_static[r, c]
+        worst = max(worst, int(ghost.sum()))
+    return worst
+
+
+def time_lost_s(traj: Trajectory, movers: np.ndarray, end_t: float, p: MetricParams) -> float:
+    """Sim s the vehicle stood (speed < standing_mps) after it first moved and before end_t with a moving body
+    (movers rows t, id, x, y, ...) within lost_radius_m."""
+    if len(traj.t) < 2 or len(movers) == 0:
+        return 0.0
+    dt = np.diff(traj.t)
+    speed = np.hypot(np.diff(traj.x), np.diff(traj.y)) / np.maximum(dt, 1e-9)
+    moving = np.flatnonzero(speed >= p.standing_mps)
+    if len(moving) == 0:
+        return 0.0
+    t_mid = 0.5 * (traj.t[1:] + traj.t[:-1])
+    standing = (speed < p.standing_mps) & (np.arange(len(dt)) > moving[0]) & (t_mid <= end_t)
+    near = np.zeros(len(dt), bool)
+    for mid in np.unique(movers[:, 1]):
+        m = movers[movers[:, 1] == mid]
+        m = m[np.argsort(m[:, 0])]
+        mx, my = np.interp(t_mid, m[:, 0], m[:, 2]), np.interp(t_mid, m[:, 0], m[:, 3])
+        vx, vy = np.interp(t_mid, traj.t, traj.x), np.interp(t_mid, traj.t, traj.y)
+        near |= np.hypot(mx - vx, my - vy) <= p.lost_radius_m
+    return float(dt[standing & near].sum())
+
+
 def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, events: list[dict],
-                   time_limit_s: float, p: MetricParams | None = None, end_reason: str = "") -> TrialMetrics:
+                   time_limit_s: float, p: MetricParams | None = None, end_reason: str = "",
+                   movers: np.ndarray | None = None, lethal: list[tuple[float, np.ndarray]] | None = None
+                   ) -> TrialMetrics:
     """All metrics of one trial (docs/evaluation.md). `events` are the simulator's ground-truth events
     ({"t": s, "type": GOAL_REACHED|STUCK|TIPPED_OVER|HAZARD_ENTERED|..., "detail": ...}): goal, stuck and
     tipped are theirs alone; hazards entered = the events' plus those the recorded trajectory's footprint
     overlapped (the same rule, on denser poses than the simulator's 20 Hz checks). `end_reason` is the
-    recorder's: NO_ROUTE (the stack declared that no route is left) makes an unfinished trial's end no_route."""
+    recorder's: NO_ROUTE (the stack declared that no route is left) makes an unfinished trial's end no_route.
+    `movers` (rows t, id, x, y, yaw, size x, size y: the simulator's sim/movers) and `lethal` ((t, map x y of the
+    lethal local_map cells) samples) give ghost_cells and time_lost_s; a COLLISION event fails the trial."""
     p = p or MetricParams()
     route_line = Polyline(np.asarray(reference, dtype=np.float64).reshape(-1, 2))
     labels, _ = terrain.hazard_labels()
@@ -213,7 +290,7 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
         reached_goal=bool(reached),
         time_to_goal_s=float(o.goal_time_s) if reached else None,
         time_limit_s=float(time_limit_s),
-        success=bool(reached and not entered and not tipped and not stuck),
+        success=bool(reached and not entered and not tipped and not stuck and o.collisions == 0),
         stuck=bool(stuck),
         tipped=bool(tipped),
         end=("goal" if reached else "tipped" if tipped else "stuck" if stuck
@@ -238,4 +315,37 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
         min_clearance_m=clearance,
         max_tilt_deg=float(np.degrees(traj.tilt.max())) if traj.tilt is not None else None,
         slope_profile=list(zip(s.tolist(), slopes.tolist())),
+        collisions=int(o.collisions),
+        ghost_cells=(ghost_cells(terrain, movers, lethal, p) if movers is not None and len(movers) and lethal
+                     else None),
+        time_lost_s=(time_lost_s(traj, movers, float(traj.t[0]) + (o.goal_time_s if reached else math.inf), p)
+                     if movers is not None and len(movers) else None),
     )
+
+
+LOC_ERROR_KEYS = ("loc_error_m_median", "loc_error_m_p95", "loc_error_m_max", "loc_error_samples")
+
+
+def localisation_error(loc: np.ndarray) -> dict:
+    """Map-frame localisation error of a trial (issue 20): `loc` rows are (t s, true x, y, localised x, y m),
+    the stack's map->base_link from TF against ground_truth/odom at the same stamp, as trial_recorder samples
+    them (every --loc-sample-s of sim time). Median, 95th percentile and maximum of the horizontal distance (m),
+    and the sample count; None for each figure when nothing was sampled (no map->base_link in TF)."""
+    loc = np.asarray(loc, dtype=np.float64).reshape(-1, 5)
+    if len(loc) == 0:
+        return dict.fromkeys(LOC_ERROR_KEYS[:3], None) | {"loc_error_samples": 0}
+    err = np.hypot(loc[:, 3] - loc[:, 1], loc[:, 4] - loc[:, 2])
+    return {"loc_error_m_median": float(np.median(err)), "loc_error_m_p95": float(np.percentile(err, 95)),
+            "loc_error_m_max": float(err.max()), "loc_error_samples": int(len(err))}
+
+
+def mover_inputs(rec) -> dict:
+    """evaluate_trial's `movers` and `lethal` from a recording (trial_recorder's .npz, or any mapping of its
+    arrays); empty when it has none (recorded before issue 22, or no moving bodies)."""
+    if "movers" not in rec or len(rec["movers"]) == 0:
+        return {}
+    n = np.asarray(rec["lethal_n"], dtype=np.int64)
+    xy = np.asarray(rec["lethal_xy"], dtype=np.float64).reshape(-1, 2)
+    ends = np.cumsum(n)
+    lethal = [(float(t), xy[e - k:e]) for t, k, e in zip(np.asarray(rec["lethal_t"]), n, ends)]
+    return {"movers": np.asarray(rec["movers"], dtype=np.float64).reshape(-1, 7), "lethal": lethal}

@@ -1,0 +1,62 @@
+"""Issue 22 metrics against hand-made trials: a COLLISION event fails the trial; ghost cells are the lethal
+cells a moving body left more than ghost_grace_s before (not where it is, not beside a static hazard);
+time lost counts standing near a body after the first motion only."""
+from __future__ import annotations
+
+import numpy as np
+
+from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial, mover_inputs
+from nanuk_sim.terrain import Terrain
+
+
+def field() -> Terrain:
+    return Terrain(np.zeros((100, 300), np.float32), np.zeros((100, 300), bool), 0.1, x_west=-5.0, y_north=5.0)
+
+
+def drive(stand_from: float, stand_to: float) -> Trajectory:
+    """0.5 m/s along y = 0 for 40 s, standing still between stand_from and stand_to (s)."""
+    t = np.arange(0.0, 40.0, 0.1)
+    moving = (t < stand_from) | (t > stand_to)
+    x = np.concatenate([[0.0], np.cumsum(np.where(moving[1:], 0.05, 0.0))])
+    return Trajectory(t=t, x=x, y=np.zeros_like(t), yaw=np.zeros_like(t))
+
+
+def walker_track() -> np.ndarray:
+    """A walker crossing y from -3 to 3 at x = 6 between t 8 and 14 s (rows t, id, x, y, yaw, sx, sy)."""
+    t = np.arange(0.0, 40.0, 0.1)
+    y = np.clip(-3.0 + (t - 8.0), -3.0, 3.0)
+    return np.stack([t, np.zeros_like(t), np.full_like(t, 6.0), y, np.full_like(t, np.pi / 2),
+                     np.full_like(t, 0.5), np.full_like(t, 0.5)], axis=1)
+
+
+def test_ghost_cells_time_lost_and_collisions():
+    terrain = field()
+    traj = drive(10.0, 14.0)
+    movers = walker_track()
+    ref = np.array([[0.0, 0.0], [20.0, 0.0]])
+    cell = np.array([[6.05, 0.05]])          # where the walker crossed the route (at t = 11 s)
+    beside = np.array([[6.05, 2.95]])        # where it is from t = 14 s on
+    elsewhere = np.array([[2.05, -1.05]])    # never covered by it: a static obstacle's cell, not a ghost
+    # it covers the cell (box grown by ghost_margin_m: 1 m from its centre) until t = 12.05 s
+    lethal = [(11.5, cell), (13.5, np.vstack([cell, elsewhere])), (20.0, np.vstack([beside, elsewhere]))]
+    p = MetricParams()
+    m = evaluate_trial(terrain, traj, ref, [{"t": 39.0, "type": "GOAL_REACHED", "detail": ""}], 60.0, p,
+                       movers=movers, lethal=lethal)
+    assert m.ghost_cells == 1 and m.collisions == 0 and m.success     # the 13.5 s sample: 1.45 s after it left
+    assert abs(m.time_lost_s - 4.0) < 0.25
+    lethal[1] = (12.8, lethal[1][1])          # 0.75 s after it left: still within the grace
+    assert evaluate_trial(terrain, traj, ref, [], 60.0, p, movers=movers, lethal=lethal).ghost_cells == 0
+    terrain.hazard[40:60, 113:115] = True      # a static hazard next to that cell: its inflation, not a ghost
+    assert evaluate_trial(terrain, traj, ref, [], 60.0, p, movers=movers,
+                          lethal=[(13.5, cell)]).ghost_cells == 0
+    hit = evaluate_trial(field(), traj, ref, [{"t": 12.0, "type": "COLLISION", "detail": "mover 0 walker 0"},
+                                              {"t": 39.0, "type": "GOAL_REACHED", "detail": ""}], 60.0, p)
+    assert hit.collisions == 1 and hit.reached_goal and not hit.success
+    assert hit.ghost_cells is None and hit.time_lost_s is None          # no movers recorded
+    # the recording's flat arrays round-trip
+    rec = {"movers": movers, "lethal_t": np.array([t for t, _ in lethal]),
+           "lethal_n": np.array([len(xy) for _, xy in lethal]),
+           "lethal_xy": np.vstack([xy for _, xy in lethal]).astype(np.float32)}
+    back = mover_inputs(rec)
+    assert len(back["lethal"]) == 3 and np.allclose(back["lethal"][2][1], lethal[2][1])
+    assert mover_inputs({"movers": np.zeros((0, 7))}) == {}
