@@ -9,6 +9,7 @@
   <arg name="terrain" default="flat"/>            <!-- flat|pits|slopes|rugged|mixed|file:PATH|bundle:DIR -->
   <arg name="seed" default="0"/>                  <!-- terrain and sensor noise seed (integer) -->
   <arg name="odometry" default="realistic"/>      <!-- realistic: simulated wheel odometry + GNSS localisation (the stack never sees the true pose) | perfect: odom = truth, map->odom identity -->
+  <arg name="gnss_preset" default=""/>            <!-- simulated GNSS degradations: '' none | outage (60 s without a fix every 300 m, multipath; nanuk_sim README) -->
   <arg name="method" default="paper"/>            <!-- paper (corrector + adjuster) | baseline (adjuster only) |
                                                        fused (terrain map + local planner + adjuster) -->
   <arg name="course_length_m" default="40.0"/>    <!-- distance from the start to the goal (m) -->
@@ -56,6 +57,7 @@
     <arg name="course_length_m" value="$(arg course_length_m)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="odometry" value="$(arg odometry)"/>
+    <arg name="gnss_preset" value="$(arg gnss_preset)"/>
   </include>
   <rosparam if="$(arg wait_for_recorder)" param="sim/start_after_subscribers">[ground_truth/odom, sim/events]</rosparam>
 

@@ -6,6 +6,7 @@
   <arg name="course_length_m" default="40.0"/>
   <arg name="ns" default="/"/>
   <arg name="odometry" default="realistic"/>        <!-- realistic (wheel odometry + GNSS localisation) | perfect (odom = truth) -->
+  <arg name="gnss_preset" default=""/>              <!-- GNSS degradations: '' none | outage (nanuk_sim README, GNSS outages and multipath) -->
   <param name="/use_sim_time" value="true"/>
   <group ns="$(arg ns)">
     <node pkg="nanuk_sim" type="sim_node" name="sim" output="screen" required="true">
@@ -15,6 +16,7 @@
       <param name="real_time_factor" value="$(arg real_time_factor)"/>
       <param name="course_length_m" value="$(arg course_length_m)"/>
       <param name="odometry" value="$(arg odometry)"/>
+      <param name="gnss/preset" value="$(arg gnss_preset)"/>
     </node>
   </group>
 </launch>

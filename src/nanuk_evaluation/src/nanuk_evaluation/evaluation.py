@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial, mover_inputs
+from nanuk_evaluation.metrics import localisation_error
 from nanuk_sim.geotiff import read_terrain_tif, write_terrain_tif
 from nanuk_sim.procedural import KINDS, CourseParams
 from nanuk_sim.sources import make_terrain
@@ -84,6 +85,7 @@ class RunParams:
     record_bag: bool = False           # --record-bag: bags for the showcase trials (lowest seed per terrain)
     bag_cloud_rate_hz: float = 2.0     # bags: point clouds (points, obstacle/ground points) throttled to this (Hz, sim time)
     reuse_master: bool = True          # one ROS master per runner thread, cleaned between its trials (ReusedMaster)
+    gnss_preset: str = ""              # the simulator's ~gnss/preset ('' = none, outage: nanuk_sim.gnss.GNSS_PRESETS)
     metrics: MetricParams = field(default_factory=MetricParams)
 
 
@@ -573,6 +575,10 @@ def launch_command(spec: TrialSpec, terrain, tif: Path, port: int, rp: RunParams
     if spec.terrain.startswith("bundle:"):   # the global path comes from the DEM planner on that bundle
         cmd += ["planner:=dem", f"bundle:={spec.terrain[7:]}"]
     cmd.append("wait_for_recorder:=true")   # the simulator's clock starts once trial_recorder listens
+    if rp.gnss_preset:
+        if not launch_declares("gnss_preset"):
+            raise ValueError("gnss_preset asked for, but this workspace's sim_stack.launch has no gnss_preset arg")
+        cmd.append(f"gnss_preset:={rp.gnss_preset}")
     if launch_declares("odometry"):
         cmd.append(f"odometry:={spec.odometry}")
     elif spec.odometry != DEFAULT_ODOMETRY:
@@ -667,6 +673,8 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
     t_wall = time.monotonic()
     row: dict = {"key": spec.key, "terrain": spec.terrain, "seed": spec.seed, "method": spec.method,
                  "odometry": spec.odometry, "host": socket.gethostname()}
+    if rp.gnss_preset:
+        row["gnss_preset"] = rp.gnss_preset
     with open(trial_dir / "launch.log", "w") as log, open(trial_dir / "recorder.log", "w") as rlog:
         launch = subprocess.Popen(launch_cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         bag: list[subprocess.Popen] = []
@@ -714,8 +722,9 @@ def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:
                        **mover_inputs(rec))
     states = rec["states"]
     override_share = float(np.mean(states[:, 1] > 0)) if len(states) else 0.0
+    loc = localisation_error(rec["loc"] if "loc" in rec.files else np.zeros((0, 5)))
     return {"status": "ok", "end_reason": str(rec["end_reason"]), **m.as_dict(),
-            "override_share": override_share, "events": [e["type"] for e in events]}
+            "override_share": override_share, "events": [e["type"] for e in events], **loc}
 
 
 def load_rows(jsonl: Path) -> list[dict]:

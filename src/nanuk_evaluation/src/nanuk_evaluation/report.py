@@ -511,7 +511,30 @@ CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_rea
               "hazards_beyond_reach", "hazards_on_route_entered", "hazards_entered_off_route", "hazards_entered_events",
               "avoidance_rate", "average_slope_deg", "max_slope_deg", "deviation_mean_m", "deviation_max_m",
               "path_length_m", "reference_length_m", "route_covered_m", "route_covered_share", "min_clearance_m",
-              "max_tilt_deg", "override_share", "metrics_version", "wall_time_s", "error"]
+              "max_tilt_deg", "override_share", "metrics_version", "wall_time_s", "error",
+              "gnss_preset", "loc_error_m_median", "loc_error_m_p95", "loc_error_m_max", "loc_error_samples"]
+
+
+def localisation_markdown(rows: list[dict]) -> str:
+    """Map-frame localisation error per terrain and method (issue 20; metrics.localisation_error): the median
+    over trials of each trial's median and 95th percentile, the largest maximum; '' when no trial has samples."""
+    cells: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        if r.get("status") == "ok" and r.get("loc_error_samples"):
+            v = r["method"] + (f" @{r['odometry']}" if r.get("odometry", "realistic") != "realistic" else "")
+            v += f" (GNSS {r['gnss_preset']})" if r.get("gnss_preset") else ""
+            cells.setdefault((terrain_name(r), v), []).append(r)
+    if not cells:
+        return ""
+    lines = ["| Terrain | Method | Trials | Median error (m) | p95 error (m) | Max error (m) |", "|---|---|---|---|---|---|"]
+    for (name, v), rs in sorted(cells.items(), key=lambda kv: (terrain_order(kv[0][0]), kv[0][1])):
+        med = float(np.median([r["loc_error_m_median"] for r in rs]))
+        p95 = float(np.median([r["loc_error_m_p95"] for r in rs]))
+        worst = max(r["loc_error_m_max"] for r in rs)
+        lines.append(f"| {name} | {v} | {len(rs)} | {med:.2f} | {p95:.2f} | {worst:.2f} |")
+    return "\n".join(lines + ["", "The localised pose is the stack's TF map->base_link against ground truth at the "
+                              "same stamp, sampled every 0.5 s of sim time by trial_recorder; median and p95 are "
+                              "the median over trials of each trial's figure, max the largest of any trial."])
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
@@ -543,6 +566,8 @@ def write_report(rows: list[dict], out: Path, command: str, params: dict) -> dic
         "## Per terrain", "", per_terrain_markdown(agg), "",
         "## Endings per terrain and method", "", endings_markdown(agg["endings"]), "", ENDINGS_NOTE, "",
         "## Table II per terrain", "", per_family_tables_markdown(agg), "",
+        *(["## Localisation (map-frame error)", "", localisation_markdown(rows), ""] if localisation_markdown(rows)
+          else []),
         "## Plots", "",
         "![trajectories](trajectories.png)", "", "![slope along the route](slope_profile.png)", "",
         "![obstacle heights](obstacle_heights.png)", "", "![per terrain](per_terrain.png)", "",
