@@ -7,6 +7,7 @@
   <arg name="origin_lon" default=""/>
   <arg name="track_dir" default=""/>     <!-- folder of the exported tracks; empty: none (run_mission track-dir option) -->
   <arg name="sim_events" default=""/>    <!-- simulation only: sim/events (the simulator's TIPPED_OVER, STUCK) -->
+  <arg name="localisation_error" default=""/>   <!-- simulation only: sim/localisation_error (reported at each waypoint) -->
   <arg name="config" default="$(find nanuk_mission)/config/mission.yaml"/>
   <node pkg="nanuk_mission" type="mission_node" name="mission" output="screen">
     <rosparam command="load" file="$(arg config)"/>
@@ -15,5 +16,6 @@
     <param if="$(eval arg('origin_lon') != '')" name="origin_lon" value="$(arg origin_lon)"/>
     <param if="$(eval arg('track_dir') != '')" name="track_dir" value="$(arg track_dir)"/>
     <param name="sim_events_topic" value="$(arg sim_events)"/>
+    <param name="localisation_error_topic" value="$(arg localisation_error)"/>
   </node>
 </launch>
