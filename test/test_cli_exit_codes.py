@@ -26,6 +26,7 @@ TOOLS = {
     "bench_idle_wakeup": ROOT / "scripts/bench_idle_wakeup",
     "bench_sim": ROOT / "scripts/bench_sim",
     "bench_local_planner": ROOT / "scripts/bench_local_planner",
+    "run_mission": ROOT / "src/nanuk_mission/scripts/run_mission",
 }
 CENTER = (47.4870, -52.8629)  # degrees
 
@@ -98,6 +99,7 @@ ROWS = [
     ("bench-sim-no-runs", "bench_sim", ["--runs", "0", "--no-node"], "--runs", None),
     ("bench-local-planner-no-runs", "bench_local_planner", ["--runs", "0"], "--runs", None),
     ("bench-local-planner-unknown-set", "bench_local_planner", ["--sets", "moon"], "unknown data set", None),
+    ("run-mission-bad-csv", "run_mission", ["--waypoints", "{tmp}/bad_waypoints.csv"], "line 3: lat 'abc'", None),
 ]
 
 
@@ -106,6 +108,7 @@ def tmp(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("bad_inputs")
     bad_cloud_files(d)
     void_region_dem(d / "void.tif")
+    (d / "bad_waypoints.csv").write_text("lat,lon\n47.1,-52.0\nabc,-52.1\n")
     return d
 
 
