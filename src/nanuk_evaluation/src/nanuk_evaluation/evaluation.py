@@ -680,7 +680,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
         bag: list[subprocess.Popen] = []
         try:
             if master is not None:   # rospy reads /use_sim_time once, in init_node: not before roslaunch set it
-                _wait_param(env["ROS_MASTER_URI"], "/use_sim_time", rp.startup_timeout_s, poll_s=0.02)
+                _wait_param(env["ROS_MASTER_URI"], "/use_sim_time", rp.startup_timeout_s, poll_s=0.05)
             rec = subprocess.Popen(rec_cmd, stdout=rlog, stderr=subprocess.STDOUT, env=env)
             if spec.record_bag:
                 bag = start_bag(trial_dir, env, rp)
