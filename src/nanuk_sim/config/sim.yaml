@@ -109,7 +109,8 @@ tip_over_deg: 60.0          # TIPPED_OVER when body z is this far from vertical,
 event_rate_hz: 20.0         # hazard / stuck / goal checks per sim second, Hz
 terrain_cloud_step_m: 0.3   # spacing of the latched terrain_cloud for RViz, m
 prior_map:                  # the latched sim/prior_map, the blind prior of the global planner
-  resolution_m: 0.5         # its cell, m (0.1 let map-to-odom corrections clear observed cells seen a cell off)
+  resolution_m: 0.25        # its cell, m (0.5 closed passages of 1.3 vehicle widths in the observed overlay;
+                            # 0.1 let map-to-odom corrections clear observed cells seen a cell off)
   edge_margin_m: 1.0        # its cells this close to the terrain's edge are lethal (the world ends), m
 map_frame: map
 odom_frame: odom
