@@ -13,7 +13,7 @@ catkin_add_env_hooks(50-nanuk-venv SHELLS sh DIRECTORY ${CMAKE_CURRENT_SOURCE_DI
 
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-catkin_install_python(PROGRAMS scripts/sim_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/sim_node scripts/gnss_outage_study DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

@@ -27,6 +27,7 @@ keep_radius_m: 3.0           # cells this close to the robot never age out: blin
 max_age_s: 30.0              # other cells not seen for this long are cleared (s; <= 0 never)
 max_ground_weight: 200       # the ground mean weighs a new return at least 1/this (count)
 ray_margin_m: 0.03           # added to a ray's height before it lowers an upper bound: range noise (m)
+stale_ground_margin_m: 0.08  # a ray this far below a cell's remembered ground forgets it (odometry drift on slopes) (m; 0 off)
 clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays ending on ground passed through in this many
                              # scans (no new return of its own between) are cleared (scans; 0 = never; 0.3 s at 10 Hz)
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)

@@ -52,20 +52,24 @@ constexpr int kMaxThreads = 16;
 
 struct TerrainMapParams
 {
-  double resolution_m = 0.1;       ///< cell side, metres (> 0)
-  int size_cells = 300;            ///< cells per side of the square map, cells (even, >= 4): 30 m at 0.1 m
-  double keep_radius_m = 3.0;      ///< cells this close to the robot never age out (sensor blind zone and the
-                                   ///< vehicle footprint; the simulated VLP-16 sees ground from 2.5 m), metres
-  double max_age_s = 30.0;         ///< other cells not seen for this long are cleared, seconds (<= 0: never)
-  int max_ground_weight = 200;     ///< the ground mean weighs new points at least 1 / this, points (>= 1):
-                                   ///< a running mean that still follows a changed surface
-  double ray_margin_m = 0.03;      ///< added to a ray's height before it lowers an upper bound (range noise), metres
-  double ray_end_skip_m = 0.1;     ///< the last part of a ray before its return lowers no bound (the return's
-                                   ///< own cell, grazing rays), metres (horizontal)
-  double ray_walk_height_m = 0.5;  ///< a ray is walked only where it is at most this far above its return
-                                   ///< (higher it bounds nothing a vehicle cares about: pits that matter are
-                                   ///< shallower than this below their rim; keeps the walk short), metres
-  double max_ray_length_m = 40.0;  ///< no-return beams are walked this far from the sensor, metres
+  double resolution_m = 0.1;    ///< cell side, metres (> 0)
+  int size_cells = 300;         ///< cells per side of the square map, cells (even, >= 4): 30 m at 0.1 m
+  double keep_radius_m = 3.0;   ///< cells this close to the robot never age out (sensor blind zone and the
+                                ///< vehicle footprint; the simulated VLP-16 sees ground from 2.5 m), metres
+  double max_age_s = 30.0;      ///< other cells not seen for this long are cleared, seconds (<= 0: never)
+  int max_ground_weight = 200;  ///< the ground mean weighs new points at least 1 / this, points (>= 1):
+                                ///< a running mean that still follows a changed surface
+  double ray_margin_m = 0.03;   ///< added to a ray's height before it lowers an upper bound (range noise), metres
+  double stale_ground_margin_m = 0.08;  ///< a ray passing this far below a cell's ground mean (not seen in the same
+                                        ///< update) proves it outdated: the cell's ground is forgotten; and a ground
+                                        ///< return this far above its upper bound clears the bound. Odometry drift on
+                                        ///< a slope shifts old heights under new rays (false pits), metres (<= 0: off)
+  double ray_end_skip_m = 0.1;          ///< the last part of a ray before its return lowers no bound (the return's
+                                        ///< own cell, grazing rays), metres (horizontal)
+  double ray_walk_height_m = 0.5;       ///< a ray is walked only where it is at most this far above its return
+                                        ///< (higher it bounds nothing a vehicle cares about: pits that matter are
+                                        ///< shallower than this below their rim; keeps the walk short), metres
+  double max_ray_length_m = 40.0;       ///< no-return beams are walked this far from the sensor, metres
   double max_point_above_sensor_m = 0.5;  ///< returns higher than this above the sensor are ignored
                                           ///< (overhangs the vehicle passes under), metres
   int ray_decimation = 1;                 ///< walk the ray of every n-th return only (points are all binned), >= 1
@@ -263,6 +267,7 @@ private:
                   const RowBand& band, UpdateStats& stats);
   // Lowers the upper bounds of the band's cells under the segment from `from` to `to` (odom) over the
   // part t in [t_begin, t_end] of its horizontal length (metres).
+  void forgetStaleGround(std::size_t i, float ray_low);  // a ray below the remembered ground: forget it
   void walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end, double stamp,
                const RowBand& band, UpdateStats& stats, bool clears = false);
   void expire(double stamp, const RowBand& band, UpdateStats& stats);

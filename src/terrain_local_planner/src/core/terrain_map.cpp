@@ -188,6 +188,8 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
     // Running mean; after max_ground_weight points an exponential average (follows a changed surface).
     const float w = 1.0f / static_cast<float>(std::min<std::uint32_t>(n, params_.max_ground_weight));
     ground_[i] += (z - ground_[i]) * w;
+    if (params_.stale_ground_margin_m > 0.0 && z > upper_bound_[i] + static_cast<float>(params_.stale_ground_margin_m))
+      upper_bound_[i] = kInfF;  // ground above a ray that passed over it: the bound is outdated (drift, a change)
   }
   else
   {
@@ -221,6 +223,19 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   max_z_[i] = -kInfF;
   contradictions_[i] = 0;
   ++stats.cells_cleared;
+}
+
+inline void TerrainMap::forgetStaleGround(std::size_t i, float ray_low)
+{
+  // The ray passed below the ground this cell remembers: no ground is there now (the heights were seen from a
+  // pose that odometry has since moved, or the surface changed). Its ground returns are forgotten; new returns
+  // fill it again. (Cells touched in this update, last_seen == stamp, are not judged by their own rays.)
+  const float margin = static_cast<float>(params_.stale_ground_margin_m);
+  if (!(margin > 0.0f) || !(ray_low < ground_[i] - margin))
+    return;
+  count_[i] -= ground_count_[i];
+  ground_count_[i] = 0;
+  ground_[i] = 0.0f;
 }
 
 void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double t_begin, double t_end,
@@ -290,6 +305,8 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       if (clears && count_[i] != ground_count_[i])
         contradict(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)), bound - margin,
                    static_cast<float>(to.z()), stats);
+      if (ground_count_[i] > 0 && last_seen_[i] != stamp)
+        forgetStaleGround(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)));
       float& ub = upper_bound_[i];
       if (bound <= ub + margin)
       {

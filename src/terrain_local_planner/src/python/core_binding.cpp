@@ -33,13 +33,21 @@ using FieldTable = std::map<std::string, std::function<void(Params&, py::handle)
 
 const FieldTable<TerrainMapParams>& mapFields()
 {
-  static const FieldTable<TerrainMapParams> t = { FIELD(resolution_m),      FIELD(size_cells),
-                                                  FIELD(keep_radius_m),     FIELD(max_age_s),
-                                                  FIELD(max_ground_weight), FIELD(ray_margin_m),
-                                                  FIELD(ray_end_skip_m),    FIELD(ray_walk_height_m),
-                                                  FIELD(max_ray_length_m),  FIELD(max_point_above_sensor_m),
-                                                  FIELD(ray_decimation),    FIELD(ray_azimuth_bins),
-                                                  FIELD(num_threads),       FIELD(clear_after_scans),
+  static const FieldTable<TerrainMapParams> t = { FIELD(resolution_m),
+                                                  FIELD(size_cells),
+                                                  FIELD(keep_radius_m),
+                                                  FIELD(max_age_s),
+                                                  FIELD(max_ground_weight),
+                                                  FIELD(ray_margin_m),
+                                                  FIELD(stale_ground_margin_m),
+                                                  FIELD(ray_end_skip_m),
+                                                  FIELD(ray_walk_height_m),
+                                                  FIELD(max_ray_length_m),
+                                                  FIELD(max_point_above_sensor_m),
+                                                  FIELD(ray_decimation),
+                                                  FIELD(ray_azimuth_bins),
+                                                  FIELD(num_threads),
+                                                  FIELD(clear_after_scans),
                                                   FIELD(clear_margin_m) };
   return t;
 }

@@ -62,6 +62,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "max_age_s", m.max_age_s);
   param(pnh, "max_ground_weight", m.max_ground_weight);
   param(pnh, "ray_margin_m", m.ray_margin_m);
+  param(pnh, "stale_ground_margin_m", m.stale_ground_margin_m);
   param(pnh, "ray_end_skip_m", m.ray_end_skip_m);
   param(pnh, "ray_walk_height_m", m.ray_walk_height_m);
   param(pnh, "max_ray_length_m", m.max_ray_length_m);
