@@ -39,6 +39,8 @@ class MetricParams:
                                           # (sim s) after the last body left it (issue 22)
     ghost_margin_m: float = 0.75          # a body "covers" the cells within this of its box (m): the planner's
                                           # inflation (0.45) plus 0.3 of range noise and cell rounding
+    edge_margin_m: float = 1.0            # lethal cells this close to the terrain's edge are the world's edge (the
+                                          # simulator's prior_map/edge_margin_m), never ghosts (m)
     lost_radius_m: float = 8.0            # standing still with a moving body this close counts as time lost (m)
     standing_mps: float = 0.1             # "standing": ground-truth speed below this (m/s)
 
@@ -211,10 +213,14 @@ def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, 
                 p: MetricParams) -> int:
     """Most ghost cells in one local_map sample: lethal cells (map x, y) that some moving body covered (its
     box grown by ghost_margin_m, movers rows t, id, x, y, yaw, size x, size y) and that no body has covered
-    for ghost_grace_s, away (ghost_margin_m) from every static hazard."""
+    for ghost_grace_s, away (ghost_margin_m) from every static hazard and from the terrain's edge."""
     last = np.full(terrain.hazard.shape, -np.inf)
     near_static = ndimage.distance_transform_edt(~terrain.hazard) * terrain.resolution <= p.ghost_margin_m \
         if terrain.hazard.any() else np.zeros(terrain.hazard.shape, bool)
+    # the world's edge is something too: the stack's prior marks it lethal (sim/prior_map, 1 m), inflated
+    edge = max(1, int(math.ceil((p.edge_margin_m + p.ghost_margin_m) / terrain.resolution)))
+    near_static[:edge, :] = near_static[-edge:, :] = True
+    near_static[:, :edge] = near_static[:, -edge:] = True
     movers = movers[np.argsort(movers[:, 0], kind="stable")] if len(movers) else movers
     k, worst = 0, 0
     for t, xy in sorted(lethal, key=lambda s: s[0]):

@@ -512,6 +512,7 @@ CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_rea
               "avoidance_rate", "average_slope_deg", "max_slope_deg", "deviation_mean_m", "deviation_max_m",
               "path_length_m", "reference_length_m", "route_covered_m", "route_covered_share", "min_clearance_m",
               "max_tilt_deg", "override_share", "metrics_version", "wall_time_s", "error",
+              "collisions", "ghost_cells", "time_lost_s",
               "gnss_preset", "loc_error_m_median", "loc_error_m_p95", "loc_error_m_max", "loc_error_samples"]
 
 
@@ -535,6 +536,34 @@ def localisation_markdown(rows: list[dict]) -> str:
     return "\n".join(lines + ["", "The localised pose is the stack's TF map->base_link against ground truth at the "
                               "same stamp, sampled every 0.5 s of sim time by trial_recorder; median and p95 are "
                               "the median over trials of each trial's figure, max the largest of any trial."])
+
+
+def movers_markdown(rows: list[dict]) -> str:
+    """Moving bodies (issue 22; metrics.py): per terrain and method, the trials with movers, collisions (the
+    trials with any fail), ghost cells (each trial's most at once: median and largest) and time lost standing
+    near a body (median, 95 % interval); '' when no trial had movers."""
+    cells: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        if r.get("status") == "ok" and r.get("time_lost_s") is not None:
+            cells.setdefault((terrain_name(r), r["method"]), []).append(r)
+    if not cells:
+        return ""
+    lines = ["| Terrain | Method | Trials | Success (%) | Trials with a collision (%) | Collisions per trial | "
+             "Ghost cells, median [max] | Time lost (s), median | Time lost (s), mean |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (name, method), rs in sorted(cells.items(), key=lambda kv: (terrain_order(kv[0][0]), kv[0][1])):
+        ghosts = [r["ghost_cells"] for r in rs if r.get("ghost_cells") is not None]
+        ghost = f"{np.median(ghosts):.0f} [{max(ghosts)}]" if ghosts else "*"
+        lost = [r["time_lost_s"] for r in rs]
+        success = wilson(sum(r["success"] for r in rs), len(rs)).text("{:.0f}", 100.0)
+        hit = wilson(sum(r.get("collisions", 0) > 0 for r in rs), len(rs)).text("{:.0f}", 100.0)
+        lines.append(f"| {name} | {method} | {len(rs)} | {success} | {hit} | "
+                     f"{mean_ci([r.get('collisions', 0) for r in rs]).text()} | {ghost} | {np.median(lost):.1f} | "
+                     f"{mean_ci(lost).text('{:.1f}')} |")
+    return "\n".join(lines + ["", "Ghost cells: lethal cells of local_map that a moving body covered (its box grown by "
+                              "0.75 m) and left more than 1 s before, away from static hazards; a trial's figure is "
+                              "its largest count in one local_map (sampled at 2 Hz). Time lost: sim s standing "
+                              "(< 0.1 m/s) after the first motion and before the goal with a body within 8 m."])
 
 
 def write_csv(rows: list[dict], path: Path) -> None:
@@ -568,6 +597,7 @@ def write_report(rows: list[dict], out: Path, command: str, params: dict) -> dic
         "## Table II per terrain", "", per_family_tables_markdown(agg), "",
         *(["## Localisation (map-frame error)", "", localisation_markdown(rows), ""] if localisation_markdown(rows)
           else []),
+        *(["## Moving bodies", "", movers_markdown(rows), ""] if movers_markdown(rows) else []),
         "## Plots", "",
         "![trajectories](trajectories.png)", "", "![slope along the route](slope_profile.png)", "",
         "![obstacle heights](obstacle_heights.png)", "", "![per terrain](per_terrain.png)", "",
