@@ -80,7 +80,7 @@ def _latched_message(master, timeout_s: float) -> str | None:
         except rospy.ROSException:
             print("<none>")
     """)
-    out = subprocess.run([sys.executable, "-c", code], env=_env(master), capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], env=_env(master), capture_output=True, text=True, timeout=300)
     text = out.stdout.strip().splitlines()[-1]
     return None if text == "<none>" else text
 

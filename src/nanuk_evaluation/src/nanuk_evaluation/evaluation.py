@@ -410,9 +410,11 @@ class ReusedMaster:
             code, _, names = m.getParamNames(CALLER_ID)
             params = list(names) if code == 1 else []
             for name, api in apis.items():   # what rospy's get_param_cached and roscpp's getParamCached left
-                if m.lookupNode(CALLER_ID, name)[0] == 1:
+                if m.lookupNode(CALLER_ID, name)[0] == 1:   # one request per node: a trial has ~200 parameters
+                    batch = xmlrpc.client.MultiCall(m)
                     for key in {*params, *CACHED_UNSET_PARAMS, f"{name}/diagnostic_period"}:
-                        m.unsubscribeParam(name, api, key)
+                        batch.unsubscribeParam(name, api, key)
+                    batch()
             code, _, tree = m.getParam(CALLER_ID, "/")
             for key in (tree if code == 1 and isinstance(tree, dict) else {}):
                 m.deleteParam(CALLER_ID, "/" + key)
