@@ -14,6 +14,12 @@ sync_queue_size: 5           # exact-time pairing queue of ground_points / obsta
 map_rate_hz: 2.0             # local_map and local_map/cells per second (Hz)
 lethal_cost_scale: 3.0       # a finite cost of this is 99 in local_map (dimensionless)
 reverse_gain: 1.5            # backing out: yaw rate per rad of the rear's heading error (1/s)
+mover_memory_s: 1.5          # moving bodies (issue 22): cells the map cleared this recently mark motion (s; 0 = off)
+mover_wait_distance_m: 4.0   # motion within this far ahead along the local path ...
+mover_path_radius_m: 1.0     # ... and this close to it: speed limit 0, wait for it to cross (m)
+mover_slow_radius_m: 6.0     # motion this close to the robot: speed limit mover_slow_speed_mps (m)
+mover_slow_speed_mps: 0.4    # (m/s)
+mover_min_cells: 3           # cleared cells needed to count as motion (count)
 stale_timeout_s: 0.3         # no cloud pair for this long: diagnostics ERROR (s)
 expected_rate_hz: 10.0       # cloud rate the frequency diagnostic expects, ok from half to twice this (Hz)
 prior_bundle: ""             # DEM cost-map bundle dir: far unobserved cells take its cost; "" = none (dir)
@@ -31,6 +37,7 @@ stale_ground_margin_m: 0.08  # a ray this far below a cell's remembered ground f
 clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays ending on ground passed through in this many
                              # scans (no new return of its own between) are cleared (scans; 0 = never; 0.3 s at 10 Hz)
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
+clear_stand_m: 0.5           # returns starting within this above the ray's ground stood on it: skimming rays clear them (m)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)

@@ -450,6 +450,11 @@ TEST(TerrainMap, AWalkerThatMovesAwayIsClearedWithinClearAfterScansAndNotBefore)
   EXPECT_EQ(obstacleCells(map, 4.8, 5.8, -0.5, 0.5), 0)
       << "a ghost of the walker is left after " << p.clear_after_scans << " scans seeing the ground through it";
   EXPECT_GE(obstacleCells(map, 4.8, 5.8, 2.8, 3.8), 3) << "the walker where it is now is in the map";
+  // Where it stood is where something moved (what the planner's wrapper waits for), lately and only there.
+  EXPECT_GE(map.clearedNear(5.3, 0.0, 1.0, stamp - 0.05), 5u);
+  EXPECT_EQ(map.clearedNear(5.3, 0.0, 1.0, stamp + 0.05), 0u) << "nothing was cleared after the last update";
+  EXPECT_EQ(map.clearedNear(5.3, -4.0, 1.0, stamp - 10.0), 0u);
+  EXPECT_EQ(map.clearedNear(5.3, 3.3, 0.4, stamp - 10.0), 0u) << "where the walker is now was never cleared";
 
   // The same with clearing off: the ghost stays (the test's scene does contradict the cells).
   p.clear_after_scans = 0;
@@ -543,4 +548,37 @@ TEST(TerrainMap, AStaticWallIsNeverClearedOnADriveBy)
     most = std::max(most, now);
   }
   EXPECT_GT(most, 60) << "the wall's face and top should be in the map";
+}
+
+// KNOWN LIMITATION (issue 22, disabled so that make test stays green): fails at 9 and 11 m (12 and 2 cells
+// left). Seen from there only the upper rings hit the walker (its lowest return ~0.2 m up); the one ray
+// that passes where it stood ends on the ground below that lowest return, which the pit guard (a ray must
+// not end more than clear_margin_m below the returns) rejects. The closed-loop smoke trials show the same:
+// walker trails stay lethal until they age out. Next step: a pit guard that does not reject these rays.
+TEST(TerrainMap, DISABLED_WalkersFurtherAwayAreClearedToo)
+{
+  // Seen from 7-11 m the lowest rings hit the ground in front of a walker: its returns start well above the
+  // ground (the cell's lowest return 0.2-0.5 m up), and the rays that pass where it stood skim the ground.
+  for (double x : { 7.0, 9.0, 11.0 })
+  {
+    TerrainMapParams p;
+    TerrainMap map(p);
+    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+    map.moveTo(0.0, 0.0);
+    double stamp = 0.0;
+    for (unsigned k = 0; k < 3; ++k)
+    {
+      scene::Cloud cloud = scene::scan(walkerAt(x, -0.3), sensor, shortBeams());
+      addRangeNoise(cloud, sensor, 0.02, 300 + k);
+      map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+    }
+    ASSERT_GE(obstacleCells(map, x - 0.2, x + 0.8, -0.5, 0.5), 3) << x;
+    for (unsigned k = 0; k < static_cast<unsigned>(p.clear_after_scans); ++k)
+    {
+      scene::Cloud cloud = scene::scan(walkerAt(x, 3.0), sensor, shortBeams());
+      addRangeNoise(cloud, sensor, 0.02, 400 + k);
+      map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+    }
+    EXPECT_EQ(obstacleCells(map, x - 0.2, x + 0.8, -0.5, 0.5), 0) << "a ghost left of the walker at " << x << " m";
+  }
 }

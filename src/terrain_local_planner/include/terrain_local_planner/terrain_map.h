@@ -13,7 +13,7 @@
 // Forgetting what has gone (issue 22): a ray that ends on a ground return and passes through a cell's
 // obstacle returns contradicts them: the obstacle is no longer there. "Through" = below their highest
 // return (by clear_margin_m), not ending lower than their lowest (by clear_margin_m), and either above their
-// lowest (by clear_margin_m) or anywhere when their lowest lies within 2 clear_margin_m of the ground the
+// lowest (by clear_margin_m) or anywhere when their lowest lies within clear_stand_m of the ground the
 // ray ended on (an obstacle that stood on that ground: the ray skims the ground where it stood). A cell contradicted in clear_after_scans updates with
 // no obstacle return of its own in between loses its obstacle returns (its ground returns and ray bound
 // stay). What a ray cannot pass through is never cleared: a static wall or box (rays end on its face), a
@@ -85,6 +85,9 @@ struct TerrainMapParams
                                           ///< cell, updates (scans; 0 = never: a map that only ages out), 0 .. 255
   double clear_margin_m = 0.1;            ///< such a ray passes at least this far above the cell's lowest and below its
                                           ///< highest obstacle return, metres (range noise, grazing rays; >= 0)
+  double clear_stand_m = 0.5;  ///< obstacle returns whose lowest lies within this above the ground a ray ended on
+                               ///< stood on it: a ray skimming that ground passes through them; higher, only a ray
+                               ///< above their lowest does (an overhang), metres (>= 0)
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -150,6 +153,11 @@ public:
   /// Clears every cell.
   void clear();
 
+  /// Cells within radius_m of (x, y) (odom, metres) whose obstacle returns rays cleared at or after `since`
+  /// (seconds): where something that was there has moved (a walker's trail, a car that left). What the
+  /// planner's wrapper slows down and waits for (moving bodies ahead).
+  std::size_t clearedNear(double x, double y, double radius_m, double since) const;
+
   /// Changes the forgetting thresholds (TerrainMapParams::clear_after_scans, clear_margin_m) of a running map
   /// (dynamic_reconfigure); throws std::invalid_argument naming a bad value, the map keeping its old ones.
   void setClearing(int clear_after_scans, double clear_margin_m);
@@ -211,7 +219,7 @@ private:
   void addReturn(std::size_t i, float z, bool ground, double stamp);
   // A ray ending on ground at height end_z passed over cell i at heights [lo, hi] (metres): counts against
   // its obstacle returns when it passed through where they were (see the class comment).
-  void contradict(std::size_t i, float lo, float hi, float end_z, UpdateStats& stats);
+  void contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats);
   struct RaySegment
   {
     Eigen::Vector3f end = Eigen::Vector3f::Zero();  // the return (odom)
@@ -285,6 +293,7 @@ private:
   std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns
   std::vector<std::uint32_t> hit_seq_;          // update_seq_ of the cell's last obstacle return
   std::vector<std::uint32_t> miss_seq_;         // update_seq_ of its last contradiction
+  std::vector<double> cleared_at_;              // stamp its obstacle returns were last cleared by rays (-inf: never)
   std::uint32_t update_seq_ = 0;                // update() calls so far (wraps)
   std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
   int point_chunks_ = 0;                        // chunks of the last planRays

@@ -51,6 +51,7 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   require(p.clear_after_scans >= 0 && p.clear_after_scans <= 255,
           "clear_after_scans must be in [0, 255] (updates; 0 = never clear by rays)");
   require(std::isfinite(p.clear_margin_m) && p.clear_margin_m >= 0.0, "clear_margin_m must be >= 0 (metres)");
+  require(std::isfinite(p.clear_stand_m) && p.clear_stand_m >= 0.0, "clear_stand_m must be >= 0 (metres)");
   require(
       p.num_threads >= 1 && p.num_threads <= kMaxThreads,
       "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one update, the caller's included)");
@@ -67,6 +68,7 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   contradictions_.resize(cells);
   hit_seq_.resize(cells);
   miss_seq_.resize(cells);
+  cleared_at_.resize(cells);
   clear();
   // Which of update()'s bands (one per thread) holds each window row, so that the pass over the points
   // can sort the returns to the bands.
@@ -96,6 +98,7 @@ void TerrainMap::clearStorage(std::size_t i)
   last_seen_[i] = kNever;
   contradictions_[i] = 0;
   hit_seq_[i] = miss_seq_[i] = ~0u;
+  cleared_at_[i] = kNever;
 }
 
 void TerrainMap::setClearing(int clear_after_scans, double clear_margin_m)
@@ -201,7 +204,7 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   last_seen_[i] = stamp;
 }
 
-inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, UpdateStats& stats)
+inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats)
 {
   // Only cells with obstacle returns, none of them from this update, counted once per update.
   if (count_[i] == ground_count_[i] || hit_seq_[i] == update_seq_ || miss_seq_[i] == update_seq_)
@@ -213,7 +216,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   // ray ending lower than the returns (into a pit or hole: the floor is no contradiction of its walls).
   if (!(hi < top - margin && end_z >= bottom - margin))
     return;
-  if (!(lo > bottom + margin || bottom <= end_z + 2.0f * margin))
+  if (!(lo > bottom + margin || bottom <= end_z + static_cast<float>(params_.clear_stand_m)))
     return;  // under an overhang (a bar, a branch): the ray passed below what it saw
   miss_seq_[i] = update_seq_;
   if (++contradictions_[i] < params_.clear_after_scans)
@@ -222,7 +225,25 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
   contradictions_[i] = 0;
+  cleared_at_[i] = stamp;
   ++stats.cells_cleared;
+}
+
+std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since) const
+{
+  int row = 0, col = 0;
+  if (!std::isfinite(radius_m) || radius_m < 0.0 || !cellOf(x, y, row, col))
+    return 0;
+  const int reach = static_cast<int>(std::ceil(radius_m * inv_res_));
+  const double res = params_.resolution_m;
+  std::size_t n = 0;
+  for (int r = std::max(0, row - reach); r <= std::min(n_ - 1, row + reach); ++r)
+    for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
+    {
+      const double dx = (origin_col_ + c + 0.5) * res - x, dy = (origin_row_ + r + 0.5) * res - y;
+      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[storageIndex(r, c)] >= since;
+    }
+  return n;
 }
 
 inline void TerrainMap::forgetStaleGround(std::size_t i, float ray_low)
@@ -304,7 +325,7 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       const std::size_t i = static_cast<std::size_t>(sr) * n_ + sc;
       if (clears && count_[i] != ground_count_[i])
         contradict(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)), bound - margin,
-                   static_cast<float>(to.z()), stats);
+                   static_cast<float>(to.z()), stamp, stats);
       if (ground_count_[i] > 0 && last_seen_[i] != stamp)
         forgetStaleGround(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)));
       float& ub = upper_bound_[i];

@@ -48,7 +48,8 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(ray_azimuth_bins),
                                                   FIELD(num_threads),
                                                   FIELD(clear_after_scans),
-                                                  FIELD(clear_margin_m) };
+                                                  FIELD(clear_margin_m),
+                                                  FIELD(clear_stand_m) };
   return t;
 }
 

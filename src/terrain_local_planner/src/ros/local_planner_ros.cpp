@@ -72,6 +72,13 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "num_threads", m.num_threads);
   param(pnh, "clear_after_scans", m.clear_after_scans);  // forgetting (issue 22): updates; dynamic_reconfigure too
   param(pnh, "clear_margin_m", m.clear_margin_m);
+  param(pnh, "clear_stand_m", m.clear_stand_m);
+  param(pnh, "mover_memory_s", w.mover_memory_s);  // moving bodies ahead (issue 22): LocalPlannerRosParams
+  param(pnh, "mover_wait_distance_m", w.mover_wait_distance_m);
+  param(pnh, "mover_path_radius_m", w.mover_path_radius_m);
+  param(pnh, "mover_slow_radius_m", w.mover_slow_radius_m);
+  param(pnh, "mover_slow_speed_mps", w.mover_slow_speed_mps);
+  param(pnh, "mover_min_cells", w.mover_min_cells);
   t.num_threads = m.num_threads;  // one parameter for both cores
   // Traversability
   param(pnh, "max_step_m", t.max_step_m);
@@ -484,6 +491,7 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
   }
   if (plan.state != PlannerState::kOk && !recovery_->reason().empty())
     plan.reason += "; last replan: " + recovery_->reason();
+  moverSpeedLimit(plan, robot, stamp);  // issue 22: slow down near moving bodies, wait for one crossing ahead
   const ros::WallTime t3 = ros::WallTime::now();
   last_state_.map_update_ms = static_cast<float>((t1 - t0).toSec() * 1e3);
   last_state_.traversability_ms = static_cast<float>((t2 - t1).toSec() * 1e3);
@@ -493,6 +501,35 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
   {
     publishMap(header.stamp);
     last_map_pub_ = header.stamp;
+  }
+}
+
+void LocalPlannerRos::moverSpeedLimit(LocalPlan& plan, const Eigen::Vector2d& robot, double stamp) const
+{
+  if (p_.mover_memory_s <= 0.0 || plan.state != PlannerState::kOk)
+    return;
+  const double since = stamp - p_.mover_memory_s;
+  const auto moved = [&](const Eigen::Vector2d& q, double radius) {
+    return map_->clearedNear(q.x(), q.y(), radius, since) >= static_cast<std::size_t>(std::max(1, p_.mover_min_cells));
+  };
+  if (!moved(robot, p_.mover_slow_radius_m))
+    return;
+  plan.speed_limit_mps = std::min(plan.speed_limit_mps, p_.mover_slow_speed_mps);
+  // Along the path ahead, up to mover_wait_distance_m: something crossing there: wait for it.
+  double along = 0.0;
+  Eigen::Vector2d prev = robot;
+  for (const Eigen::Vector2d& q : plan.path)
+  {
+    along += (q - prev).norm();
+    prev = q;
+    if (along > p_.mover_wait_distance_m)
+      break;
+    if (moved(q, p_.mover_path_radius_m))
+    {
+      plan.speed_limit_mps = 0.0;
+      plan.reason = "waiting for a moving body crossing the path ahead";
+      return;
+    }
   }
 }
 

@@ -59,6 +59,15 @@ struct LocalPlannerRosParams
   std::string check_route_service = "check_route";  // its route check (std_srvs/Trigger), off the route while driving
   std::string replan_service = "replan";  // the global planner's replan service (std_srvs/Trigger); empty: none
                                           // (a straight global path: BLOCKED ends in NO_ROUTE, route_recovery.h)
+  // Moving bodies (issue 22): where the map cleared obstacle returns lately (TerrainMap::clearedNear), something
+  // moved. Within mover_wait_distance_m ahead along the local path, within mover_path_radius_m of it: stop and
+  // wait (speed limit 0) rather than swerve; within mover_slow_radius_m of the robot: at most mover_slow_speed_mps.
+  double mover_memory_s = 1.5;         // cells cleared this recently count (s; 0 = off)
+  double mover_wait_distance_m = 4.0;  // how far ahead along the path (m)
+  double mover_path_radius_m = 1.0;    // how close to the path (m)
+  double mover_slow_radius_m = 6.0;    // how close to the robot for the slow-down (m)
+  double mover_slow_speed_mps = 0.4;   // the slow-down's speed limit (m/s)
+  int mover_min_cells = 3;             // cleared cells needed (count): one stray cell is noise
 };
 
 class LocalPlannerRos
@@ -87,6 +96,8 @@ private:
   const PriorGrid* prior(const Eigen::Vector2d& robot);
   double speedEstimate(const Eigen::Vector2d& robot, double stamp);
   void publishPlan(const std_msgs::Header& header, const LocalPlan& plan, const Eigen::Isometry3d& odom_T_robot);
+  // Issue 22: caps plan's speed near where the map cleared obstacles lately (LocalPlannerRosParams mover_*).
+  void moverSpeedLimit(LocalPlan& plan, const Eigen::Vector2d& robot, double stamp) const;
   void publishStop(const std_msgs::Header& header, uint8_t state, const std::string& reason);
   void publishState(boost::shared_ptr<StateMsg> state);
   void publishMap(const ros::Time& stamp);
