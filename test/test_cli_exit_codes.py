@@ -27,6 +27,7 @@ TOOLS = {
     "bench_sim": ROOT / "scripts/bench_sim",
     "bench_local_planner": ROOT / "scripts/bench_local_planner",
     "run_mission": ROOT / "src/nanuk_mission/scripts/run_mission",
+    "replay_terrain_map": ROOT / "src/terrain_local_planner/scripts/replay_terrain_map",
 }
 CENTER = (47.4870, -52.8629)  # degrees
 
@@ -99,6 +100,7 @@ ROWS = [
     ("bench-sim-no-runs", "bench_sim", ["--runs", "0", "--no-node"], "--runs", None),
     ("bench-local-planner-no-runs", "bench_local_planner", ["--runs", "0"], "--runs", None),
     ("bench-local-planner-unknown-set", "bench_local_planner", ["--sets", "moon"], "unknown data set", None),
+    ("replay-terrain-map-missing-bag", "replay_terrain_map", ["{tmp}/absent.bag"], "absent.bag", None),
     ("run-mission-bad-csv", "run_mission", ["--waypoints", "{tmp}/bad_waypoints.csv"], "line 3: lat 'abc'", None),
 ]
 

@@ -212,6 +212,92 @@ TEST(TerrainMap, RayUpperBoundFindsAPitWhoseFloorReturnsNothing)
   EXPECT_GT(checked, 5000);
 }
 
+// Stale ground (stale_ground_margin_m): what odometry drift on a hillside leaves in the map, one rule each.
+namespace
+{
+// n ground returns at (x, y, z), as one update's ground cloud.
+std::vector<float> groundAt(double x, double y, double z, int n)
+{
+  std::vector<float> pts;
+  for (int i = 0; i < n; ++i)
+    pts.insert(pts.end(), { static_cast<float>(x), static_cast<float>(y), static_cast<float>(z) });
+  return pts;
+}
+}  // namespace
+
+TEST(TerrainMap, ARayBelowTheRememberedGroundForgetsIt)
+{
+  for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
+  {
+    TerrainMapParams p;
+    p.stale_ground_margin_m = margin;
+    p.ray_decimation = 1;
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+    const std::vector<float> old_ground = groundAt(4.05, 0.05, 0.5, 10), none;
+    map.update({ old_ground.data(), 10, 3 }, { none.data(), 0, 3 }, sensor, 0.0);
+    ASSERT_EQ(at(map, 4.05, 0.05).ground_count, 10u);
+    // A later return 8 m out on the ground at 0: its ray passes 0.33 m high over the cell remembered at 0.5.
+    const std::vector<float> far = groundAt(8.05, 0.05, 0.0, 1);
+    map.update({ far.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 1.0);
+    if (margin > 0.0)
+      EXPECT_EQ(at(map, 4.05, 0.05).ground_count, 0u) << "the ray passed 0.17 m under the remembered ground";
+    else
+      EXPECT_EQ(at(map, 4.05, 0.05).ground_count, 10u) << "with the rule off the ground is kept";
+  }
+}
+
+TEST(TerrainMap, AGroundReturnOfANewUpdateFarFromTheMeanRestartsIt)
+{
+  for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
+  {
+    TerrainMapParams p;
+    p.stale_ground_margin_m = margin;
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+    const std::vector<float> none, first = groundAt(2.05, 0.05, 0.0, 10), again = groundAt(2.05, 0.05, 0.03, 1),
+                                   moved = groundAt(2.05, 0.05, 0.2, 1);
+    map.update({ first.data(), 10, 3 }, { none.data(), 0, 3 }, sensor, 0.0);
+    map.update({ again.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.1);  // within the margin: averaged
+    EXPECT_NEAR(at(map, 2.05, 0.05).ground, 0.03 / 11, 1e-5);
+    map.update({ moved.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.2);  // 0.2 m off the mean
+    const CellState s = at(map, 2.05, 0.05);
+    if (margin > 0.0)
+    {
+      EXPECT_NEAR(s.ground, 0.2, 1e-5) << "the mean starts again from the new update";
+      EXPECT_EQ(s.ground_count, 1u);
+      EXPECT_EQ(s.count, 1u);
+    }
+    else
+      EXPECT_NEAR(s.ground, (0.03 + 0.2) / 12, 1e-5);
+  }
+}
+
+TEST(TerrainMap, EachUpdatesRaysReplaceTheBoundsEarlierUpdatesLeft)
+{
+  for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
+  {
+    TerrainMapParams p;
+    p.stale_ground_margin_m = margin;
+    p.ray_decimation = 1;
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+    const std::vector<float> none, low = groundAt(6.05, 0.05, -0.3, 1), high = groundAt(6.05, 0.05, 0.0, 1);
+    map.update({ low.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.0);  // over (5.05, 0.05) at about -0.13
+    const float first = at(map, 5.05, 0.05).upper_bound;
+    map.update({ high.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 1.0);  // the same ray ends 0.3 m higher
+    const float second = at(map, 5.05, 0.05).upper_bound;
+    ASSERT_TRUE(std::isfinite(first));
+    if (margin > 0.0)
+      EXPECT_GT(second, first + 0.2f) << "the newer update's ray sets the bound";
+    else
+      EXPECT_FLOAT_EQ(second, first) << "the all-time minimum";
+  }
+}
+
 TEST(TerrainMap, NoReturnBeamsBoundTheCellsTheyCross)
 {
   TerrainMap map;

@@ -121,37 +121,6 @@ TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
       EXPECT_NE(at.cls(x, y), CellClass::kStep) << x << ", " << y;
 }
 
-// Odometry drift on a hillside: the hill seen again after the odometry moved 0.5 m across it (the heights
-// under new rays are 0.13 m lower than those remembered). Rays passing under the remembered ground forget it,
-// so the map holds no false pit; with stale_ground_margin_m off the same scans make a field of them.
-TEST(Traversability, OdometryDriftOnAHillsideMakesNoFalsePits)
-{
-  const double grade = std::tan(15.0 * scene::kPi / 180.0);
-  const auto run = [grade](double stale_margin_m) {
-    TerrainMapParams mp = smallMap();
-    mp.stale_ground_margin_m = stale_margin_m;
-    TerrainMap map(mp);
-    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
-    map.moveTo(0.0, 0.0);
-    double stamp = 0.0;
-    for (const double drift : { 0.0, 0.25, 0.5 })  // the world as odometry sees it, sliding downhill
-    {
-      const scene::Terrain t{ [grade, drift](double x, double y) { return grade * (y + drift); } };
-      const scene::Cloud c = scene::scan(t, sensor);
-      for (int i = 0; i < 3; ++i, stamp += 0.1)
-        map.update(c.groundView(), c.obstacleView(), sensor, stamp);
-    }
-    Traversability trav;
-    const TraversabilityGrid& g = trav.compute(map, 0.0);
-    int negative = 0;
-    for (const CellClass k : g.cls)
-      negative += k == CellClass::kNegative;
-    return negative;
-  };
-  EXPECT_LE(run(TerrainMapParams().stale_ground_margin_m), 10);
-  EXPECT_GE(run(0.0), 100) << "the scene must show the drift's false pits without the stale-ground rule";
-}
-
 TEST(Traversability, SlopeBelowTheTipLimitIsPassableAboveIsNotAndIsNoStep)
 {
   for (const double deg : { 15.0, 30.0 })

@@ -63,13 +63,15 @@ struct TerrainMapParams
   double stale_ground_margin_m = 0.08;  ///< a ray passing this far below a cell's ground mean (not seen in the same
                                         ///< update) proves it outdated: the cell's ground is forgotten; and a ground
                                         ///< return this far above its upper bound clears the bound. Odometry drift on
-                                        ///< a slope shifts old heights under new rays (false pits), metres (<= 0: off)
-  double ray_end_skip_m = 0.1;          ///< the last part of a ray before its return lowers no bound (the return's
-                                        ///< own cell, grazing rays), metres (horizontal)
-  double ray_walk_height_m = 0.5;       ///< a ray is walked only where it is at most this far above its return
-                                        ///< (higher it bounds nothing a vehicle cares about: pits that matter are
-                                        ///< shallower than this below their rim; keeps the walk short), metres
-  double max_ray_length_m = 40.0;       ///< no-return beams are walked this far from the sensor, metres
+  ///< a slope shifts old heights under new rays (false pits); a ground return of a
+  ///< new update this far from the mean restarts it, and each update's rays replace
+  ///< the bound earlier updates left, metres (<= 0: off: all-time minimum)
+  double ray_end_skip_m = 0.1;            ///< the last part of a ray before its return lowers no bound (the return's
+                                          ///< own cell, grazing rays), metres (horizontal)
+  double ray_walk_height_m = 0.5;         ///< a ray is walked only where it is at most this far above its return
+                                          ///< (higher it bounds nothing a vehicle cares about: pits that matter are
+                                          ///< shallower than this below their rim; keeps the walk short), metres
+  double max_ray_length_m = 40.0;         ///< no-return beams are walked this far from the sensor, metres
   double max_point_above_sensor_m = 0.5;  ///< returns higher than this above the sensor are ignored
                                           ///< (overhangs the vehicle passes under), metres
   int ray_decimation = 1;                 ///< walk the ray of every n-th return only (points are all binned), >= 1
@@ -292,6 +294,8 @@ private:
   std::vector<double> last_seen_;
   std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns
   std::vector<std::uint32_t> hit_seq_;          // update_seq_ of the cell's last obstacle return
+  std::vector<std::uint32_t> ground_seq_;       // update_seq_ of the cell's last ground return
+  std::vector<std::uint32_t> ub_seq_;           // update_seq_ of the rays that set its upper bound
   std::vector<std::uint32_t> miss_seq_;         // update_seq_ of its last contradiction
   std::vector<double> cleared_at_;              // stamp its obstacle returns were last cleared by rays (-inf: never)
   std::uint32_t update_seq_ = 0;                // update() calls so far (wraps)

@@ -67,6 +67,8 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   last_seen_.resize(cells);
   contradictions_.resize(cells);
   hit_seq_.resize(cells);
+  ground_seq_.resize(cells);
+  ub_seq_.resize(cells);
   miss_seq_.resize(cells);
   cleared_at_.resize(cells);
   clear();
@@ -97,7 +99,7 @@ void TerrainMap::clearStorage(std::size_t i)
   count_[i] = 0;
   last_seen_[i] = kNever;
   contradictions_[i] = 0;
-  hit_seq_[i] = miss_seq_[i] = ~0u;
+  hit_seq_[i] = miss_seq_[i] = ground_seq_[i] = ub_seq_[i] = ~0u;
   cleared_at_[i] = kNever;
 }
 
@@ -187,6 +189,15 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   ++count_[i];
   if (ground)
   {
+    // A ground return of a new update far from the remembered mean: the memory is outdated (odometry drift on
+    // a hillside, a changed surface); the mean starts again from this update's returns.
+    const float stale = static_cast<float>(params_.stale_ground_margin_m);
+    if (stale > 0.0f && ground_count_[i] > 0 && ground_seq_[i] != update_seq_ && std::abs(z - ground_[i]) > stale)
+    {
+      count_[i] -= ground_count_[i];  // the old ground returns (this one is counted: ++count_ above)
+      ground_count_[i] = 0;
+    }
+    ground_seq_[i] = update_seq_;
     const std::uint32_t n = ++ground_count_[i];
     // Running mean; after max_ground_weight points an exponential average (follows a changed surface).
     const float w = 1.0f / static_cast<float>(std::min<std::uint32_t>(n, params_.max_ground_weight));
@@ -329,7 +340,15 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       if (ground_count_[i] > 0 && last_seen_[i] != stamp)
         forgetStaleGround(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)));
       float& ub = upper_bound_[i];
-      if (bound <= ub + margin)
+      if (params_.stale_ground_margin_m > 0.0 && ub_seq_[i] != update_seq_)
+      {
+        // The first ray of an update over the cell replaces the bound the earlier updates left: those rays
+        // were cast from poses odometry has moved since (the lowest of them all sank under a drifting hill).
+        ub_seq_[i] = update_seq_;
+        ub = bound;
+        last_seen_[i] = stamp;
+      }
+      else if (bound <= ub + margin)
       {
         ub = std::min(ub, bound);
         last_seen_[i] = stamp;  // the ray confirms the bound: the cell is in view
