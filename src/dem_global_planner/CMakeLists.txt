@@ -16,13 +16,13 @@ add_compile_options(-Wall -Wextra)
 #   src/ros/nodes/*.cpp standalone nodes (one executable per file)
 #   test/test_*.cpp     gtest, one file per core class                           -> dem_global_planner_test
 #   test/ros/*.test     rostest launch files
-file(GLOB CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-file(GLOB BINDING_SOURCES ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
-file(GLOB ROS_SOURCES ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
-file(GLOB NODE_SOURCES ${PROJECT_SOURCE_DIR}/src/ros/nodes/*.cpp)
-file(GLOB CORE_TESTS ${PROJECT_SOURCE_DIR}/test/test_*.cpp)
-file(GLOB ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/ros/*.test)
-file(GLOB PY_SCRIPTS ${PROJECT_SOURCE_DIR}/scripts/*)
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+file(GLOB BINDING_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
+file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
+file(GLOB NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/nodes/*.cpp)
+file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/test_*.cpp)
+file(GLOB ROSTESTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/ros/*.test)
+file(GLOB PY_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*)
 
 set(CATKIN_COMPONENTS roscpp rospy nodelet pluginlib nav_msgs geometry_msgs std_msgs std_srvs diagnostic_msgs diagnostic_updater
                       tf2 tf2_ros tf2_geometry_msgs)

@@ -18,7 +18,9 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>topic_tools</exec_depend>        <!-- goal relay (planner dem), the bags' cloud throttles -->
   <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>     <!-- trial_recorder: sim/goal sent again when no global_path came -->
+  <exec_depend>geometry_msgs</exec_depend>      <!-- trial_recorder: sim/goal sent again when no global_path came -->
+  <exec_depend>tf2_ros</exec_depend>            <!-- trial_recorder: the stack's map -> base_link (localisation error) -->
+  <exec_depend>visualization_msgs</exec_depend> <!-- trial_recorder: sim/movers (MarkerArray) -->
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
@@ -31,5 +33,4 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rospkg</test_depend>
   <test_depend>rosgraph</test_depend>
-  <test_depend>tf2_ros</test_depend>
 </package>

@@ -18,7 +18,7 @@ install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # The node alone under a real roscore (no simulator needed).
-  file(GLOB PACKAGE_ROSTESTS ${PROJECT_SOURCE_DIR}/test/ros/*.test)
+  file(GLOB PACKAGE_ROSTESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/*.test)
   foreach(t ${PACKAGE_ROSTESTS})
     add_rostest(${t})
   endforeach()
@@ -28,7 +28,7 @@ if(CATKIN_ENABLE_TESTING)
   # (test/ros/full_stack_check) lives in this package so roslaunch finds it. Registered only when
   # the packages they launch are part of this build (not filtered out by CATKIN_WHITELIST_PACKAGES).
   get_filename_component(WORKSPACE_ROOT ${PROJECT_SOURCE_DIR}/../.. ABSOLUTE)
-  file(GLOB FULL_STACK_ROSTESTS ${WORKSPACE_ROOT}/test/full_stack/*.test)
+  file(GLOB FULL_STACK_ROSTESTS CONFIGURE_DEPENDS ${WORKSPACE_ROOT}/test/full_stack/*.test)
   if(FULL_STACK_ROSTESTS AND "nanuk_evaluation" IN_LIST CATKIN_ORDERED_PACKAGES
      AND "lidar_local_corrector" IN_LIST CATKIN_ORDERED_PACKAGES)
     foreach(t ${FULL_STACK_ROSTESTS})

@@ -13,14 +13,14 @@ add_compile_options(-Wall -Wextra)
 #   src/python/*.cpp    pybind11 module terrain_local_planner.core                 -> core (Python)
 #   test/test_*.cpp     gtest, one file per core class                            -> terrain_local_planner_test
 # The core links dem_global_planner's A* library (dem_global_planner_core, exported by its catkin_package).
-file(GLOB CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-file(GLOB BINDING_SOURCES ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
-file(GLOB CORE_TESTS ${PROJECT_SOURCE_DIR}/test/test_*.cpp)
-file(GLOB PY_SCRIPTS ${PROJECT_SOURCE_DIR}/scripts/*)
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+file(GLOB BINDING_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/*.cpp)
+file(GLOB CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/test_*.cpp)
+file(GLOB PY_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*)
 #   src/ros/*.cpp       ROS wrapper + nodelet                                       -> terrain_local_planner_nodelets
 #   src/ros/nodes/*.cpp standalone node of the same class                          -> local_planner_node
-file(GLOB ROS_SOURCES ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
-file(GLOB NODE_SOURCES ${PROJECT_SOURCE_DIR}/src/ros/nodes/*.cpp)
+file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
+file(GLOB NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/nodes/*.cpp)
 
 find_package(catkin REQUIRED COMPONENTS dem_global_planner roscpp nodelet pluginlib std_msgs std_srvs geometry_msgs nav_msgs
   sensor_msgs message_filters tf2 tf2_ros tf2_eigen diagnostic_updater dynamic_reconfigure message_generation)

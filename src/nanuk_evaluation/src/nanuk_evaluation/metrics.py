@@ -339,7 +339,7 @@ def localisation_error(loc: np.ndarray) -> dict:
     and the sample count; None for each figure when nothing was sampled (no map->base_link in TF)."""
     loc = np.asarray(loc, dtype=np.float64).reshape(-1, 5)
     if len(loc) == 0:
-        return dict.fromkeys(LOC_ERROR_KEYS[:3], None) | {"loc_error_samples": 0}
+        return {**dict.fromkeys(LOC_ERROR_KEYS[:3], None), "loc_error_samples": 0}
     err = np.hypot(loc[:, 3] - loc[:, 1], loc[:, 4] - loc[:, 2])
     return {"loc_error_m_median": float(np.median(err)), "loc_error_m_p95": float(np.percentile(err, 95)),
             "loc_error_m_max": float(err.max()), "loc_error_samples": int(len(err))}
