@@ -223,24 +223,36 @@ std::vector<float> groundAt(double x, double y, double z, int n)
     pts.insert(pts.end(), { static_cast<float>(x), static_cast<float>(y), static_cast<float>(z) });
   return pts;
 }
+
+// An empty map centred on the sensor's foot, with stale_ground_margin_m = margin and every ray walked.
+TerrainMap staleMap(double margin)
+{
+  TerrainMapParams p;
+  p.stale_ground_margin_m = margin;
+  p.ray_decimation = 1;
+  TerrainMap map(p);
+  map.moveTo(0.0, 0.0);
+  return map;
+}
+
+// One update of ground returns only, from the sensor above the origin.
+void addGround(TerrainMap& map, const std::vector<float>& ground, double stamp)
+{
+  const std::vector<float> none;
+  map.update({ ground.data(), ground.size() / 3, 3 }, { none.data(), 0, 3 }, Eigen::Vector3d(0.0, 0.0, kSensorHeight),
+             stamp);
+}
 }  // namespace
 
 TEST(TerrainMap, ARayBelowTheRememberedGroundForgetsIt)
 {
   for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
   {
-    TerrainMapParams p;
-    p.stale_ground_margin_m = margin;
-    p.ray_decimation = 1;
-    TerrainMap map(p);
-    map.moveTo(0.0, 0.0);
-    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
-    const std::vector<float> old_ground = groundAt(4.05, 0.05, 0.5, 10), none;
-    map.update({ old_ground.data(), 10, 3 }, { none.data(), 0, 3 }, sensor, 0.0);
+    TerrainMap map = staleMap(margin);
+    addGround(map, groundAt(4.05, 0.05, 0.5, 10), 0.0);
     ASSERT_EQ(at(map, 4.05, 0.05).ground_count, 10u);
     // A later return 8 m out on the ground at 0: its ray passes 0.33 m high over the cell remembered at 0.5.
-    const std::vector<float> far = groundAt(8.05, 0.05, 0.0, 1);
-    map.update({ far.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 1.0);
+    addGround(map, groundAt(8.05, 0.05, 0.0, 1), 1.0);
     if (margin > 0.0)
       EXPECT_EQ(at(map, 4.05, 0.05).ground_count, 0u) << "the ray passed 0.17 m under the remembered ground";
     else
@@ -252,17 +264,11 @@ TEST(TerrainMap, AGroundReturnOfANewUpdateFarFromTheMeanRestartsIt)
 {
   for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
   {
-    TerrainMapParams p;
-    p.stale_ground_margin_m = margin;
-    TerrainMap map(p);
-    map.moveTo(0.0, 0.0);
-    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
-    const std::vector<float> none, first = groundAt(2.05, 0.05, 0.0, 10), again = groundAt(2.05, 0.05, 0.03, 1),
-                                   moved = groundAt(2.05, 0.05, 0.2, 1);
-    map.update({ first.data(), 10, 3 }, { none.data(), 0, 3 }, sensor, 0.0);
-    map.update({ again.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.1);  // within the margin: averaged
+    TerrainMap map = staleMap(margin);
+    addGround(map, groundAt(2.05, 0.05, 0.0, 10), 0.0);
+    addGround(map, groundAt(2.05, 0.05, 0.03, 1), 0.1);  // within the margin: averaged
     EXPECT_NEAR(at(map, 2.05, 0.05).ground, 0.03 / 11, 1e-5);
-    map.update({ moved.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.2);  // 0.2 m off the mean
+    addGround(map, groundAt(2.05, 0.05, 0.2, 1), 0.2);  // 0.2 m off the mean
     const CellState s = at(map, 2.05, 0.05);
     if (margin > 0.0)
     {
@@ -279,16 +285,10 @@ TEST(TerrainMap, EachUpdatesRaysReplaceTheBoundsEarlierUpdatesLeft)
 {
   for (const double margin : { TerrainMapParams().stale_ground_margin_m, 0.0 })
   {
-    TerrainMapParams p;
-    p.stale_ground_margin_m = margin;
-    p.ray_decimation = 1;
-    TerrainMap map(p);
-    map.moveTo(0.0, 0.0);
-    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
-    const std::vector<float> none, low = groundAt(6.05, 0.05, -0.3, 1), high = groundAt(6.05, 0.05, 0.0, 1);
-    map.update({ low.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 0.0);  // over (5.05, 0.05) at about -0.13
+    TerrainMap map = staleMap(margin);
+    addGround(map, groundAt(6.05, 0.05, -0.3, 1), 0.0);  // over (5.05, 0.05) at about -0.13
     const float first = at(map, 5.05, 0.05).upper_bound;
-    map.update({ high.data(), 1, 3 }, { none.data(), 0, 3 }, sensor, 1.0);  // the same ray ends 0.3 m higher
+    addGround(map, groundAt(6.05, 0.05, 0.0, 1), 1.0);  // the same ray ends 0.3 m higher
     const float second = at(map, 5.05, 0.05).upper_bound;
     ASSERT_TRUE(std::isfinite(first));
     if (margin > 0.0)

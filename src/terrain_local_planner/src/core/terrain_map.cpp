@@ -334,11 +334,12 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       // Highest point of the ray over this cell: the ground under that part of the ray lies lower.
       const float bound = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t_out : t)) + margin;
       const std::size_t i = static_cast<std::size_t>(sr) * n_ + sc;
+      // Lowest point of the ray over this cell.
+      const float low = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out));
       if (clears && count_[i] != ground_count_[i])
-        contradict(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)), bound - margin,
-                   static_cast<float>(to.z()), stamp, stats);
+        contradict(i, low, bound - margin, static_cast<float>(to.z()), stamp, stats);
       if (ground_count_[i] > 0 && last_seen_[i] != stamp)
-        forgetStaleGround(i, static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out)));
+        forgetStaleGround(i, low);
       float& ub = upper_bound_[i];
       if (params_.stale_ground_margin_m > 0.0 && ub_seq_[i] != update_seq_)
       {
