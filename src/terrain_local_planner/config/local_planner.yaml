@@ -96,6 +96,9 @@ blocked_after_s: 10.0        # no path for this long: BLOCKED (s)
 resume_free_distance_m: 5.0  # BLOCKED ends on a path observed free this far, not on one through the unknown (m)
 track_spacing_m: 0.1         # driven-track points at least this far apart (m)
 track_length_m: 5.0          # driven track kept (m)
+approach_standoff_m: 1.0     # no way on: approach along the global path up to this far from the hazards (m; 0 off)
+approach_min_advance_m: 0.5  # ... when that gets at least this far on along the path (m)
+approach_speed_mps: 0.4      # speed limit while approaching (m/s)
 
 # RouteRecovery (route_recovery.h): no way on -> another route from the global planner, or NO_ROUTE
 replan_service: replan       # the global planner's replan service (std_srvs/Trigger); "" = none (straight path)

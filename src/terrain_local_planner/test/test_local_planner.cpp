@@ -61,6 +61,14 @@ double clearance(const TraversabilityGrid& g, const std::vector<Eigen::Vector2d>
 }
 
 const std::vector<Eigen::Vector2d> kStraightEast = { { -10.0, 0.0 }, { 40.0, 0.0 } };
+
+// Stops at once where there is no way on (the approach to observe has tests of its own).
+LocalPlannerParams noApproach()
+{
+  LocalPlannerParams p;
+  p.approach_standoff_m = 0.0;
+  return p;
+}
 }  // namespace
 
 TEST(LocalPlanner, NeverCrossesALethalCellGrownByHalfTheWidth)
@@ -143,6 +151,7 @@ TEST(LocalPlanner, NoPathStopsBacksOutAlongTheTrackThenReportsBlocked)
   p.stop_before_backout_s = 1.0;
   p.backout_distance_m = 1.0;
   p.blocked_after_s = 6.0;
+  p.approach_standoff_m = 0.0;  // stop at once (the approach has tests of its own)
   LocalPlanner planner(p);
   // Drive east 2 m on open ground: the track records it.
   const TraversabilityGrid open = openGrid();
@@ -256,6 +265,7 @@ TEST(LocalPlanner, ABarrierAcrossTheCorridorIsNoPathNotADriveAlongIt)
   EXPECT_GT(max_off, 7.4) << "the way round the wall's end";
   LocalPlannerParams narrow;
   narrow.corridor_half_width_m = 5.0;
+  narrow.approach_standoff_m = 0.0;  // no approach first (tests of its own)
   LocalPlanner planner(narrow);
   const LocalPlan none = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   EXPECT_EQ(none.state, PlannerState::kNoPath);
@@ -301,7 +311,7 @@ TEST(LocalPlanner, BlockedResumesOnAnObservedFreeWayNotOnOneThroughTheUnknown)
   TraversabilityGrid closed = openGrid();
   for (double y = -9.95; y < 10.0; y += 0.1)
     setCell(closed, 1.55, y, CellClass::kStep, kInf);
-  LocalPlanner planner;
+  LocalPlanner planner(noApproach());
   const double blocked_at = planner.params().blocked_after_s + 0.1;
   planner.plan(closed, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(planner.plan(closed, Eigen::Vector2d(0.0, 0.0), blocked_at, kStraightEast).state, PlannerState::kBlocked);
@@ -328,7 +338,7 @@ TEST(LocalPlanner, ANewRouteEndsBlockedAndKeepsTheTrack)
   TraversabilityGrid closed = openGrid();
   for (double y = -9.95; y < 10.0; y += 0.1)
     setCell(closed, 1.55, y, CellClass::kStep, kInf);
-  LocalPlanner planner;
+  LocalPlanner planner(noApproach());
   planner.plan(openGrid(), Eigen::Vector2d(-1.0, 0.0), 0.0, kStraightEast);  // one track point
   planner.plan(closed, Eigen::Vector2d(0.0, 0.0), 1.0, kStraightEast);
   const double blocked_at = 1.0 + planner.params().blocked_after_s + 0.1;
@@ -423,13 +433,78 @@ TEST(LocalPlanner, APassageALittleWiderThanTheVehicleIsTakenSlowlyOnlyWhenThereI
         }
   LocalPlannerParams off;
   off.narrow_inflation_radius_m = 0.0;
+  off.approach_standoff_m = 0.0;  // no approach first (tests of its own)
   LocalPlanner strict(off);
   EXPECT_EQ(strict.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
-  LocalPlanner planner2;
+  LocalPlanner planner2(noApproach());
   EXPECT_EQ(planner2.plan(wall(0.6), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
   // Open ground: the full inflation's plan, at full speed.
   LocalPlanner open;
   const LocalPlan free_plan = open.plan(openGrid(), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   EXPECT_TRUE(free_plan.reason.empty());
   EXPECT_GT(free_plan.speed_limit_mps, open.params().narrow_speed_mps);
+}
+
+namespace
+{
+// A lethal wall across the whole map at x.
+TraversabilityGrid wallAcross(double x)
+{
+  TraversabilityGrid g = openGrid();
+  for (double y = -9.95; y < 10.0; y += 0.1)
+    setCell(g, x, y, CellClass::kStep, kInf);
+  return g;
+}
+}  // namespace
+
+TEST(LocalPlanner, ApproachDrivesSlowlyUpToTheStandoffFromWhatBlocksTheWayThenStops)
+{
+  const TraversabilityGrid g = wallAcross(5.05);
+  LocalPlanner planner;
+  const LocalPlannerParams& p = planner.params();
+  LocalPlan plan = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_TRUE(plan.approach);
+  EXPECT_NE(plan.reason.find("approaching to observe"), std::string::npos) << plan.reason;
+  EXPECT_GT(plan.speed_limit_mps, 0.0);
+  EXPECT_LE(plan.speed_limit_mps, p.approach_speed_mps);
+  ASSERT_GE(plan.path.size(), 2u);
+  // The farthest cell of the path 1 m (chamfer, 10 cells) from the wall's cell centres at x = 5.05.
+  EXPECT_NEAR(plan.path.back().x(), 4.05, 0.051);
+  EXPECT_NEAR(plan.path.back().y(), 0.0, 0.051);
+  for (const auto& q : plan.path)
+    EXPECT_LE(q.x(), 4.06) << "never nearer the wall than the stand-off";
+  // There: no approach gets on by approach_min_advance_m, so the no-path episode begins.
+  plan = planner.plan(g, Eigen::Vector2d(3.7, 0.0), 5.0, kStraightEast);
+  EXPECT_EQ(plan.state, PlannerState::kNoPath);
+  EXPECT_FALSE(plan.approach);
+  // Backed off 2 m: still no approach within the episode (no approach / back-out loop).
+  plan = planner.plan(g, Eigen::Vector2d(1.7, 0.0), 6.0, kStraightEast);
+  EXPECT_NE(plan.state, PlannerState::kOk);
+  // A new route ends the episode: approaching is allowed again.
+  planner.newRoute();
+  plan = planner.plan(g, Eigen::Vector2d(1.7, 0.0), 7.0, kStraightEast);
+  EXPECT_EQ(plan.state, PlannerState::kOk);
+  EXPECT_TRUE(plan.approach);
+}
+
+TEST(LocalPlanner, ApproachEndsOnObservedFreeGroundAndIsOffAtZeroStandoff)
+{
+  // Cells 2-4 m ahead are unobserved (finite cost, as far unknown is): the approach stops short of them.
+  TraversabilityGrid g = wallAcross(5.05);
+  for (double x = 2.05; x < 4.0; x += 0.1)
+    for (double y = -9.95; y < 10.0; y += 0.1)
+      setCell(g, x, y, CellClass::kUnknownFar, 5.0f);
+  const LocalPlan plan = LocalPlanner().plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_TRUE(plan.approach);
+  EXPECT_LT(plan.path.back().x(), 2.0);
+  EXPECT_GT(plan.path.back().x(), 1.8);
+  LocalPlannerParams off;
+  off.approach_standoff_m = 0.0;
+  EXPECT_EQ(LocalPlanner(off).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
+  // A real path is never an approach.
+  const LocalPlan open = LocalPlanner().plan(openGrid(), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(open.state, PlannerState::kOk);
+  EXPECT_FALSE(open.approach);
 }

@@ -78,6 +78,12 @@ struct LocalPlannerParams
                                         ///< vehicle back to the barrier it stopped before
   double track_spacing_m = 0.1;         ///< driven-track points at least this far apart, metres
   double track_length_m = 5.0;          ///< driven track kept, metres
+  // Approach to observe: with no way on, drive along the global path up to a stand-off from what blocks it
+  // before stopping. From 8-10 m a passage little wider than the vehicle reads closed (face returns a cell
+  // outside the wall); from a metre it can be resolved. Ends for good (until a real path) once reached.
+  double approach_standoff_m = 1.0;     ///< approach goals keep this far from observed hazards, metres (0 = off)
+  double approach_min_advance_m = 0.5;  ///< an approach must get at least this far on along the path, metres
+  double approach_speed_mps = 0.4;      ///< speed limit while approaching, m/s
 };
 
 enum class PlannerState : std::uint8_t
@@ -102,6 +108,7 @@ struct LocalPlan
   std::size_t expansions = 0;                             ///< A* expansions
   std::size_t goals = 0;                                  ///< exit goals given to the A*
   std::string reason;                                     ///< why there is no path ("" when OK)
+  bool approach = false;  ///< OK, but only approaching what blocks the way to observe it (approach_standoff_m)
 };
 
 class LocalPlanner
@@ -143,6 +150,9 @@ private:
   // Fills goals_ from the global path; returns "" or why there are none.
   std::string exitGoals(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
                         const std::vector<Eigen::Vector2d>& global_path);
+  // With no way on: a path to the farthest global-path cell ahead that is observed free and approach_standoff_m
+  // from observed hazards (full inflation); false when there is none at least approach_min_advance_m on.
+  bool approach(const TraversabilityGrid& grid, const dem_global_planner::Cell& start, LocalPlan& out);
   void limitSpeed(const TraversabilityGrid& grid, LocalPlan& plan) const;
   void recordTrack(const Eigen::Vector2d& robot);
   bool observedFree(const LocalPlan& plan) const;  // free_distance_m covers resume_free_distance_m (or the path)
@@ -167,6 +177,15 @@ private:
   double disc_hard_ = 0.0;           // hard radius they were built for, metres
   std::vector<float> extra_;         // clearance cost per cell (reused)
   std::vector<dem_global_planner::ExitGoal> goals_;
+  struct RouteSample
+  {
+    int row, col;
+    double s;  // arc length from the robot's nearest point of the global path, metres
+  };
+  std::vector<RouteSample> route_;      // the global path's cells inside the inset map, from the robot on (exitGoals)
+  double route_remaining_ = 0.0;        // the global path's length from the robot's nearest point, metres
+  std::vector<float> hazard_distance_;  // cells to the nearest observed hazard (approach; reused)
+  bool approach_done_ = false;          // an approach ended: no more until a real path (or a new route)
   PlannerState state_ = PlannerState::kNoPath;
   bool episode_ = false;               // in an episode without a path (NO_PATH, BACKING_OUT or BLOCKED)
   double no_path_since_ = 0.0;         // when the current episode began, seconds

@@ -134,6 +134,9 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
           "backout_distance_m and backout_speed_mps must be >= 0");
   require(p.backout_tolerance_m > 0.0, "backout_tolerance_m must be > 0 (metres)");
   require(p.track_spacing_m > 0.0 && p.track_length_m >= 0.0, "track_spacing_m must be > 0 and track_length_m >= 0");
+  require(p.approach_standoff_m >= 0.0 && p.approach_min_advance_m >= 0.0,
+          "approach_standoff_m and approach_min_advance_m must be >= 0 (metres; standoff 0 = off)");
+  require(p.approach_speed_mps > 0.0, "approach_speed_mps must be > 0 (m/s)");
 }
 
 double LocalPlanner::stoppingDistance(double speed_mps) const
@@ -216,6 +219,7 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
                                     const std::vector<Eigen::Vector2d>& path)
 {
   goals_.clear();
+  route_.clear();
   if (path.empty())
     return "no global path";
   // Nearest point of the global path to the robot: segment `seg`, point q.
@@ -238,6 +242,7 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
   double remaining = path.size() > seg + 1 ? (path[seg + 1] - q).norm() : 0.0;
   for (std::size_t j = seg + 2; j < path.size(); ++j)
     remaining += (path[j] - path[j - 1]).norm();
+  route_remaining_ = remaining;
 
   const double res = grid.resolution_m, n = grid.size;
   const int m = static_cast<int>(std::ceil(params_.edge_margin_m / res - 1e-9));
@@ -262,6 +267,10 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
     {
       started = true;
       band.push_back(Sample{ row, col, s });
+      if (route_.empty() || route_.back().row != row || route_.back().col != col)
+        route_.push_back(RouteSample{ row, col, s });
+      else
+        route_.back().s = s;  // a cell's farthest sample
       exit_point = p;
       s_exit = s;
       // Drop samples that fell out of the band (keeps it short on long paths).
@@ -326,6 +335,50 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
     }
   }
   return "";
+}
+
+bool LocalPlanner::approach(const TraversabilityGrid& grid, const dem_global_planner::Cell& start, LocalPlan& out)
+{
+  if (params_.approach_standoff_m <= 0.0 || episode_ || route_.empty())
+    return false;
+  const std::size_t cells = grid.cls.size();
+  hazard_distance_.assign(cells, kInfF);
+  bool any = false;
+  for (std::size_t i = 0; i < cells; ++i)
+    if (isObservedHazard(grid.cls[i]))
+    {
+      hazard_distance_[i] = 0.0f;
+      any = true;
+    }
+  if (any)
+    chamferDistance(hazard_distance_, grid.size);
+  const float standoff = static_cast<float>(params_.approach_standoff_m / grid.resolution_m);
+  // Three times the remaining route as exit cost: each metre further on saves more than it costs to drive.
+  constexpr double kAdvanceWeight = 3.0;
+  goals_.clear();
+  for (const RouteSample& x : route_)
+  {
+    const std::size_t k = grid.index(x.row, x.col);
+    if (x.s >= params_.approach_min_advance_m && grid.cls[k] == CellClass::kFree && hazard_distance_[k] >= standoff &&
+        std::isfinite(search_cost_[k]))
+      goals_.push_back({ dem_global_planner::Cell{ x.row, x.col }, kAdvanceWeight * (route_remaining_ - x.s) });
+  }
+  if (goals_.empty())
+    return false;
+  const dem_global_planner::AStarResult r =
+      astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size }, start, goals_);
+  if (!r.found)
+    return false;
+  out.cost = r.total_cost;
+  out.expansions = r.expansions;
+  out.goals = goals_.size();
+  out.path.reserve(r.path.size());
+  for (const auto& c : r.path)
+    out.path.push_back(cellCentre(grid, c.row, c.col));
+  limitSpeed(grid, out);
+  out.speed_limit_mps = std::min(out.speed_limit_mps, params_.approach_speed_mps);
+  out.approach = true;
+  return true;
 }
 
 void LocalPlanner::limitSpeed(const TraversabilityGrid& grid, LocalPlan& out) const
@@ -527,15 +580,24 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   {
     return noPath(robot, now, std::string("no traversable start near the robot: ") + e.what());
   }
+  LocalPlan out;
   if (!r.found)
   {
     std::ostringstream why;
     why << r.reason;
     if (std::isfinite(corridor_half))
       why << " (searched within " << corridor_half << " m of the global path: corridor_half_width_m)";
-    return noPath(robot, now, why.str());
+    inflate(grid, params_.inflation_radius_m);  // the approach keeps the full inflation
+    searchCost(grid, corridor_half, keep_side);
+    if (!approach(grid, dem_global_planner::Cell{ row, col }, out))
+      return noPath(robot, now, why.str());
+    out.reason = "approaching to observe (approach_standoff_m " + std::to_string(params_.approach_standoff_m) +
+                 " m): " + why.str();
+    out.state = state_ = PlannerState::kOk;
+    previous_ = out.path;
+    recordTrack(robot);
+    return out;
   }
-  LocalPlan out;
   out.state = PlannerState::kOk;
   out.cost = r.total_cost;
   out.expansions = r.expansions;

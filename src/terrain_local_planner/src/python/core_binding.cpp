@@ -106,7 +106,10 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(backout_tolerance_m),
                                                     FIELD(blocked_after_s),
                                                     FIELD(track_spacing_m),
-                                                    FIELD(track_length_m) };
+                                                    FIELD(track_length_m),
+                                                    FIELD(approach_standoff_m),
+                                                    FIELD(approach_min_advance_m),
+                                                    FIELD(approach_speed_mps) };
   return t;
 }
 #undef FIELD

@@ -128,6 +128,9 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "resume_free_distance_m", l.resume_free_distance_m);
   param(pnh, "track_spacing_m", l.track_spacing_m);
   param(pnh, "track_length_m", l.track_length_m);
+  param(pnh, "approach_standoff_m", l.approach_standoff_m);
+  param(pnh, "approach_min_advance_m", l.approach_min_advance_m);
+  param(pnh, "approach_speed_mps", l.approach_speed_mps);
   auto positive = [](double v, const char* name) {
     if (!(std::isfinite(v) && v > 0))
       throw std::invalid_argument(std::string("~") + name + " must be > 0, got " + std::to_string(v));
