@@ -121,6 +121,45 @@ TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
       EXPECT_NE(at.cls(x, y), CellClass::kStep) << x << ", " << y;
 }
 
+TEST(Traversability, TheFootOfAWallsFaceTakenForGroundMakesNoPitBeforeIt)
+{
+  // The simulator's segmenter calls the lowest 0.1-0.3 m of a wall's face ground: those cells' "ground" stood
+  // above the ground before the wall, which became a band of negative cells (narrow passages closed).
+  const auto wall = [](double x, double y) {
+    return scene::inBox(x, y, -0.3, 0.3, -3.0, -0.4) || scene::inBox(x, y, -0.3, 0.3, 0.4, 3.0);
+  };
+  scene::Terrain t{ [wall](double x, double y) { return wall(x, y) ? 0.6 : 0.0; } };
+  t.obstacle = wall;
+  TerrainMap map(smallMap());
+  int foot = 0;
+  for (int i = 0; i < 8; ++i)  // approached from 4.5 m to 1.7 m before the wall's face
+  {
+    const Eigen::Vector3d sensor(-4.8 + 0.4 * i, 0.0, kSensorHeight);
+    map.moveTo(sensor.x(), sensor.y());
+    const scene::Cloud cloud = scene::scan(t, sensor);
+    scene::Cloud relabelled;
+    relabelled.ground = cloud.ground;
+    for (std::size_t k = 0; k < cloud.obstacle.size(); k += 3)
+    {
+      const bool low = cloud.obstacle[k + 2] < 0.3f;
+      foot += low;
+      auto& out = low ? relabelled.ground : relabelled.obstacle;
+      out.insert(out.end(), cloud.obstacle.begin() + k, cloud.obstacle.begin() + k + 3);
+    }
+    map.update(relabelled.groundView(), relabelled.obstacleView(), sensor, 0.1 * i);
+  }
+  ASSERT_GT(foot, 20) << "the scans hit the faces' feet";
+  Traversability trav;
+  const Lookup at{ trav.compute(map, 0.0) };
+  int negative = 0;
+  for (double y = -2.55; y < 2.6; y += 0.1)
+    for (double x = -1.25; x < -0.4; x += 0.1)  // the 0.9 m of ground before the face
+      negative += at.cls(x, y) == CellClass::kNegative;
+  EXPECT_EQ(negative, 0);
+  for (double x = -0.25; x < 0.3; x += 0.1)  // the passage
+    EXPECT_NE(at.cls(x, 0.05), CellClass::kNegative) << x;
+}
+
 TEST(Traversability, SlopeBelowTheTipLimitIsPassableAboveIsNotAndIsNoStep)
 {
   for (const double deg : { 15.0, 30.0 })

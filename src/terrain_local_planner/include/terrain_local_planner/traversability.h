@@ -12,7 +12,8 @@
 //    window's edge ((|a| + |b|) * half side, |a|, |b| capped at tan(max_tip_deg)) so that a slope is not a
 //    step. Only the higher side of an edge is a step: the ground beside a wall is not (inflation keeps off).
 //  - negative obstacle: floor more than max_step_m below a neighbour's ground mean (ground returns only:
-//    the top of a box is no reference) within negative_window, allowing
+//    the top of a box is no reference, nor the ground of a cell whose obstacle returns rise a step above it:
+//    the foot of a wall's face, which the segmenter calls ground) within negative_window, allowing
 //    tan(max_tip_deg) per metre beyond the first cell (an admissible slope is not a drop).
 //  - lethal: step > max_step_m, slope > max_tip_deg, negative obstacle. Else cost
 //    slope_weight * slope / max_tip + step_weight * step / max_step + roughness_weight * roughness / roughness_scale.

@@ -231,6 +231,7 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
   const auto& gc = map.groundCountLayer();
   const auto& count = map.countLayer();
   const int sr0 = map.storageRowOffset(), sc0 = map.storageColOffset();
+  const float step_max = static_cast<float>(params_.max_step_m);
   for (int r = begin; r < end; ++r)
   {
     const std::size_t srow = static_cast<std::size_t>((sr0 + r) % n_) * n_;
@@ -240,7 +241,10 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
       const std::size_t w = static_cast<std::size_t>(r) * n_ + c;
       const bool has_ground = gc[s] > 0, has_obstacle = count[s] > gc[s];
       g_[w] = has_ground ? ground[s] : (has_obstacle ? min_z[s] : kNaN);
-      gnd_[w] = has_ground ? ground[s] : kNaN;
+      // A cell whose obstacle returns rise a step above its ground holds a wall or a box: its "ground" is the
+      // foot of that face (the segmenter takes it for ground), no reference a negative obstacle is below.
+      const bool obstacle_cell = has_obstacle && has_ground && max_z[s] > ground[s] + step_max;
+      gnd_[w] = has_ground && !obstacle_cell ? ground[s] : kNaN;
       top_[w] = has_ground || has_obstacle ? std::max(has_ground ? ground[s] : -kInfF, has_obstacle ? max_z[s] : -kInfF)
                                            : kNaN;
       floor_[w] = std::min({ has_ground ? ground[s] : kInfF, has_obstacle ? min_z[s] : kInfF, ub[s] });
