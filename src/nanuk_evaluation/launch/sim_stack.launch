@@ -41,6 +41,12 @@
   <arg name="local_planner_config" default="$(find terrain_local_planner)/config/local_planner.yaml"/>
   <arg name="lockstep" default="true"/>             <!-- the simulator waits for the stack (nanuk_sim.lockstep): outcomes independent of machine load -->
   <arg name="sync_margin_s" default="0.02"/>      <!-- lock-step: sim time the simulator may run past a node's next output (s) -->
+  <!-- /clock: every node wakes on each tick. 20 Hz lands every timer of the stack (the adjuster's and corrector's
+       20 Hz, the 0.25 s and 1 s diagnostics, the global planner's 1 Hz) on a tick; with clock_on_outputs the clock
+       also ticks with every odom/TF (50 Hz) and scan, so a node waiting for TF at a cloud's stamp sees it move within
+       the lock-step margin: 60 ticks per sim s instead of the simulator's default 100 (nanuk_sim README) -->
+  <arg name="clock_rate_hz" default="20.0"/>      <!-- /clock ticks per sim second besides the outputs' (Hz) -->
+  <arg name="clock_on_outputs" default="true"/>   <!-- also tick /clock at every odom and scan (bool) -->
   <arg name="checked_method" value="$(eval arg('method') if arg('method') in ('paper', 'baseline', 'fused') else method_must_be_paper_baseline_or_fused)"/>
   <arg name="use_corrector" value="$(eval arg('checked_method') == 'paper')"/>
   <arg name="use_fused" value="$(eval arg('method') == 'fused')"/>
@@ -59,6 +65,8 @@
     <arg name="odometry" value="$(arg odometry)"/>
     <arg name="gnss_preset" value="$(arg gnss_preset)"/>
   </include>
+  <param name="sim/clock_rate_hz" value="$(arg clock_rate_hz)"/>
+  <param name="sim/clock_on_outputs" value="$(arg clock_on_outputs)"/>
   <rosparam if="$(arg wait_for_recorder)" param="sim/start_after_subscribers">[ground_truth/odom, sim/events]</rosparam>
 
   <!-- the simulator node is /sim (sim.launch): its private start / goal parameters (scripts/evaluate sets them) -->

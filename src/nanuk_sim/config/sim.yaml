@@ -28,6 +28,7 @@ lidar_worker: true          # cast LiDAR scans in a worker process, overlapping 
 physics_rate_hz: 100.0      # fixed physics step rate, Hz
 solver_iterations: 20       # Bullet solver iterations per step (count)
 clock_rate_hz: 100.0        # /clock publications per sim second, Hz
+clock_on_outputs: false     # also tick /clock on every step publishing odom/TF or taking a scan (bool)
 odom_rate_hz: 50.0          # odom, ground_truth/odom, TF odom->base_link and (realistic) TF map->odom rate, Hz (sim time)
 odometry: realistic         # realistic: simulated wheel odometry + GNSS localisation (below; nanuk_sim/odometry.py)
                             # perfect: odom = the true pose, map->odom a static identity (comparison only)

@@ -21,7 +21,12 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_a_slowed_node_decides_within_the_same_sim_time_latency():
+# the simulator's default /clock (every physics step) and sim_stack.launch's (20 Hz + every odom and scan)
+CLOCKS = {"default_100hz": [], "sim_stack_20hz_and_outputs": ["clock_rate_hz:=20.0", "clock_on_outputs:=true"]}
+
+
+@pytest.mark.parametrize("clock", sorted(CLOCKS))
+def test_a_slowed_node_decides_within_the_same_sim_time_latency(clock):
     if shutil.which("rostest") is None or shutil.which("roscore") is None:
         pytest.skip("rostest / roscore not on PATH: source devel/setup.bash of a built workspace")
     if subprocess.run(["rospack", "find", "nanuk_sim"], capture_output=True).returncode != 0:
@@ -39,7 +44,7 @@ def test_a_slowed_node_decides_within_the_same_sim_time_latency():
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     break
             time.sleep(0.1)
-        r = subprocess.run(["rostest", "--reuse-master", "nanuk_sim", "lockstep_slow_node.test"], env=env,
+        r = subprocess.run(["rostest", "--reuse-master", "nanuk_sim", "lockstep_slow_node.test", *CLOCKS[clock]], env=env,
                            capture_output=True, text=True, timeout=600)
     finally:
         os.killpg(core.pid, signal.SIGINT)
