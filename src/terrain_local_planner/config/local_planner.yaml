@@ -37,7 +37,8 @@ stale_ground_margin_m: 0.08  # a ray this far below a cell's remembered ground f
 clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays ending on ground passed through in this many
                              # scans (no new return of its own between) are cleared (scans; 0 = never; 0.3 s at 10 Hz)
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
-clear_stand_m: 0.5           # returns starting within this above the ray's ground stood on it: skimming rays clear them (m)
+clear_stand_m: 2.0           # returns starting within this above the ray's ground stood on it: skimming rays clear them
+                             # (m; 2: every kept return, a walker's upper body too; a lower overhang seen under is forgotten)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)

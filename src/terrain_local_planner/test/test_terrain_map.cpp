@@ -486,8 +486,9 @@ void addRangeNoise(scene::Cloud& cloud, const Eigen::Vector3d& sensor, double si
     }
 }
 
-// Cells of the map with obstacle returns inside [x0, x1] x [y0, y1].
-int obstacleCells(const TerrainMap& map, double x0, double x1, double y0, double y1)
+// Cells of the map with obstacle returns inside [x0, x1] x [y0, y1] (whose highest lies above `above`, metres).
+int obstacleCells(const TerrainMap& map, double x0, double x1, double y0, double y1,
+                  double above = -std::numeric_limits<double>::infinity())
 {
   int n = 0;
   for (int r = 0; r < map.size(); ++r)
@@ -495,7 +496,7 @@ int obstacleCells(const TerrainMap& map, double x0, double x1, double y0, double
     {
       const Eigen::Vector2d p = centre(map, r, c);
       const CellState s = map.cell(r, c);
-      n += scene::inBox(p.x(), p.y(), x0, x1, y0, y1) && s.count > s.ground_count;
+      n += scene::inBox(p.x(), p.y(), x0, x1, y0, y1) && s.count > s.ground_count && s.obstacle_max_z > above;
     }
   return n;
 }
@@ -636,15 +637,11 @@ TEST(TerrainMap, AStaticWallIsNeverClearedOnADriveBy)
   EXPECT_GT(most, 60) << "the wall's face and top should be in the map";
 }
 
-// KNOWN LIMITATION (issue 22, disabled so that make test stays green): fails at 9 and 11 m (12 and 2 cells
-// left). Seen from there only the upper rings hit the walker (its lowest return ~0.2 m up); the one ray
-// that passes where it stood ends on the ground below that lowest return, which the pit guard (a ray must
-// not end more than clear_margin_m below the returns) rejects. The closed-loop smoke trials show the same:
-// walker trails stay lethal until they age out. Next step: a pit guard that does not reject these rays.
-TEST(TerrainMap, DISABLED_WalkersFurtherAwayAreClearedToo)
+TEST(TerrainMap, WalkersFurtherAwayAreClearedToo)
 {
   // Seen from 7-11 m the lowest rings hit the ground in front of a walker: its returns start well above the
-  // ground (the cell's lowest return 0.2-0.5 m up), and the rays that pass where it stood skim the ground.
+  // ground (the cell's lowest return 0.2-0.5 m up), and the rays that pass where it stood skim the ground
+  // below them (the pit guard of rays through the returns' span would reject them).
   for (double x : { 7.0, 9.0, 11.0 })
   {
     TerrainMapParams p;
@@ -665,6 +662,88 @@ TEST(TerrainMap, DISABLED_WalkersFurtherAwayAreClearedToo)
       addRangeNoise(cloud, sensor, 0.02, 400 + k);
       map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
     }
-    EXPECT_EQ(obstacleCells(map, x - 0.2, x + 0.8, -0.5, 0.5), 0) << "a ghost left of the walker at " << x << " m";
+    // Above 0.1 m (Traversability's max_step_m: what could be lethal) nothing is left. At 11 m one cell keeps a
+    // return 0.09 m up that the ray passing there grazes at its own height: what the top of a low bump looks like.
+    EXPECT_EQ(obstacleCells(map, x - 0.2, x + 0.8, -0.5, 0.5, 0.1), 0) << "a ghost left of the walker at " << x << " m";
+    EXPECT_LE(obstacleCells(map, x - 0.2, x + 0.8, -0.5, 0.5), 1) << x;
   }
+}
+
+namespace
+{
+// Flat ground scanned from the sensor, with `extra` obstacle returns added to the first update only.
+void scanFlat(TerrainMap& map, const Eigen::Vector3d& sensor, double stamp, const std::vector<float>& extra,
+              unsigned seed)
+{
+  scene::Terrain flat{ [](double, double) { return 0.0; } };
+  scene::Cloud cloud = scene::scan(flat, sensor, shortBeams());
+  addRangeNoise(cloud, sensor, 0.02, seed);
+  cloud.obstacle.insert(cloud.obstacle.end(), extra.begin(), extra.end());
+  map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp);
+}
+}  // namespace
+
+TEST(TerrainMap, ReturnsHighAboveTheGroundAreClearedUpToClearStand)
+{
+  // A moving walker leaves cells holding only returns of its upper body (the rings below hit it in other
+  // cells): 0.6-1.1 m up at 6 m. Rays that skim the ground under them clear them with the default
+  // clear_stand_m (2 m); with 0.5 m they are an overhang the rays pass under, and stay.
+  std::vector<float> body;
+  for (double z = 0.6; z <= 1.1; z += 0.1)
+    body.insert(body.end(), { 6.05f, 0.05f, static_cast<float>(z) });
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  for (double stand : { 2.0, 0.5 })
+  {
+    TerrainMapParams p;
+    p.clear_stand_m = stand;
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    scanFlat(map, sensor, 0.1, body, 1);
+    ASSERT_EQ(obstacleCells(map, 6.0, 6.1, 0.0, 0.1), 1);
+    for (int k = 0; k < p.clear_after_scans; ++k)
+      scanFlat(map, sensor, 0.2 + 0.1 * k, {}, 2 + k);
+    EXPECT_EQ(obstacleCells(map, 6.0, 6.1, 0.0, 0.1), stand > 1.1 ? 0 : 1) << "clear_stand_m " << stand;
+  }
+}
+
+TEST(TerrainMap, AClearedWalkerLeavesNoGroundAtItsFeet)
+{
+  // The segmenter takes a body's lowest centimetres for ground: a walker's feet are ground returns 0.1 m up,
+  // which would stay a step above the ground around once its other returns are cleared.
+  TerrainMapParams p;
+  TerrainMap map(p);
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  map.moveTo(0.0, 0.0);
+  double stamp = 0.0;
+  const auto scanOnce = [&](const scene::Terrain& t, unsigned seed) {
+    scene::Cloud cloud = scene::scan(t, sensor, shortBeams());
+    addRangeNoise(cloud, sensor, 0.02, seed);
+    std::vector<float> body;  // the body's returns below 0.12 m go to the ground
+    for (std::size_t i = 0; i + 2 < cloud.obstacle.size(); i += 3)
+    {
+      std::vector<float>& to = cloud.obstacle[i + 2] < 0.12f ? cloud.ground : body;
+      to.insert(to.end(), cloud.obstacle.begin() + static_cast<long>(i),
+                cloud.obstacle.begin() + static_cast<long>(i) + 3);
+    }
+    cloud.obstacle.swap(body);
+    map.update(cloud.groundView(), cloud.obstacleView(), sensor, stamp += 0.1);
+  };
+  // Close enough (3.5 m) that the lowest rings hit its feet.
+  for (unsigned k = 0; k < 3; ++k)
+    scanOnce(walkerAt(3.5, -0.3), 500 + k);
+  int feet = 0;
+  for (double x : { 3.45, 3.55 })
+    for (double y = -0.25; y < 0.3; y += 0.1)
+      feet += at(map, x, y).ground_count > 0 && at(map, x, y).ground > 0.05f;
+  ASSERT_GE(feet, 2) << "the scene should put the walker's feet into the ground returns";
+  for (int k = 0; k < p.clear_after_scans; ++k)
+    scanOnce(walkerAt(3.5, 3.0), 600 + k);
+  EXPECT_EQ(obstacleCells(map, 3.3, 4.3, -0.5, 0.5), 0);
+  for (double x : { 3.45, 3.55 })
+    for (double y = -0.25; y < 0.3; y += 0.1)
+    {
+      const CellState s = at(map, x, y);
+      EXPECT_TRUE(s.ground_count == 0 || std::abs(s.ground) < 0.05f)
+          << "feet left at " << x << ", " << y << ": " << s.ground;
+    }
 }

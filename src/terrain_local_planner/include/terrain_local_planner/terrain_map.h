@@ -12,15 +12,18 @@
 //
 // Forgetting what has gone (issue 22): a ray that ends on a ground return and passes through a cell's
 // obstacle returns contradicts them: the obstacle is no longer there. "Through" = below their highest
-// return (by clear_margin_m), not ending lower than their lowest (by clear_margin_m), and either above their
-// lowest (by clear_margin_m) or anywhere when their lowest lies within clear_stand_m of the ground the
-// ray ended on (an obstacle that stood on that ground: the ray skims the ground where it stood). A cell contradicted in clear_after_scans updates with
-// no obstacle return of its own in between loses its obstacle returns (its ground returns and ray bound
-// stay). What a ray cannot pass through is never cleared: a static wall or box (rays end on its face), a
-// pit or hole (rays that end on ground beyond it pass above it; rays into it end on its floor, lower than
-// its walls' returns, or on obstacle returns, which clear nothing), an overhang the rays pass under (a
-// bar), and anything out of view (no ray). At 10 scans per second a cell seen free is cleared within
-// clear_after_scans / 10 s.
+// return (by clear_margin_m), and either above their lowest (by clear_margin_m) and not ending lower than it
+// (by clear_margin_m: a ray into a pit past its walls), or at or under their lowest when it lies within
+// clear_stand_m above the ground the ray ended on (an obstacle that stood on that ground: the ray skims the
+// ground where it stood; a walker seen from 9 m has its lowest return 0.2 m up). A cell contradicted in
+// clear_after_scans updates with no obstacle return of its own in between loses its obstacle returns, and
+// its ground returns of earlier updates (measured while the body stood there: the segmenter takes a walker's
+// feet for ground); its ray bound stays. What a ray cannot pass through is never cleared: a static wall or
+// box (rays end on its face, and it is hit again in every scan that sees it), a pit or hole (rays that end on
+// ground beyond it pass above it; rays into it end on its floor, lower than its walls' returns, or on obstacle
+// returns, which clear nothing), the top of a low bump (rays grazing it pass above its top less clear_margin_m),
+// and anything out of view (no ray). An overhang is kept only when it starts higher than clear_stand_m above
+// the ground. At 10 scans per second a cell seen free is cleared within clear_after_scans / 10 s.
 #pragma once
 
 #include <array>
@@ -87,9 +90,13 @@ struct TerrainMapParams
                                           ///< cell, updates (scans; 0 = never: a map that only ages out), 0 .. 255
   double clear_margin_m = 0.1;            ///< such a ray passes at least this far above the cell's lowest and below its
                                           ///< highest obstacle return, metres (range noise, grazing rays; >= 0)
-  double clear_stand_m = 0.5;  ///< obstacle returns whose lowest lies within this above the ground a ray ended on
+  double clear_stand_m = 2.0;  ///< obstacle returns whose lowest lies within this above the ground a ray ended on
                                ///< stood on it: a ray skimming that ground passes through them; higher, only a ray
-                               ///< above their lowest does (an overhang), metres (>= 0)
+                               ///< above their lowest does (an overhang, kept), metres (>= 0). A moving walker leaves
+                               ///< cells holding only returns of its upper body (0.5-1.3 m up: the rings below hit
+                               ///< it elsewhere); 2 m covers every return the map keeps (max_point_above_sensor_m),
+                               ///< so an overhang lower than that is forgotten once rays pass under it in
+                               ///< clear_after_scans scans without hitting it (the simulated world has none)
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -222,6 +229,10 @@ private:
   // A ray ending on ground at height end_z passed over cell i at heights [lo, hi] (metres): counts against
   // its obstacle returns when it passed through where they were (see the class comment).
   void contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats);
+  // The two ways a ray at heights from lo over a cell, ending on ground at end_z, passes through obstacle
+  // returns whose lowest is `bottom` (metres): through their span, or under them where they stood on that ground.
+  bool throughSpan(float lo, float bottom, float end_z) const;
+  bool underStanding(float lo, float bottom, float end_z) const;
   struct RaySegment
   {
     Eigen::Vector3f end = Eigen::Vector3f::Zero();  // the return (odom)

@@ -215,6 +215,24 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   last_seen_[i] = stamp;
 }
 
+inline bool TerrainMap::throughSpan(float lo, float bottom, float end_z) const
+{
+  // Above the lowest return, and not ending lower than it: a ray ending below the returns went into a pit
+  // or hole past its walls (the floor is no contradiction of them).
+  const float margin = static_cast<float>(params_.clear_margin_m);
+  return lo > bottom + margin && end_z >= bottom - margin;
+}
+
+inline bool TerrainMap::underStanding(float lo, float bottom, float end_z) const
+{
+  // At or below the lowest return, which lies at most clear_stand_m above the ground the ray ended on: the
+  // ray skimmed the ground where something stood (a walker seen from 9 m has its lowest return 0.2 m up, the
+  // ring below it lands in front of it). Higher returns are an overhang the ray passed under (a bar).
+  const float margin = static_cast<float>(params_.clear_margin_m);
+  return lo <= bottom + margin && bottom >= end_z - margin &&
+         bottom <= end_z + static_cast<float>(params_.clear_stand_m);
+}
+
 inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats)
 {
   // Only cells with obstacle returns, none of them from this update, counted once per update.
@@ -222,17 +240,23 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
     return;
   const float margin = static_cast<float>(params_.clear_margin_m);
   const float bottom = min_z_[i], top = max_z_[i];
-  // The ray passed below the top of the returns; and either through their span, or over the ground under
-  // an obstacle that stood on it (its lowest return at the level of the ground the ray ended on). Never a
-  // ray ending lower than the returns (into a pit or hole: the floor is no contradiction of its walls).
-  if (!(hi < top - margin && end_z >= bottom - margin))
+  // The ray passed below the top of the returns (above it: over a pit's floor, a low obstacle's top), and
+  // through their span or under an obstacle that stood on the ground the ray ended on.
+  if (!(hi < top - margin) || !(throughSpan(lo, bottom, end_z) || underStanding(lo, bottom, end_z)))
     return;
-  if (!(lo > bottom + margin || bottom <= end_z + static_cast<float>(params_.clear_stand_m)))
-    return;  // under an overhang (a bar, a branch): the ray passed below what it saw
   miss_seq_[i] = update_seq_;
   if (++contradictions_[i] < params_.clear_after_scans)
     return;
   count_[i] = ground_count_[i];
+  if (ground_seq_[i] != update_seq_)
+  {
+    // Ground returns from before this update were measured while the body stood here: the segmenter takes its
+    // lowest few centimetres (a walker's feet) for ground, and they stay a step above the ground around. Forgotten;
+    // this update's (the stale-ground rule restarted or confirmed the mean) are the ground seen through it.
+    count_[i] = 0;
+    ground_count_[i] = 0;
+    ground_[i] = 0.0f;
+  }
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
   contradictions_[i] = 0;
