@@ -508,3 +508,52 @@ TEST(LocalPlanner, ApproachEndsOnObservedFreeGroundAndIsOffAtZeroStandoff)
   ASSERT_EQ(open.state, PlannerState::kOk);
   EXPECT_FALSE(open.approach);
 }
+
+TEST(LocalPlanner, ABackOutGoesOnToGroundItCanStandOnAndSaysSoWhereThereIsNone)
+{
+  // Driven east from x = 0 to 3 m over ground 15 deg steep beyond x = 1 (5 deg before); then a wall 1.5 m ahead.
+  const auto drive = [](LocalPlanner& planner, const TraversabilityGrid& open, double& t) {
+    for (double x = 0.0; x <= 3.001; x += 0.1, t += 0.1)
+      ASSERT_EQ(planner.plan(open, Eigen::Vector2d(x, 0.0), t, kStraightEast).state, PlannerState::kOk);
+  };
+  const auto sloped = [](TraversabilityGrid g, double level_below_x) {
+    for (int r = 0; r < g.size; ++r)
+      for (int c = 0; c < g.size; ++c)
+        g.slope_deg[g.index(r, c)] = g.origin_x + (c + 0.5) * g.resolution_m < level_below_x ? 5.0f : 15.0f;
+    return g;
+  };
+  for (const double limit : { 10.0, 0.0 })
+  {
+    LocalPlannerParams p = noApproach();
+    p.max_standing_slope_deg = limit;
+    LocalPlanner planner(p);
+    double t = 0.0;
+    drive(planner, sloped(openGrid(), 1.0), t);
+    const TraversabilityGrid closed = sloped(wallAcross(4.55), 1.0);
+    ASSERT_EQ(planner.plan(closed, Eigen::Vector2d(3.0, 0.0), t, kStraightEast).state, PlannerState::kNoPath);
+    const LocalPlan back = planner.plan(closed, Eigen::Vector2d(3.0, 0.0), t + 1.1, kStraightEast);
+    ASSERT_EQ(back.state, PlannerState::kBackingOut);
+    if (limit > 0.0)
+      EXPECT_NEAR(back.path.back().x(), 0.9, 0.11) << "on to the first cell of 5 deg";
+    else
+      EXPECT_NEAR(back.path.back().x(), 2.0, 0.11) << "backout_distance_m only";
+  }
+  // Steep all along the track: backed out to its end, stopped there, and the reason says why.
+  LocalPlanner planner(noApproach());
+  double t = 0.0;
+  drive(planner, sloped(openGrid(), -100.0), t);
+  const TraversabilityGrid closed = sloped(wallAcross(4.55), -100.0);
+  planner.plan(closed, Eigen::Vector2d(3.0, 0.0), t, kStraightEast);
+  LocalPlan back = planner.plan(closed, Eigen::Vector2d(3.0, 0.0), t + 1.1, kStraightEast);
+  ASSERT_EQ(back.state, PlannerState::kBackingOut);
+  EXPECT_NEAR(back.path.back().x(), 0.0, 0.11) << "the track's oldest point";
+  Eigen::Vector2d robot(3.0, 0.0);
+  for (double tt = t + 1.2; back.state == PlannerState::kBackingOut && tt < t + 5.0; tt += 0.1)
+  {
+    robot = back.path[1];  // the next track point
+    back = planner.plan(closed, robot, tt, kStraightEast);
+  }
+  EXPECT_EQ(back.state, PlannerState::kNoPath);
+  EXPECT_NEAR(robot.x(), 0.0, 0.2);
+  EXPECT_NE(back.reason.find("standing on a 15 deg slope"), std::string::npos) << back.reason;
+}

@@ -67,17 +67,20 @@ struct LocalPlannerParams
   double slope_lookahead_m = 2.0;   ///< slopes this far along the path slow the vehicle, metres
   double max_tip_deg = 25.0;        ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
   // No path.
-  double stop_before_backout_s = 1.0;   ///< stand still this long before backing out, seconds
-  double backout_distance_m = 1.0;      ///< back out this far along the driven track per attempt, metres
-  double backout_speed_mps = 0.3;       ///< backing-out speed, m/s
-  double backout_tolerance_m = 0.15;    ///< a track point this close counts as reached, metres
-  double blocked_after_s = 10.0;        ///< no path for this long: BLOCKED, seconds
-  double resume_free_distance_m = 5.0;  ///< BLOCKED ends on a path observed free for this far (or to its
-                                        ///< end), metres: not on one through cells that aged out of view
-                                        ///< into the unknown (they cost finite), which would drive the
-                                        ///< vehicle back to the barrier it stopped before
-  double track_spacing_m = 0.1;         ///< driven-track points at least this far apart, metres
-  double track_length_m = 5.0;          ///< driven track kept, metres
+  double stop_before_backout_s = 1.0;    ///< stand still this long before backing out, seconds
+  double backout_distance_m = 1.0;       ///< back out this far along the driven track per attempt, metres
+  double backout_speed_mps = 0.3;        ///< backing-out speed, m/s
+  double backout_tolerance_m = 0.15;     ///< a track point this close counts as reached, metres
+  double blocked_after_s = 10.0;         ///< no path for this long: BLOCKED, seconds
+  double resume_free_distance_m = 5.0;   ///< BLOCKED ends on a path observed free for this far (or to its
+                                         ///< end), metres: not on one through cells that aged out of view
+                                         ///< into the unknown (they cost finite), which would drive the
+                                         ///< vehicle back to the barrier it stopped before
+  double track_spacing_m = 0.1;          ///< driven-track points at least this far apart, metres
+  double track_length_m = 5.0;           ///< driven track kept, metres
+  double max_standing_slope_deg = 10.0;  ///< without a path the vehicle does not stop on steeper ground (it slides):
+                                         ///< a back-out goes on along the driven track to a cell at most this
+                                         ///< steep; with none on the track it stops and says so, degrees (0 = off)
   // Approach to observe: with no way on, drive along the global path up to a stand-off from what blocks it
   // before stopping. From 8-10 m a passage little wider than the vehicle reads closed (face returns a cell
   // outside the wall); from a metre it can be resolved. Ends for good (until a real path) once reached.
@@ -156,7 +159,9 @@ private:
   void limitSpeed(const TraversabilityGrid& grid, LocalPlan& plan) const;
   void recordTrack(const Eigen::Vector2d& robot);
   bool observedFree(const LocalPlan& plan) const;  // free_distance_m covers resume_free_distance_m (or the path)
-  LocalPlan noPath(const Eigen::Vector2d& robot, double now, std::string reason);
+  LocalPlan noPath(const TraversabilityGrid& grid, const Eigen::Vector2d& robot, double now, std::string reason);
+  double slopeAt(const TraversabilityGrid& grid, const Eigen::Vector2d& p) const;  // degrees, 0 outside the grid
+  bool standable(const TraversabilityGrid& grid, const Eigen::Vector2d& p) const;  // max_standing_slope_deg
   void backOut(const Eigen::Vector2d& robot, double now, LocalPlan& out);
 
   LocalPlannerParams params_;

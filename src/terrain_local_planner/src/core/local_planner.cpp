@@ -137,6 +137,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.approach_standoff_m >= 0.0 && p.approach_min_advance_m >= 0.0,
           "approach_standoff_m and approach_min_advance_m must be >= 0 (metres; standoff 0 = off)");
   require(p.approach_speed_mps > 0.0, "approach_speed_mps must be > 0 (m/s)");
+  require(p.max_standing_slope_deg >= 0.0, "max_standing_slope_deg must be >= 0 (degrees; 0 = off)");
 }
 
 double LocalPlanner::stoppingDistance(double speed_mps) const
@@ -453,7 +454,19 @@ void LocalPlanner::backOut(const Eigen::Vector2d& robot, double now, LocalPlan& 
   out.speed_limit_mps = params_.backout_speed_mps;
 }
 
-LocalPlan LocalPlanner::noPath(const Eigen::Vector2d& robot, double now, std::string reason)
+double LocalPlanner::slopeAt(const TraversabilityGrid& grid, const Eigen::Vector2d& p) const
+{
+  int row = 0, col = 0;
+  return grid.cellOf(p.x(), p.y(), row, col) ? grid.slope_deg[grid.index(row, col)] : 0.0;
+}
+
+bool LocalPlanner::standable(const TraversabilityGrid& grid, const Eigen::Vector2d& p) const
+{
+  return params_.max_standing_slope_deg <= 0.0 || slopeAt(grid, p) <= params_.max_standing_slope_deg;
+}
+
+LocalPlan LocalPlanner::noPath(const TraversabilityGrid& grid, const Eigen::Vector2d& robot, double now,
+                               std::string reason)
 {
   previous_.clear();  // after a stop there is no side to keep
   LocalPlan out;
@@ -477,12 +490,13 @@ LocalPlan LocalPlanner::noPath(const Eigen::Vector2d& robot, double now, std::st
   }
   else if (state_ == PlannerState::kNoPath && now - stopped_since_ >= params_.stop_before_backout_s)
   {
-    // Back out: the track points (newest first) until backout_distance_m from the robot.
+    // Back out: the track points (newest first) until backout_distance_m from the robot, and on to ground
+    // not steeper than max_standing_slope_deg (the vehicle slides where it stands on more).
     std::size_t count = 0;
     for (std::size_t i = track_.size(); i-- > 0;)
     {
       ++count;
-      if ((track_[i] - robot).norm() >= params_.backout_distance_m)
+      if ((track_[i] - robot).norm() >= params_.backout_distance_m && standable(grid, track_[i]))
         break;
     }
     const bool far_enough = count > 0 && (track_[track_.size() - count] - robot).norm() > params_.backout_tolerance_m;
@@ -492,6 +506,14 @@ LocalPlan LocalPlanner::noPath(const Eigen::Vector2d& robot, double now, std::st
       backout_points_ = count;
       backOut(robot, now, out);
     }
+  }
+  if (state_ != PlannerState::kBackingOut && !standable(grid, robot))
+  {
+    std::ostringstream why;
+    why.precision(3);
+    why << "; standing on a " << slopeAt(grid, robot) << " deg slope (max_standing_slope_deg "
+        << params_.max_standing_slope_deg << "): no less steep ground on the driven track";
+    out.reason += why.str();
   }
   out.state = state_;
   return out;
@@ -552,7 +574,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   inflate(grid, params_.inflation_radius_m);
   std::string why = exitGoals(grid, robot, global_path);
   if (!why.empty())
-    return noPath(robot, now, why);
+    return noPath(grid, robot, now, why);
   // The corridor and the previous plan's distances depend on the paths only: once per cycle, whatever the inflation.
   const double corridor_half = corridorHalfWidth(grid, robot, global_path);
   const bool keep_side =
@@ -578,7 +600,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   }
   catch (const std::invalid_argument& e)
   {
-    return noPath(robot, now, std::string("no traversable start near the robot: ") + e.what());
+    return noPath(grid, robot, now, std::string("no traversable start near the robot: ") + e.what());
   }
   LocalPlan out;
   if (!r.found)
@@ -590,7 +612,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
     inflate(grid, params_.inflation_radius_m);  // the approach keeps the full inflation
     searchCost(grid, corridor_half, keep_side);
     if (!approach(grid, dem_global_planner::Cell{ row, col }, out))
-      return noPath(robot, now, why.str());
+      return noPath(grid, robot, now, why.str());
     out.reason = "approaching to observe (approach_standoff_m " + std::to_string(params_.approach_standoff_m) +
                  " m): " + why.str();
     out.state = state_ = PlannerState::kOk;
@@ -612,7 +634,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
     out.reason = "narrow passage: inflation " + std::to_string(params_.narrow_inflation_radius_m) + " m";
   }
   if (state_ == PlannerState::kBlocked && !observedFree(out))
-    return noPath(robot, now, "BLOCKED: the path found is not observed free for resume_free_distance_m");
+    return noPath(grid, robot, now, "BLOCKED: the path found is not observed free for resume_free_distance_m");
   out.state = state_ = PlannerState::kOk;
   previous_ = out.path;
   episode_ = false;

@@ -108,6 +108,7 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(track_spacing_m),
                                                     FIELD(track_length_m),
                                                     FIELD(approach_standoff_m),
+                                                    FIELD(max_standing_slope_deg),
                                                     FIELD(approach_min_advance_m),
                                                     FIELD(approach_speed_mps) };
   return t;

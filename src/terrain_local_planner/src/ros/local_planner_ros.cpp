@@ -129,6 +129,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "track_spacing_m", l.track_spacing_m);
   param(pnh, "track_length_m", l.track_length_m);
   param(pnh, "approach_standoff_m", l.approach_standoff_m);
+  param(pnh, "max_standing_slope_deg", l.max_standing_slope_deg);
   param(pnh, "approach_min_advance_m", l.approach_min_advance_m);
   param(pnh, "approach_speed_mps", l.approach_speed_mps);
   auto positive = [](double v, const char* name) {
