@@ -232,11 +232,25 @@ def shutdown_nodes(master_uri: str, timeout_s: float = 5.0) -> int:
     return len(names)
 
 
-def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: int | None = None) -> None:
+def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: int | None = None,
+                orderly: bool = True) -> None:
     """Shut a trial's launch down: ask every node to exit (shutdown_nodes: what `rosnode kill -a` did, without
     starting a process for it), SIGINT roslaunch (it gives its nodes 15 s), then SIGTERM/SIGKILL; last, kill
     any process still on this trial's master (roslaunch starts each node in a session of its own, so signals
-    to its group do not reach them)."""
+    to its group do not reach them). orderly False (a trial whose recording is complete: the recorder has
+    exited and the bag is closed): SIGKILL roslaunch and every node at once instead. Nothing of a node's
+    orderly exit is part of a trial's result, and it cost about 1.2 CPU s per trial (each rospy node
+    unregisters its topics and services with the master one call at a time, the nodelet manager unloads its
+    nodelets); what the killed nodes leave on a reused master ReusedMaster.clean removes, as it does for a
+    node that died. C++ nodes write each log line at once (trial_env), so launch.log keeps their last lines."""
+    if not orderly:
+        _kill_processes_on(env["ROS_MASTER_URI"], keep)
+        try:
+            proc.wait(grace_s)
+        except subprocess.TimeoutExpired:   # not on this master's environment (cannot happen with trial_env)
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        return
     if proc.poll() is None:
         shutdown_nodes(env["ROS_MASTER_URI"])
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
@@ -561,7 +575,8 @@ def launch_declares(arg: str) -> bool:
 def trial_env(trial_dir: Path, port: int) -> dict:
     """A trial's environment: its own master on loopback, logs and ROS_HOME in the trial folder, the owner tag."""
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
-               ROS_LOG_DIR=str(trial_dir / "ros_log"), ROS_HOME=str(trial_dir / "ros_home"), PYTHONUNBUFFERED="1")
+               ROS_LOG_DIR=str(trial_dir / "ros_log"), ROS_HOME=str(trial_dir / "ros_home"), PYTHONUNBUFFERED="1",
+               ROSCONSOLE_STDOUT_LINE_BUFFERED="1")   # C++ nodes' log lines reach launch.log even if killed
     env.pop("ROS_HOSTNAME", None)   # it would take precedence over ROS_IP
     env[OWNER_ENV] = process_tag()
     return env
@@ -692,7 +707,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
             stop_bag(bag, trial_dir)
             if master is not None:
                 master.watch()
-            stop_launch(launch, env, keep=master.pid if master is not None else None)
+            stop_launch(launch, env, keep=master.pid if master is not None else None, orderly=False)
             if master is not None:
                 left = master.clean()
                 master.trials += 1
