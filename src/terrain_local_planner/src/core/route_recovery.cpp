@@ -37,6 +37,8 @@ RouteRecovery::RouteRecovery(const RouteRecoveryParams& p) : params_(p)
   require(p.max_same_route >= 1, "max_same_route must be >= 1");
   require(std::isfinite(p.no_route_after_s) && p.no_route_after_s >= 0.0, "no_route_after_s must be >= 0 (seconds)");
   require(std::isfinite(p.resume_ok_s) && p.resume_ok_s >= 0.0, "resume_ok_s must be >= 0 (seconds)");
+  require(std::isfinite(p.no_route_confirm_s) && p.no_route_confirm_s >= 0.0,
+          "no_route_confirm_s must be >= 0 (seconds)");
   require(p.check_off_route_m >= 0.0, "check_off_route_m must be >= 0 (metres, 0 = never)");
   require(std::isfinite(p.check_interval_s) && p.check_interval_s > 0.0, "check_interval_s must be > 0 (seconds)");
 }
@@ -114,7 +116,7 @@ void RouteRecovery::onReply(double now, ReplanReply reply, const std::string& me
       }
       break;
     case ReplanReply::kNoRoute:
-      no_route_ = true;
+      no_route_ = now - no_path_since_ >= params_.no_route_confirm_s;
       break;
     case ReplanReply::kError:
     case ReplanReply::kUnavailable:

@@ -53,6 +53,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "replan_interval_s", r.replan_interval_s);
   param(pnh, "max_same_route", r.max_same_route);
   param(pnh, "no_route_after_s", r.no_route_after_s);
+  param(pnh, "no_route_confirm_s", r.no_route_confirm_s);
   param(pnh, "check_off_route_m", r.check_off_route_m);
   param(pnh, "check_interval_s", r.check_interval_s);
   // TerrainMap
