@@ -24,6 +24,7 @@ sync:                       # lock-step with the stack (nanuk_sim/lockstep.py); 
   period_window: 8          # recent stamp intervals the period is the longest of (count)
   timeout_s: 2.0            # a topic silent this long is dropped until it publishes again, s (wall)
   startup_timeout_s: 60.0   # hold the start this long for a publisher on every topic, s (wall)
+  report_period_s: 10.0     # log the lock-step summary (waits per topic) every this many s (sim); 0: at exit only
 lidar_worker: true          # cast LiDAR scans in a worker process, overlapping physics (bool; false: in the node)
 physics_rate_hz: 100.0      # fixed physics step rate, Hz
 solver_iterations: 20       # Bullet solver iterations per step (count)
