@@ -41,6 +41,11 @@ class MetricParams:
                                           # inflation (0.45) plus 0.3 of range noise and cell rounding
     edge_margin_m: float = 1.0            # lethal cells this close to the terrain's edge are the world's edge (the
                                           # simulator's prior_map/edge_margin_m), never ghosts (m)
+    ghost_probe_height_m: float = 0.3     # a cell is in view when the LiDAR sees this high over its ground: its
+                                          # lowest rings pass 0.2-0.4 m over the ground 9-14 m out (m)
+    ghost_view_range_m: float = 15.0      # ... within this of the sensor (the local map's half side) and (m)
+    ghost_blind_m: float = 2.5            # ... beyond this (the simulated VLP-16 sees the ground from 2.5 m) (m)
+    lidar_mount_m: tuple[float, float] = (0.2, 0.665)  # LiDAR ahead of the body centre, above the ground (m)
     lost_radius_m: float = 8.0            # standing still with a moving body this close counts as time lost (m)
     standing_mps: float = 0.1             # "standing": ground-truth speed below this (m/s)
 
@@ -209,11 +214,53 @@ def _box_cells(terrain: Terrain, x: float, y: float, yaw: float, sx: float, sy: 
     return r + r0, cc + c0
 
 
+def _bodies_at(movers: np.ndarray, t: float) -> np.ndarray:
+    """Each moving body's last row (t, id, x, y, yaw, size x, size y) at or before t."""
+    rows = movers[movers[:, 0] <= t]
+    if len(rows) == 0:
+        return rows
+    _, last = np.unique(rows[::-1, 1], return_index=True)     # the first of each id in reversed order
+    return rows[::-1][last]
+
+
+def cells_in_view(terrain: Terrain, traj: Trajectory, movers: np.ndarray, t: float, xy: np.ndarray,
+                  p: MetricParams) -> np.ndarray:
+    """Which of the points xy (map x, y; [n, 2]) the LiDAR sees at time t: the segment from the sensor (the
+    ground-truth pose, lidar_mount_m) to ghost_probe_height_m over the point's ground is above the terrain
+    and outside every moving body's box, ghost_blind_m to ghost_view_range_m away. What "seen free" means
+    for a ghost cell: a ray that low over it would have hit what the map still holds there."""
+    j = int(np.clip(np.searchsorted(traj.t, t), 0, len(traj.t) - 1))
+    yaw = traj.yaw[j]
+    sx, sy = traj.x[j] + p.lidar_mount_m[0] * math.cos(yaw), traj.y[j] + p.lidar_mount_m[0] * math.sin(yaw)
+    sz = float(terrain.height_at(traj.x[j], traj.y[j])[0]) + p.lidar_mount_m[1]
+    d = np.hypot(xy[:, 0] - sx, xy[:, 1] - sy)
+    seen = (d >= p.ghost_blind_m) & (d <= p.ghost_view_range_m)
+    if not seen.any():
+        return seen
+    k = np.flatnonzero(seen)
+    tz = terrain.height_at(xy[k, 0], xy[k, 1]) + p.ghost_probe_height_m
+    steps = max(2, int(math.ceil(p.ghost_view_range_m / terrain.resolution)))
+    f = np.linspace(0.0, 1.0, steps)[1:-1]                       # along each segment, ends excluded
+    px = sx + (xy[k, 0:1] - sx) * f
+    py = sy + (xy[k, 1:2] - sy) * f
+    pz = sz + (tz[:, None] - sz) * f
+    r, c, _ = terrain.to_cell(px, py)                            # the cell under each sample (fast: no interpolation)
+    blocked = (terrain.height[r, c] >= pz).any(axis=1)
+    for _, _, bx, by, byaw, bsx, bsy in _bodies_at(movers, t):
+        c, s_ = math.cos(byaw), math.sin(byaw)
+        u, v = c * (px - bx) + s_ * (py - by), -s_ * (px - bx) + c * (py - by)
+        blocked |= ((np.abs(u) <= bsx / 2) & (np.abs(v) <= bsy / 2)).any(axis=1)
+    seen[k] = ~blocked
+    return seen
+
+
 def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, np.ndarray]],
-                p: MetricParams) -> int:
+                p: MetricParams, traj: Trajectory | None = None) -> int:
     """Most ghost cells in one local_map sample: lethal cells (map x, y) that some moving body covered (its
     box grown by ghost_margin_m, movers rows t, id, x, y, yaw, size x, size y) and that no body has covered
-    for ghost_grace_s, away (ghost_margin_m) from every static hazard and from the terrain's edge."""
+    for ghost_grace_s, away (ghost_margin_m) from every static hazard and from the terrain's edge. With the
+    trajectory, only those seen free again for ghost_grace_s (cells_in_view at the sample and ghost_grace_s
+    and half of it before): what a map cannot clear out of view is no ghost (the issue's target)."""
     last = np.full(terrain.hazard.shape, -np.inf)
     near_static = ndimage.distance_transform_edt(~terrain.hazard) * terrain.resolution <= p.ghost_margin_m \
         if terrain.hazard.any() else np.zeros(terrain.hazard.shape, bool)
@@ -232,8 +279,13 @@ def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, 
         if len(xy) == 0:
             continue
         r, c, inside = terrain.to_cell(xy[:, 0], xy[:, 1])
-        r, c = r[inside], c[inside]
-        ghost = (last[r, c] > -np.inf) & (last[r, c] < t - p.ghost_grace_s) & ~near_static[r, c]
+        ghost = inside & (last[r, c] > -np.inf) & (last[r, c] < t - p.ghost_grace_s) & ~near_static[r, c]
+        if traj is not None and ghost.any():
+            g = np.flatnonzero(ghost)
+            for back in (0.0, p.ghost_grace_s / 2, p.ghost_grace_s):
+                g = g[cells_in_view(terrain, traj, movers, t - back, xy[g], p)]
+            ghost = np.zeros(len(xy), bool)
+            ghost[g] = True
         worst = max(worst, int(ghost.sum()))
     return worst
 
@@ -322,7 +374,7 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
         max_tilt_deg=float(np.degrees(traj.tilt.max())) if traj.tilt is not None else None,
         slope_profile=list(zip(s.tolist(), slopes.tolist())),
         collisions=int(o.collisions),
-        ghost_cells=(ghost_cells(terrain, movers, lethal, p) if movers is not None and len(movers) and lethal
+        ghost_cells=(ghost_cells(terrain, movers, lethal, p, traj) if movers is not None and len(movers) and lethal
                      else None),
         time_lost_s=(time_lost_s(traj, movers, float(traj.t[0]) + (o.goal_time_s if reached else math.inf), p)
                      if movers is not None and len(movers) else None),
