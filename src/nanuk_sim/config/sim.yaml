@@ -129,6 +129,17 @@ bundle:                     # terrain: bundle:DIR
   path_csv: ""              # path CSV (x_m, y_m in map metres); empty = DIR/path.csv or DIR/../path/path.csv
   roughness_m: 0.02         # std of fine roughness added to the upsampled DEM, m
   dem_slope_hazard: true    # mark upsampled DEM steeper than hazard/slope_deg as hazard (bool)
+  # the tiled world (nanuk_sim/tiles.py, README "A world at DEM scale"):
+  tiled: auto               # auto: tiles above max_cells cells | on: always | off: never (too big = error)
+  max_cells: 4000000.0      # largest one-raster crop, cells
+  tile_m: 25.6              # tile side, m
+  load_radius_m: 40.0       # tiles this close to the vehicle are in the LiDAR's ray world, m
+  physics_cells: 257        # side of the physics heightfield window around the vehicle, cells (odd)
+  cache_tiles: 32           # computed tiles kept in memory (LRU), count
+  hazards_per_100m: 4.0     # sub-DEM hazards drawn per 100 m of path, count
+  on_route_share: 0.5       # share of them on the path (within 0.3 m), the rest beside it
+  families: pit,bump,trench,side_slope   # the hazard families drawn
+  apart_m: 3.0              # least gap between two hazards' reaches, m
 lidar:
   channels: 16              # beams (count), ring 0 = lowest
   min_elevation_deg: -15.0  # lowest beam, deg

@@ -216,6 +216,63 @@ def make_caster(p: LidarParams, pb=None):
     return BulletCaster(pb, p.num_threads)
 
 
+class TileCaster:
+    """The ray world of a tiled terrain: one caster (make_caster's backend) per loaded tile, built once when
+    the tile is loaded, so driving on costs one tile's BVH build per new tile instead of a rebuild of every
+    loaded tile (an Embree build of 10 tiles took 2 s on the loaded 2 cores). A ray is cast only against the
+    tiles whose box it crosses (clip_to_box), from where it enters the box; its hit is the nearest over them.
+    The tiles' meshes share their edge vertices and are the one raster's triangles (tiles.py), so the nearest
+    hit is the one the single mesh gives (to float32 precision: each Embree tile is shifted by its own centre)."""
+
+    name = "tiles"
+
+    def __init__(self, p: LidarParams, pb=None) -> None:
+        self.p, self.pb = p, pb
+        self.tiles: dict = {}   # key -> (caster, lo [3], hi [3])
+
+    def set_tiles(self, wanted: dict) -> None:
+        """wanted: key -> a function returning (verts, tris) of that tile; loads the new keys, closes the gone."""
+        for key in [k for k in self.tiles if k not in wanted]:
+            self.tiles.pop(key)[0].close()
+        for key in sorted(k for k in wanted if k not in self.tiles):
+            verts, tris = wanted[key]()
+            caster = make_caster(self.p, self.pb)
+            caster.load(verts, tris)
+            self.tiles[key] = (caster, verts.min(axis=0) - 1e-3, verts.max(axis=0) + 1e-3)
+
+    def load(self, verts: np.ndarray, tris: np.ndarray) -> None:
+        raise RuntimeError("TileCaster holds tiles: use set_tiles")
+
+    def cast(self, frm: np.ndarray, dirs: np.ndarray, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Same contract as BulletCaster.cast."""
+        dist = np.full(len(frm), np.inf)
+        normals = np.zeros((len(frm), 3))
+        f_cols = np.ascontiguousarray(np.asarray(frm, float).T)
+        d = np.ascontiguousarray(np.asarray(dirs, float).T)
+        inv = 1.0 / np.where(d == 0.0, 1e-12, d)   # slab clipping as clip_to_box, one division for every tile
+        length = np.asarray(length, float)
+        for key in sorted(self.tiles):
+            caster, lo, hi = self.tiles[key]
+            enter, leave = np.zeros(len(dist)), length.copy()
+            for k in range(3):
+                ta, tb = (lo[k] - f_cols[k]) * inv[k], (hi[k] - f_cols[k]) * inv[k]
+                np.maximum(enter, np.minimum(ta, tb), out=enter)
+                np.minimum(leave, np.maximum(ta, tb), out=leave)
+            idx = np.nonzero((enter <= leave) & (enter < dist))[0]
+            if not len(idx):
+                continue
+            t, n = caster.cast(frm[idx] + dirs[idx] * enter[idx, None], dirs[idx], leave[idx] - enter[idx])
+            t = enter[idx] + t
+            better = t < dist[idx]
+            dist[idx[better]], normals[idx[better]] = t[better], n[better]
+        return dist, normals
+
+    def close(self) -> None:
+        for caster, _, _ in self.tiles.values():
+            caster.close()
+        self.tiles = {}
+
+
 class Lidar:
     """Casts one scan with a ray caster holding the terrain mesh and returns hits in the lidar frame."""
 

@@ -34,6 +34,17 @@ class BundleCropParams:
     path_csv: str = ""             # path CSV in map metres (columns x_m, y_m or x, y); empty = search DIR
     roughness_m: float = 0.02      # std (m) of the fine roughness added to the upsampled DEM
     dem_slope_hazard: bool = True  # also mark as hazard where the upsampled DEM is steeper than thresholds.slope_deg
+    # The tiled world (tiles.py) for crops too big for one raster:
+    tiled: str = "auto"            # auto: tiled above max_cells cells | on: always | off: never (too big = error)
+    max_cells: float = 4e6         # largest single-raster crop (cells); above it, auto tiles
+    tile_m: float = 25.6           # tile side (m)
+    load_radius_m: float = 40.0    # tiles this close (m) to the vehicle are in the LiDAR's ray world
+    physics_cells: int = 257       # side (cells, odd) of the physics heightfield window round the vehicle
+    cache_tiles: int = 32          # computed tiles kept in memory (LRU)
+    hazards_per_100m: float = 4.0  # tiled: sub-DEM hazards per 100 m of route
+    on_route_share: float = 0.5    # tiled: share of them on the route (the rest beside it)
+    families: str = "pit,bump,trench,side_slope"   # tiled: the hazard families drawn
+    apart_m: float = 3.0           # tiled: least gap (m) between two hazards' reaches
 
 
 def make_terrain(source: str, seed: int, course: CourseParams | None = None,
@@ -108,8 +119,22 @@ def _cut(line: np.ndarray, s0: float, s1: float) -> np.ndarray:
     return np.vstack([ends[0], inner, ends[1]])
 
 
-def crop_bundle(directory: str, seed: int, course: CourseParams, crop: BundleCropParams) -> Terrain:
-    """Crop of the bundle along its path (course_length_m from offset_m), see the module docstring."""
+TILED_MODES = ("auto", "on", "off")
+
+
+def tile_settings(crop: BundleCropParams):
+    """The tiles.TileSettings of a crop's parameters."""
+    from .tiles import TileSettings
+    return TileSettings(tile_m=crop.tile_m, load_radius_m=crop.load_radius_m, cache_tiles=int(crop.cache_tiles),
+                        hazards_per_100m=crop.hazards_per_100m, on_route_share=crop.on_route_share,
+                        families=crop.families, apart_m=crop.apart_m, physics_cells=int(crop.physics_cells))
+
+
+def crop_bundle(directory: str, seed: int, course: CourseParams, crop: BundleCropParams):
+    """Crop of the bundle along its path (course_length_m from offset_m), see the module docstring; a
+    tiles.TiledTerrain when the crop has more than crop.max_cells cells (crop.tiled auto) or crop.tiled is on."""
+    if crop.tiled not in TILED_MODES:
+        raise ValueError(f"bundle tiled must be one of {', '.join(TILED_MODES)}, got {crop.tiled!r}")
     d = Path(directory)
     if not d.is_dir():
         raise TerrainFileError(f"bundle directory {d} does not exist (make one with preprocess_dem / make demo)")
@@ -127,9 +152,14 @@ def crop_bundle(directory: str, seed: int, course: CourseParams, crop: BundleCro
     yn = np.ceil((piece[:, 1].max() + pad) / res) * res
     cols = int(np.ceil((piece[:, 0].max() + pad - xw) / res))
     rows = int(np.ceil((yn - (piece[:, 1].min() - pad)) / res))
-    if rows * cols > 4e6:
-        raise TerrainFileError(f"bundle crop of {rows}x{cols} cells is too big; lower course_length_m or "
-                               f"raise the resolution (now {res} m)")
+    if crop.tiled == "on" or (crop.tiled == "auto" and rows * cols > crop.max_cells):
+        from .tiles import TiledTerrain
+        return TiledTerrain(elev, bx0, by0, bres, piece, seed, course, crop.roughness_m, crop.dem_slope_hazard,
+                            tile_settings(crop), source=f"bundle:{d} seed={seed} tiled",
+                            info={"seed": int(seed), "bundle": str(d), "dem_resolution_m": bres}, whole_path=path)
+    if rows * cols > crop.max_cells:
+        raise TerrainFileError(f"bundle crop of {rows}x{cols} cells is too big; lower course_length_m, "
+                               f"raise the resolution (now {res} m) or use the tiled world (tiled auto|on)")
     g = _Grid(xw, yn, rows, cols, res)
     gx, gy = np.meshgrid(g.x, g.y)
     fr = (by0 - gy) / bres - 0.5

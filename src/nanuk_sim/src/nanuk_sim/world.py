@@ -21,7 +21,7 @@ import numpy as np
 from nanuk_description.dimensions import vehicle_footprint_m
 from nav_geometry.angles import tilt_of_quaternion, yaw_of_quaternion
 
-from .lidar import Lidar, LidarParams, make_caster
+from .lidar import Lidar, LidarParams, TileCaster, make_caster
 from . import outcomes
 from .movers import Mover, boxes_overlap
 from .outcomes import COLLISION, GOAL_REACHED, HAZARD_ENTERED, HAZARD_EXITED, RESET, STUCK, TIPPED_OVER  # noqa: F401
@@ -81,6 +81,7 @@ class Simulation:
         self.time = 0.0
         self.steps = 0
         self.terrain: Terrain | None = None
+        self.tiles: TileStreamer | None = None   # the tiled world's streamer (None: one raster)
         self.vehicle: BulletVehicle | None = None
         self.lidar: Lidar | None = None
         self.limiter = CommandLimiter(params.vehicle)
@@ -96,7 +97,8 @@ class Simulation:
         specs of moving bodies (movers.py), their clocks starting now."""
         pb, p = self.pb, self.p
         for xy, what in ((start[:2], "start"), (goal, "goal")):
-            if not (terrain.x_west <= xy[0] <= terrain.x_east and terrain.y_south <= xy[1] <= terrain.y_north):
+            outside = not (terrain.x_west <= xy[0] <= terrain.x_east and terrain.y_south <= xy[1] <= terrain.y_north)
+            if outside or (getattr(terrain, "tiled", False) and not terrain.in_world(*xy)):
                 raise ValueError(f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) m is outside the terrain "
                                  f"x [{terrain.x_west:.1f}, {terrain.x_east:.1f}] "
                                  f"y [{terrain.y_south:.1f}, {terrain.y_north:.1f}]")
@@ -109,16 +111,29 @@ class Simulation:
         pb.setGravity(0, 0, -p.gravity_mps2, physicsClientId=self.phys)
         pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / p.physics_rate_hz, numSolverIterations=p.solver_iterations,
                                      deterministicOverlappingPairs=1, physicsClientId=self.phys)
-        self._add_heightfield(terrain)
-        lo = [terrain.x_west, terrain.y_south, float(terrain.height.min()) - 0.05]
-        hi = [terrain.x_east, terrain.y_north, float(terrain.height.max()) + 0.05]
-        verts, tris = terrain.mesh()
-        self.lidar = Lidar(p.lidar, np.random.default_rng(p.seed), self.caster)
-        self.lidar.set_bounds(lo, hi)
-        if self.worker is not None:
-            self.worker.load(verts, tris, lo, hi, p.seed)
+        self.tiles = None
+        if getattr(terrain, "tiled", False):   # a world at DEM scale: the tiles near the start now, more as it drives
+            self._tiled_ray_world()
+            self.tiles = TileStreamer(terrain, pb, self.phys, p.vehicle.ground_friction)
+            self.tiles.update(start[0], start[1])
+            self.caster.set_tiles(self.tiles.ray_tile_meshes())
+            lo, hi = self.tiles.bounds()
+            self.lidar = Lidar(p.lidar, np.random.default_rng(p.seed), self.caster)
+            self.lidar.set_bounds(lo, hi)
         else:
-            self.caster.load(verts, tris)
+            self._add_heightfield(terrain)
+            lo = [terrain.x_west, terrain.y_south, float(terrain.height.min()) - 0.05]
+            hi = [terrain.x_east, terrain.y_north, float(terrain.height.max()) + 0.05]
+            verts, tris = terrain.mesh()
+            if isinstance(self.caster, TileCaster):   # a one-raster world after a tiled one
+                self.caster.close()
+                self.caster = make_caster(p.lidar, pb)
+            self.lidar = Lidar(p.lidar, np.random.default_rng(p.seed), self.caster)
+            self.lidar.set_bounds(lo, hi)
+            if self.worker is not None:
+                self.worker.load(verts, tris, lo, hi, p.seed)
+            else:
+                self.caster.load(verts, tris)
         self._scan = None
         self.vehicle = BulletVehicle(pb, self.phys, p.vehicle)
         self._add_movers(movers or [])
@@ -315,7 +330,9 @@ class Simulation:
     @staticmethod
     def _clearance_grid(terrain: Terrain, labels: np.ndarray) -> np.ndarray | None:
         """Distance (m) from each cell centre to the nearest hazard cell centre (inf without hazards);
-        hazards_under's exact shortcut far from every hazard."""
+        hazards_under's exact shortcut far from every hazard. None for a tiled world (no shortcut)."""
+        if getattr(terrain, "tiled", False):
+            return None
         if not labels.any():
             return np.full(labels.shape, np.inf)
         from scipy import ndimage
@@ -327,6 +344,8 @@ class Simulation:
         footprint_cells only returns cells whose centres are within half the bounding box plus half a
         cell of the pose on each axis, i.e. within `reach` below)."""
         t = self.terrain
+        if self._hazard_clearance is None:
+            return False
         r = int(math.floor((t.y_north - y) / t.resolution))
         c = int(math.floor((x - t.x_west) / t.resolution))
         if not (0 <= r < t.rows and 0 <= c < t.cols):
@@ -347,8 +366,30 @@ class Simulation:
         ids = self.labels[r, c]
         return set(int(i) for i in np.unique(ids[ids > 0]))
 
+    def _tiled_ray_world(self) -> None:
+        """A tiled world casts in this process, one caster per tile (lidar.TileCaster): the worker process
+        holds one mesh, and reloading it whole at every new tile is what the tiles avoid."""
+        if self.worker is not None:
+            LOG.info("tiled world: the LiDAR casts in the simulator's process (lidar_worker is for one-raster worlds)")
+            self.worker.close()
+            self.worker = None
+        if not isinstance(self.caster, TileCaster):
+            if self.caster is not None:
+                self.caster.close()
+            self.caster = TileCaster(self.p.lidar, self.pb)
+
+    def _stream_tiles(self, x: float, y: float) -> None:
+        """Tiled world: move the physics window if due; load the ray-world tiles that came within the load
+        radius and drop those left behind."""
+        if not self.tiles.update(x, y):
+            return
+        self.caster.set_tiles(self.tiles.ray_tile_meshes())
+        self.lidar.set_bounds(*self.tiles.bounds())
+
     def _check_events(self, v_cmd: float, w_cmd: float) -> None:
         pos, quat, _, _ = self.vehicle.state()
+        if self.tiles is not None:
+            self._stream_tiles(float(pos[0]), float(pos[1]))
         here = tuple(float(v) for v in pos)
         now = self.hazards_under()
         for i in sorted(now - self.inside):
@@ -390,3 +431,102 @@ class Simulation:
             self.pb.disconnect(physicsClientId=self.phys)
         except Exception:  # already gone  # noqa: BLE001
             pass
+
+
+
+class TileStreamer:
+    """The tiled world (tiles.TiledTerrain) near the vehicle.
+
+    Ray world: one triangle mesh of the corridor tiles whose square comes within load_radius_m of the vehicle,
+    rebuilt when that set changes; a tile is dropped once further than load_radius_m + tile_m / 2 (hysteresis).
+    Physics: ONE heightfield of physics_cells x physics_cells samples on the global lattice, its data replaced
+    in place (pybullet replaceHeightfieldIndex) and the body moved when the vehicle is more than a quarter of
+    the window from its centre. A pybullet heightfield costs about 1 kB per sample and a removed one's memory
+    is not given back (measured: 12 tiles of 257 x 257 samples took 900 MB, and removing them freed ~10 %), so
+    one window reused is what keeps the physics world's memory constant. The window's samples are the
+    lattice's own cell centres, so the ground under the wheels is the same before and after a move. The shape
+    is created with the terrain's height bounds in two samples: Bullet keeps the range (its AABB and local
+    origin) of the creation data, and every window's heights lie inside it."""
+
+    def __init__(self, terrain, pb, client: int, friction: float) -> None:
+        self.terrain, self.pb, self.client, self.friction = terrain, pb, client, float(friction)
+        self.radius = float(terrain.settings.load_radius_m)
+        self.cells = int(terrain.settings.physics_cells) | 1     # odd: the vehicle's cell at the centre
+        self.lo_z, self.hi_z = terrain.height_bounds()
+        self.ray_tiles: set[tuple[int, int]] = set()
+        self.reloads = -1          # ray-world rebuilds after the first
+        self.loads = self.drops = self.moves = 0
+        self.origin: tuple[int, int] | None = None                # global (row, col) of the window's first sample
+        self._last: tuple[float, float] | None = None
+        data = np.full(self.cells * self.cells, self.lo_z, np.float32)   # Bullet's range: [lo_z, hi_z]
+        data[1] = self.hi_z
+        self.shape = pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[terrain.resolution, terrain.resolution, 1.0],
+                                             heightfieldData=data, numHeightfieldRows=self.cells,
+                                             numHeightfieldColumns=self.cells, physicsClientId=client)
+        self.ground = pb.createMultiBody(0, self.shape, basePosition=[0.0, 0.0, (self.lo_z + self.hi_z) / 2],
+                                         physicsClientId=client)
+        pb.changeDynamics(self.ground, -1, lateralFriction=self.friction, physicsClientId=client)
+
+    def update(self, x: float, y: float, min_move_m: float = 0.5) -> bool:
+        """Move the physics window if due, load / drop ray-world tiles for a vehicle at (x, y) (m); True when
+        the ray world's tiles changed. The tile set is not checked again within min_move_m of the last check."""
+        self._physics(x, y)
+        if self._last is not None and math.hypot(x - self._last[0], y - self._last[1]) < min_move_m:
+            return False
+        self._last = (x, y)
+        t = self.terrain
+        want = t.tiles_around(x, y, self.radius)
+        keep = t.tiles_around(x, y, self.radius + t.n * t.resolution / 2)
+        gone, new = {k for k in self.ray_tiles if k not in keep}, want - self.ray_tiles
+        if not gone and not new:
+            return False
+        self.ray_tiles = (self.ray_tiles - gone) | new
+        self.drops += len(gone)
+        self.loads += len(new)
+        self.reloads += 1
+        LOG.debug("tiles: %d in the ray world at (%.1f, %.1f) (%d loads, %d drops)", len(self.ray_tiles), x, y,
+                  self.loads, self.drops)
+        return True
+
+    def _physics(self, x: float, y: float) -> None:
+        t, half = self.terrain, self.cells // 2
+        r = int(math.floor((t.y_north - y) / t.resolution))
+        c = int(math.floor((x - t.x_west) / t.resolution))
+        if self.origin is not None:
+            dr, dc = r - (self.origin[0] + half), c - (self.origin[1] + half)
+            if max(abs(dr), abs(dc)) <= self.cells // 4:
+                return
+        self.origin = (r - half, c - half)
+        h = t.heights_window(self.origin[0], self.origin[1], self.cells, self.cells)
+        if h.min() < self.lo_z or h.max() > self.hi_z:
+            raise ValueError(f"terrain heights [{h.min():.2f}, {h.max():.2f}] m outside the physics window's "
+                             f"bounds [{self.lo_z:.2f}, {self.hi_z:.2f}] m")
+        pb = self.pb
+        pb.createCollisionShape(pb.GEOM_HEIGHTFIELD, meshScale=[t.resolution, t.resolution, 1.0],
+                                heightfieldData=np.ascontiguousarray(np.flipud(h), np.float32).ravel(),
+                                numHeightfieldRows=self.cells, numHeightfieldColumns=self.cells,
+                                replaceHeightfieldIndex=self.shape, physicsClientId=self.client)
+        cx = t.x_west + (self.origin[1] + half + 0.5) * t.resolution
+        cy = t.y_north - (self.origin[0] + half + 0.5) * t.resolution
+        pb.resetBasePositionAndOrientation(self.ground, [cx, cy, (self.lo_z + self.hi_z) / 2], [0.0, 0.0, 0.0, 1.0],
+                                           physicsClientId=self.client)
+        self.moves += 1
+
+    def loaded(self) -> set[tuple[int, int]]:
+        return set(self.ray_tiles)
+
+    def ray_tile_meshes(self) -> dict:
+        """Loaded tile -> a function giving its mesh (lidar.TileCaster.set_tiles)."""
+        t = self.terrain
+        return {key: (lambda key=key: t.tile_mesh(t.tile(*key))) for key in self.ray_tiles}
+
+    def bounds(self) -> tuple[list[float], list[float]]:
+        """The box (m) holding the loaded tiles (Lidar.set_bounds)."""
+        t = self.terrain
+        if not self.ray_tiles:
+            raise ValueError("no tile of the tiled world lies within the load radius of the vehicle")
+        boxes = np.array([t.tile_box(*k) for k in self.ray_tiles])
+        hs = [t.tile(*k).height for k in self.ray_tiles]
+        r = t.resolution   # a tile's mesh reaches half a cell past its box (its neighbours' first samples)
+        return ([float(boxes[:, 0].min()) - r, float(boxes[:, 1].min()) - r, min(float(h.min()) for h in hs) - 0.05],
+                [float(boxes[:, 2].max()) + r, float(boxes[:, 3].max()) + r, max(float(h.max()) for h in hs) + 0.05])
