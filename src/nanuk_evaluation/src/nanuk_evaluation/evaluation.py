@@ -582,10 +582,12 @@ def trial_env(trial_dir: Path, port: int) -> dict:
     return env
 
 
-def launch_command(spec: TrialSpec, terrain, tif: Path, port: int, rp: RunParams) -> list[str]:
+def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: RunParams) -> list[str]:
     sx, sy, syaw = terrain.start
+    world = [f"terrain:=file:{tif}"] if tif is not None else [f"terrain:={spec.terrain}",
+                                                              f"course_length_m:={rp.course.course_length_m}"]
     cmd = ["roslaunch", "--port", str(port), "--screen", LAUNCH_PACKAGE, "sim_stack.launch",
-           f"terrain:=file:{tif}", f"seed:={spec.seed}", f"method:={spec.method}",
+           *world, f"seed:={spec.seed}", f"method:={spec.method}",
            f"real_time_factor:={rp.real_time_factor}", f"linear_speed:={rp.linear_speed}",
            f"start_x:={sx}", f"start_y:={sy}", f"start_yaw:={syaw}",
            f"goal_x:={terrain.goal[0]}", f"goal_y:={terrain.goal[1]}", "gui:=false", "rviz:=false"]
@@ -666,7 +668,9 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
     """Run one trial with the real stack; return its row (metrics or the failure and its log)."""
     trial_dir.mkdir(parents=True, exist_ok=True)
     terrain = trial_terrain(spec, rp.course)
-    tif = write_terrain_tif(terrain, trial_dir / "terrain.tif")
+    # a tiled world (nanuk_sim.tiles, a bundle route too big for one raster) is not written: the simulator
+    # makes the same tiles from the bundle, the seed and the course (a pure function of them)
+    tif = None if getattr(terrain, "tiled", False) else write_terrain_tif(terrain, trial_dir / "terrain.tif")
     for attempt in range(PORT_ATTEMPTS):
         row = _run_once(spec, trial_dir, rp, terrain, tif)
         log = (trial_dir / "launch.log").read_text(errors="replace") if (trial_dir / "launch.log").exists() else ""
@@ -677,7 +681,7 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
     return row
 
 
-def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Path) -> dict:
+def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Path | None) -> dict:
     """One start of a trial's launch and recorder, on this thread's reused master (reuse_master_enabled) or
     on a fresh master port of its own."""
     master = thread_master() if reuse_master_enabled(rp) else None

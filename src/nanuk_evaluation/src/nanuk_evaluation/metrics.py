@@ -145,8 +145,12 @@ def footprint_points(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, p: MetricPar
 def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: Polyline, half_width_m: float
                      ) -> dict[int, float]:
     """Hazard regions with a cell within half_width_m of the path (the route's corridor), each with the
-    arc length (m along the path) where the corridor first meets it."""
-    r, c = np.nonzero(labels)
+    arc length (m along the path) where the corridor first meets it. A tiled world (nanuk_sim.tiles): the
+    same per tile, over the tiles the corridor touches."""
+    if getattr(terrain, "tiled", False):
+        r, c = terrain.hazard_cells_near(terrain.tiles_near(path.points, half_width_m + terrain.resolution))
+    else:
+        r, c = np.nonzero(labels)
     if len(r) == 0:
         return {}
     xs, ys = terrain.cell_centres()
@@ -187,7 +191,11 @@ def footprint_slope_deg(terrain: Terrain, fp: np.ndarray) -> np.ndarray:
 def min_clearance_m(terrain: Terrain, fp: np.ndarray) -> float | None:
     """Smallest distance (m) from any footprint sample point (the edge-inclusive grid of
     footprint_points) to the nearest hazard cell's edge, so within about half a sample step of the
-    rectangle's true clearance; None when the terrain has no hazard. Entered trials are 0 (evaluate_trial)."""
+    rectangle's true clearance; None when the terrain has no hazard. Entered trials are 0 (evaluate_trial).
+    A tiled world: the hazard cells of the tiles the footprints touch and of their neighbours (a clearance
+    beyond one tile, 25.6 m by default, is not searched further; None when there are none)."""
+    if getattr(terrain, "tiled", False):
+        return _min_clearance_tiled(terrain, fp)
     if not terrain.hazard.any():
         return None
     edt = ndimage.distance_transform_edt(~terrain.hazard) * terrain.resolution   # to hazard cell centres
@@ -197,6 +205,24 @@ def min_clearance_m(terrain: Terrain, fp: np.ndarray) -> float | None:
         return None
     d = edt[r[inside], c[inside]] - terrain.resolution / 2   # centre -> edge of the hazard cell
     return float(max(0.0, d.min()))
+
+
+def _min_clearance_tiled(terrain, fp: np.ndarray) -> float | None:
+    from scipy.spatial import cKDTree
+    pts = fp.reshape(-1, 2)
+    r, c, inside = terrain.to_cell(pts[:, 0], pts[:, 1])
+    r, c = r[inside], c[inside]
+    if not len(r):
+        return None
+    n = terrain.n
+    keys = {(int(i) + di, int(j) + dj) for i, j in set(zip((r // n).tolist(), (c // n).tolist()))
+            for di in (-1, 0, 1) for dj in (-1, 0, 1)}
+    hr, hc = terrain.hazard_cells_near({k for k in keys if 0 <= k[0] < terrain.tile_rows
+                                        and 0 <= k[1] < terrain.tile_cols})
+    if not len(hr):
+        return None
+    d, _ = cKDTree(np.stack([hr, hc], axis=1).astype(np.float64)).query(np.stack([r, c], axis=1).astype(np.float64))
+    return float(d.min() * terrain.resolution - terrain.resolution / 2)   # centre -> edge of the hazard cell
 
 
 def _box_cells(terrain: Terrain, x: float, y: float, yaw: float, sx: float, sy: float, grow: float):
