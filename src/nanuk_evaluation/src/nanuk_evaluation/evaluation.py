@@ -267,8 +267,10 @@ def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: 
 
 def _kill_processes_on(master_uri: str, keep: int | None = None) -> int:
     """SIGKILL every process whose environment names this ROS master (leftovers of a trial), except the
-    pid KEEP (a reused master); how many were signalled."""
-    return _kill_where(f"ROS_MASTER_URI={master_uri}".encode(), keep)
+    pid KEEP (a reused master); how many were signalled. roslaunch hands its nodes the URI with a trailing
+    slash (http://127.0.0.1:PORT/), trial_env without: both match."""
+    uri = master_uri.rstrip("/")
+    return _kill_where([f"ROS_MASTER_URI={uri}".encode(), f"ROS_MASTER_URI={uri}/".encode()], keep)
 
 
 def _environ_entries(pid_dir: Path) -> list[bytes]:
@@ -282,12 +284,13 @@ def _pids() -> list[Path]:
     return [d for d in Path("/proc").iterdir() if d.name.isdigit() and int(d.name) != os.getpid()]
 
 
-def _kill_where(entry: bytes, keep: int | None = None) -> int:
-    """SIGKILL the processes whose environment has this exact NAME=VALUE entry (but pid KEEP); how many were
-    signalled."""
+def _kill_where(entries: bytes | list[bytes], keep: int | None = None) -> int:
+    """SIGKILL the processes whose environment has this exact NAME=VALUE entry, or one of these (but pid KEEP);
+    how many were signalled."""
+    wanted = {entries} if isinstance(entries, bytes) else set(entries)
     n = 0
     for pid_dir in _pids():
-        if int(pid_dir.name) != keep and entry in _environ_entries(pid_dir):
+        if int(pid_dir.name) != keep and wanted.intersection(_environ_entries(pid_dir)):
             try:
                 os.kill(int(pid_dir.name), signal.SIGKILL)
                 n += 1
