@@ -239,10 +239,11 @@ def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: 
     any process still on this trial's master (roslaunch starts each node in a session of its own, so signals
     to its group do not reach them). orderly False (a trial whose recording is complete: the recorder has
     exited and the bag is closed): SIGKILL roslaunch and every node at once instead. Nothing of a node's
-    orderly exit is part of a trial's result, and it cost about 1.2 CPU s per trial (each rospy node
-    unregisters its topics and services with the master one call at a time, the nodelet manager unloads its
-    nodelets); what the killed nodes leave on a reused master ReusedMaster.clean removes, as it does for a
-    node that died. C++ nodes write each log line at once (trial_env), so launch.log keeps their last lines."""
+    orderly exit is part of a trial's result, and it was most of a trial's ~1.6 CPU s of teardown (each rospy
+    node unregisters its topics and services with the master one call at a time, the nodelet manager unloads
+    its nodelets; measured 1.55 -> 0.96 CPU s, docs/evaluation.md); what the killed nodes leave on a reused
+    master ReusedMaster.clean removes, as it does for a node that died. C++ nodes write each
+    log line at once (trial_env), so launch.log keeps their last lines."""
     if not orderly:
         _kill_processes_on(env["ROS_MASTER_URI"], keep)
         try:
