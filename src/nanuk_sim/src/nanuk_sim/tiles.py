@@ -319,11 +319,11 @@ class TiledTerrain:
         out = np.zeros(len(r), dtype)
         if not len(r):
             return out.reshape(shape)
-        ti, tj = r // n, c // n
-        keys, inv = np.unique(np.stack([ti, tj], axis=1), axis=0, return_inverse=True)
-        inv = inv.ravel()
-        for k, (i, j) in enumerate(keys.tolist()):
-            sel = inv == k
+        key = (r // n) * (self.tile_cols + 2) + (c // n)   # one integer per tile (grouped by a sort, not a mask per tile)
+        order = np.argsort(key, kind="stable")
+        bounds = np.flatnonzero(np.diff(key[order])) + 1
+        for sel in np.split(order, bounds):
+            i, j = int(r[sel[0]] // n), int(c[sel[0]] // n)
             t = self.tile(i, j)
             out[sel] = getattr(t, what)[r[sel] - t.r0, c[sel] - t.c0]
         return out.reshape(shape)
