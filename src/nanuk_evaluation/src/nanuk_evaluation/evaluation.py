@@ -241,9 +241,9 @@ def stop_launch(proc: subprocess.Popen, env: dict, grace_s: float = 25.0, keep: 
     exited and the bag is closed): SIGKILL roslaunch and every node at once instead. Nothing of a node's
     orderly exit is part of a trial's result, and it was most of a trial's ~1.6 CPU s of teardown (each rospy
     node unregisters its topics and services with the master one call at a time, the nodelet manager unloads
-    its nodelets; measured 1.55 -> 0.96 CPU s, docs/evaluation.md); what the killed nodes leave on a reused
-    master ReusedMaster.clean removes, as it does for a node that died. C++ nodes write each
-    log line at once (trial_env), so launch.log keeps their last lines."""
+    its nodelets; measured 1.58 -> 0.82 CPU s, ~0.4 s net of the longer clean-up, docs/evaluation.md); what
+    the killed nodes leave on a reused master ReusedMaster.clean removes, as it does for a node that died.
+    C++ nodes write each log line at once (trial_env), so launch.log keeps their last lines."""
     if not orderly:
         _kill_processes_on(env["ROS_MASTER_URI"], keep)
         try:
