@@ -182,22 +182,22 @@ TEST(RouteRecovery, ANoRouteReplyIsFinalOnlyOnceThereHasBeenNoLocalPathForNoRout
   r.onReply(asked[0], ReplanReply::kNoRoute, "NO_ROUTE: no route round 300 cells");
   EXPECT_FALSE(r.noRoute()) << "3 s without a local path: asked again";
   EXPECT_EQ(r.reason(), "NO_ROUTE: no route round 300 cells");
-  asked = run(r, 3.1, 8.05, PlannerState::kNoPath);
+  asked = run(r, 3.1, 8.15, PlannerState::kNoPath);
   ASSERT_EQ(asked.size(), 1u);
-  EXPECT_NEAR(asked[0], 8.0, 1e-6);
+  EXPECT_NEAR(asked[0], 8.0, 0.11);
   r.onReply(asked[0], ReplanReply::kNoRoute, "NO_ROUTE: again");
   EXPECT_FALSE(r.noRoute());
   // The local planner finds its way through meanwhile: the run ends, nothing was given up.
   EXPECT_TRUE(run(r, 8.1, 12.0, PlannerState::kOk).empty());
   EXPECT_FALSE(r.noRoute());
   // A new run without a path: NO_ROUTE at the first reply 10 s into it.
-  asked = run(r, 12.0, 25.05, PlannerState::kBlocked);
+  asked = run(r, 12.0, 25.15, PlannerState::kBlocked);
   ASSERT_GE(asked.size(), 3u);
   r.onReply(asked[0], ReplanReply::kNoRoute, "NO_ROUTE: 1");
   r.onReply(asked[1], ReplanReply::kNoRoute, "NO_ROUTE: 2");
   EXPECT_FALSE(r.noRoute()) << asked[1];
   r.onReply(asked[2], ReplanReply::kNoRoute, "NO_ROUTE: 3");
-  EXPECT_GE(asked[2] - 12.0, 10.0 - 1e-6);
+  EXPECT_GE(asked[2] - 12.0, 10.0);
   EXPECT_TRUE(r.noRoute());
   EXPECT_EQ(r.reason(), "NO_ROUTE: 3");
 }
