@@ -490,16 +490,17 @@ TEST(LocalPlanner, ApproachDrivesSlowlyUpToTheStandoffFromWhatBlocksTheWayThenSt
 
 TEST(LocalPlanner, ApproachEndsOnObservedFreeGroundAndIsOffAtZeroStandoff)
 {
-  // Cells 2-4 m ahead are unobserved (finite cost, as far unknown is): the approach stops short of them.
-  TraversabilityGrid g = wallAcross(5.05);
+  // Cells 2-4 m ahead are unobserved (finite cost, as far unknown is), observed free ground beyond them up to a
+  // wall at 7 m: the approach neither drives over the unknown (a trench's unseen rim) nor ends within the
+  // stand-off of it.
+  TraversabilityGrid g = wallAcross(7.05);
   for (double x = 2.05; x < 4.0; x += 0.1)
     for (double y = -9.95; y < 10.0; y += 0.1)
       setCell(g, x, y, CellClass::kUnknownFar, 5.0f);
   const LocalPlan plan = LocalPlanner().plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
   EXPECT_TRUE(plan.approach);
-  EXPECT_LT(plan.path.back().x(), 2.0);
-  EXPECT_GT(plan.path.back().x(), 1.8);
+  EXPECT_NEAR(plan.path.back().x(), 1.05, 0.051) << "the stand-off from the unobserved cells too";
   LocalPlannerParams off;
   off.approach_standoff_m = 0.0;
   EXPECT_EQ(LocalPlanner(off).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);

@@ -84,7 +84,7 @@ struct LocalPlannerParams
   // Approach to observe: with no way on, drive along the global path up to a stand-off from what blocks it
   // before stopping. From 8-10 m a passage little wider than the vehicle reads closed (face returns a cell
   // outside the wall); from a metre it can be resolved. Ends for good (until a real path) once reached.
-  double approach_standoff_m = 1.0;     ///< approach goals keep this far from observed hazards, metres (0 = off)
+  double approach_standoff_m = 1.0;     ///< approach goals keep this far from all but observed ground, m (0 = off)
   double approach_min_advance_m = 0.5;  ///< an approach must get at least this far on along the path, metres
   double approach_speed_mps = 0.4;      ///< speed limit while approaching, m/s
 };

@@ -345,10 +345,14 @@ bool LocalPlanner::approach(const TraversabilityGrid& grid, const dem_global_pla
   const std::size_t cells = grid.cls.size();
   hazard_distance_.assign(cells, kInfF);
   bool any = false;
+  // The stand-off is kept from whatever is not observed free ground, and the approach drives over observed ground
+  // only: the near rim and the floor of a trench seen from afar are unobserved (finite cost for the real plan),
+  // and an approach that kept its distance from the observed hazards alone stopped with its front over one.
   for (std::size_t i = 0; i < cells; ++i)
-    if (isObservedHazard(grid.cls[i]))
+    if (grid.cls[i] != CellClass::kFree && grid.cls[i] != CellClass::kSupported)
     {
       hazard_distance_[i] = 0.0f;
+      search_cost_[i] = kInfF;
       any = true;
     }
   if (any)
