@@ -176,7 +176,9 @@ TEST(RouteRecovery, PathsFoundNowAndThenWhileProbingDoNotRestartTheClock)
 
 TEST(RouteRecovery, ANoRouteReplyIsFinalOnlyOnceThereHasBeenNoLocalPathForNoRouteConfirm)
 {
-  RouteRecovery r;  // replan after 3 s, every 5 s, confirm 10 s
+  RouteRecoveryParams p;
+  p.no_route_confirm_s = 10.0;  // replan after 3 s, every 5 s (the defaults), confirm 10 s
+  RouteRecovery r(p);
   std::vector<double> asked = run(r, 0.0, 3.05, PlannerState::kNoPath);
   ASSERT_EQ(asked.size(), 1u);
   r.onReply(asked[0], ReplanReply::kNoRoute, "NO_ROUTE: no route round 300 cells");

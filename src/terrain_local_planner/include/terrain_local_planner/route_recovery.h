@@ -24,20 +24,21 @@ namespace terrain_local_planner
 {
 struct RouteRecoveryParams
 {
-  bool replanning = true;            ///< a global planner that replans is running (its `replan` service)
-  double replan_after_s = 3.0;       ///< no local path this long: ask for another route, seconds
-  double resume_ok_s = 3.0;          ///< a no-path run ends only after this long with a path: paths found now and
-                                     ///< then while probing a barrier (NO_PATH, BACKING_OUT, OK, NO_PATH...) do
-                                     ///< not restart its clock, seconds
-  double replan_interval_s = 5.0;    ///< then at most this often while there is still none, seconds
-  int max_same_route = 2;            ///< SAME_ROUTE replies in a row (no path all along) before NO_ROUTE (>= 1)
-  double check_off_route_m = 4.0;    ///< farther than this from the route while driving: check it (metres, 0 = never)
-  double check_interval_s = 2.0;     ///< at most this often, seconds
-  double no_route_after_s = 20.0;    ///< without replanning: no local path this long (by then BLOCKED) is NO_ROUTE, s
-  double no_route_confirm_s = 10.0;  ///< a NO_ROUTE reply is final only once the local planner has had no path this
-                                     ///< long; before, it is asked again every replan_interval_s: the planner's
-                                     ///< overlay (0.25 m cells) closes passages the local map (0.1 m) resolves
-                                     ///< from nearer a few seconds later, seconds
+  bool replanning = true;           ///< a global planner that replans is running (its `replan` service)
+  double replan_after_s = 3.0;      ///< no local path this long: ask for another route, seconds
+  double resume_ok_s = 3.0;         ///< a no-path run ends only after this long with a path: paths found now and
+                                    ///< then while probing a barrier (NO_PATH, BACKING_OUT, OK, NO_PATH...) do
+                                    ///< not restart its clock, seconds
+  double replan_interval_s = 5.0;   ///< then at most this often while there is still none, seconds
+  int max_same_route = 2;           ///< SAME_ROUTE replies in a row (no path all along) before NO_ROUTE (>= 1)
+  double check_off_route_m = 4.0;   ///< farther than this from the route while driving: check it (metres, 0 = never)
+  double check_interval_s = 2.0;    ///< at most this often, seconds
+  double no_route_after_s = 20.0;   ///< without replanning: no local path this long (by then BLOCKED) is NO_ROUTE, s
+  double no_route_confirm_s = 0.0;  ///< a NO_ROUTE reply is final only once the local planner has had no path this
+                                    ///< long; before, it is asked again every replan_interval_s: the planner's
+                                    ///< overlay (0.25 m cells) closes passages the local map (0.1 m) resolves
+                                    ///< from nearer a few seconds later, seconds (0: the first is final; at 10 s
+                                    ///< the blocked_fused rostest wandered 106 m along a closed trench)
 };
 
 enum class ReplanReply
