@@ -98,7 +98,7 @@ resume_free_distance_m: 5.0  # BLOCKED ends on a path observed free this far, no
 track_spacing_m: 0.1         # driven-track points at least this far apart (m)
 track_length_m: 5.0          # driven track kept (m)
 max_standing_slope_deg: 10.0 # no path: back out on along the track to ground at most this steep before stopping (deg; 0 off)
-approach_standoff_m: 1.0     # no way on: approach along the global path up to this far from the hazards (m; 0 off)
+approach_standoff_m: 1.0     # no way on: approach along the path, on observed ground, to this far from the rest (m; 0 off)
 approach_min_advance_m: 0.5  # ... when that gets at least this far on along the path (m)
 approach_speed_mps: 0.4      # speed limit while approaching (m/s)
 
