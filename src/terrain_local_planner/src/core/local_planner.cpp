@@ -22,6 +22,18 @@ Eigen::Vector2d cellCentre(const TraversabilityGrid& g, int row, int col)
   return { g.origin_x + (col + 0.5) * g.resolution_m, g.origin_y + (row + 0.5) * g.resolution_m };
 }
 
+// The A* result as a plan: its cells' centres (odom), cost, expansions and goal count.
+void takePath(const TraversabilityGrid& grid, const dem_global_planner::AStarResult& r, std::size_t goals,
+              LocalPlan& out)
+{
+  out.cost = r.total_cost;
+  out.expansions = r.expansions;
+  out.goals = goals;
+  out.path.reserve(r.path.size());
+  for (const auto& c : r.path)
+    out.path.push_back(cellCentre(grid, c.row, c.col));
+}
+
 // Two-pass chamfer distance transform in place (Borgefors 1986, weights 1 and sqrt 2): each cell's
 // distance, in cells, to the nearest cell that holds 0 (within 8 % of the Euclidean distance).
 void chamferDistance(std::vector<float>& d, int n)
@@ -374,12 +386,7 @@ bool LocalPlanner::approach(const TraversabilityGrid& grid, const dem_global_pla
       astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size }, start, goals_);
   if (!r.found)
     return false;
-  out.cost = r.total_cost;
-  out.expansions = r.expansions;
-  out.goals = goals_.size();
-  out.path.reserve(r.path.size());
-  for (const auto& c : r.path)
-    out.path.push_back(cellCentre(grid, c.row, c.col));
+  takePath(grid, r, goals_.size(), out);
   limitSpeed(grid, out);
   out.speed_limit_mps = std::min(out.speed_limit_mps, params_.approach_speed_mps);
   out.approach = true;
@@ -625,12 +632,7 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
     return out;
   }
   out.state = PlannerState::kOk;
-  out.cost = r.total_cost;
-  out.expansions = r.expansions;
-  out.goals = goals_.size();
-  out.path.reserve(r.path.size());
-  for (const auto& c : r.path)
-    out.path.push_back(cellCentre(grid, c.row, c.col));
+  takePath(grid, r, goals_.size(), out);
   limitSpeed(grid, out);
   if (narrow)
   {
