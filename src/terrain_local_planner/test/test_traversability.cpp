@@ -90,13 +90,25 @@ TEST(Traversability, BumpBelowTheStepLimitIsPassableAndOneAboveIsNot)
 // Two walls 0.8 m apart (a passage 1.2 vehicle widths wide): the lethal cells are the walls' own cells, so a
 // planner inflating them by half the vehicle's width still finds the passage (each wall read a cell thicker
 // a side before, and passages under ~1.5 widths were refused).
+namespace
+{
+// A 0.6 m wall across x = 0 (0.6 m thick) with a 0.8 m passage at y = 0; the segmenter calls it obstacle.
+bool passageWall(double x, double y)
+{
+  return scene::inBox(x, y, -0.3, 0.3, -3.0, -0.4) || scene::inBox(x, y, -0.3, 0.3, 0.4, 3.0);
+}
+
+scene::Terrain passageWallTerrain()
+{
+  scene::Terrain t{ [](double x, double y) { return passageWall(x, y) ? 0.6 : 0.0; } };
+  t.obstacle = passageWall;
+  return t;
+}
+}  // namespace
+
 TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
 {
-  const auto wall = [](double x, double y) {
-    return scene::inBox(x, y, -0.3, 0.3, -3.0, -0.4) || scene::inBox(x, y, -0.3, 0.3, 0.4, 3.0);
-  };
-  scene::Terrain t{ [wall](double x, double y) { return wall(x, y) ? 0.6 : 0.0; } };
-  t.obstacle = wall;
+  const scene::Terrain t = passageWallTerrain();
   TerrainMap map(smallMap());
   const Eigen::Vector3d sensor(-2.5, 0.0, kSensorHeight);  // scanned from 2.5 m before it: its faces are seen
   map.moveTo(sensor.x(), sensor.y());
@@ -113,7 +125,8 @@ TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
       EXPECT_NE(at.cls(x, y), CellClass::kStep) << x << ", " << y;
       EXPECT_TRUE(std::isfinite(at.cost(x, y))) << x << ", " << y << " class " << int(at.cls(x, y));
     }
-    face_steps += wall(-0.25, y) && (at.cls(-0.35, y) == CellClass::kStep || at.cls(-0.25, y) == CellClass::kStep);
+    face_steps +=
+        passageWall(-0.25, y) && (at.cls(-0.35, y) == CellClass::kStep || at.cls(-0.25, y) == CellClass::kStep);
   }
   EXPECT_GE(face_steps, 40) << "the wall's seen face is a step";
   for (double x = -0.25; x < 0.3; x += 0.1)  // the passage: 0.8 m between the faces
@@ -125,11 +138,7 @@ TEST(Traversability, TheFootOfAWallsFaceTakenForGroundMakesNoPitBeforeIt)
 {
   // The simulator's segmenter calls the lowest 0.1-0.3 m of a wall's face ground: those cells' "ground" stood
   // above the ground before the wall, which became a band of negative cells (narrow passages closed).
-  const auto wall = [](double x, double y) {
-    return scene::inBox(x, y, -0.3, 0.3, -3.0, -0.4) || scene::inBox(x, y, -0.3, 0.3, 0.4, 3.0);
-  };
-  scene::Terrain t{ [wall](double x, double y) { return wall(x, y) ? 0.6 : 0.0; } };
-  t.obstacle = wall;
+  const scene::Terrain t = passageWallTerrain();
   TerrainMap map(smallMap());
   int foot = 0;
   for (int i = 0; i < 8; ++i)  // approached from 4.5 m to 1.7 m before the wall's face
