@@ -87,9 +87,6 @@ TEST(Traversability, BumpBelowTheStepLimitIsPassableAndOneAboveIsNot)
   EXPECT_GT(at.cost(2.55, 0.05), at.cost(0.05, 5.05));
 }
 
-// Two walls 0.8 m apart (a passage 1.2 vehicle widths wide): the lethal cells are the walls' own cells, so a
-// planner inflating them by half the vehicle's width still finds the passage (each wall read a cell thicker
-// a side before, and passages under ~1.5 widths were refused).
 namespace
 {
 // A 0.6 m wall across x = 0 (0.6 m thick) with a 0.8 m passage at y = 0; the segmenter calls it obstacle.
@@ -106,6 +103,9 @@ scene::Terrain passageWallTerrain()
 }
 }  // namespace
 
+// Two walls 0.8 m apart (a passage 1.2 vehicle widths wide): the lethal cells are the walls' own cells, so a
+// planner inflating them by half the vehicle's width still finds the passage (each wall read a cell thicker
+// a side before, and passages under ~1.5 widths were refused).
 TEST(Traversability, WallIsAStepOnItsOwnCellsOnly)
 {
   const scene::Terrain t = passageWallTerrain();
