@@ -149,5 +149,13 @@ def test_consecutive_trials_share_one_clean_master_and_reach_the_goal(tmp_path):
         assert row["reached_goal"] and row["end"] == "goal"
     assert masters[0] == masters[1], "the second trial did not run on the first one's master (it was not clean)"
     # the same seed on a reused and on a fresh master: the same drive within the lock-step's margin
-    assert abs(rows[1]["time_to_goal_s"] - fresh["time_to_goal_s"]) < 0.5
+    assert abs(rows[1]["time_to_goal_s"] - fresh["time_to_goal_s"]) < 0.5, \
+        _drive_log(tmp_path / "t1") + _drive_log(tmp_path / "fresh")
     assert abs(rows[1]["path_length_m"] - fresh["path_length_m"]) < 0.1
+
+
+def _drive_log(trial_dir) -> str:
+    """The lines of a trial's launch log that tell when its vehicle stood (mode changes, lock-step, stale inputs)."""
+    keys = ("lockstep", "lock-step", "mode", "stale", "global_path", "GOAL", "RESET", "no TF")
+    lines = (trial_dir / "launch.log").read_text(errors="replace").splitlines()
+    return f"\n--- {trial_dir.name}:\n" + "\n".join(ln for ln in lines if any(k in ln for k in keys))

@@ -83,7 +83,34 @@ def test_stop_ends_the_wait():
 
 
 @pytest.mark.parametrize("kw", [dict(margin_s=-0.1), dict(initial_period_s=0.0), dict(period_window=0), dict(timeout_s=0.0),
-                                dict(startup_timeout_s=-1.0)])
+                                dict(startup_timeout_s=-1.0), dict(alive_timeout_s=0.0)])
 def test_bad_parameters_are_refused(kw):
     with pytest.raises(ValueError):
         Lockstep(LockstepParams(topics=["x"], **kw))
+
+
+def test_a_late_topic_whose_publisher_is_connected_is_waited_for_longer():
+    # A live node stalled by a loaded machine must not be left behind after timeout_s; a dead one must.
+    wall = FakeWall()
+    alive = {"state": True, "other": False}
+    ls = Lockstep(LockstepParams(topics=["state", "other"], initial_period_s=0.1, timeout_s=2.0, alive_timeout_s=30.0),
+                  wall=wall, connected=alive.get)
+    ls.anchor(0.0)
+    done = []
+    th = threading.Thread(target=lambda: done.append(ls.wait_for(0.5)))
+    th.start()
+    wall.t = 2.5
+    time.sleep(0.3)
+    assert not done                               # "other" (no publisher) dropped, "state" still awaited
+    assert ls.blocking(0.5) == ["state"]
+    ls.heard("state", 0.45)                       # the stalled node catches up: the step goes on
+    th.join(timeout=2.0)
+    assert done == [["other"]]
+    alive["state"] = True
+    done.clear()
+    th = threading.Thread(target=lambda: done.append(ls.wait_for(5.0)))
+    th.start()
+    time.sleep(0.15)
+    wall.t = 40.0                                 # silent beyond alive_timeout_s: dropped even though connected
+    th.join(timeout=2.0)
+    assert done == [["state"]]

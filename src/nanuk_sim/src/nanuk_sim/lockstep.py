@@ -7,9 +7,12 @@ the same seed gives different outcomes on a busy and an idle machine. Lock-step 
 simulator never advances past the newest stamp each sync topic has published plus that topic's period
 (the longest of its recent stamp intervals) plus `margin_s`: the node's next output is then all it
 waits for. The corrector stamps its state with the cloud it came from, the adjuster its status with
-the time of its control step. A topic silent for `timeout_s` of wall time is dropped from the sync (the
-node died or never ran: the vehicle's own watchdog must then act, and the simulator keeps going) and
-rejoins when it publishes again.
+the time of its control step. A topic silent for `timeout_s` of wall time with no publisher connected is
+dropped from the sync (the node died or never ran: the vehicle's own watchdog must then act, and the
+simulator keeps going) and rejoins when it publishes again. A topic whose publisher is still connected is
+waited for `alive_timeout_s`: a live node stalled by a loaded machine (seconds at a time on a busy CI
+runner) would otherwise be dropped, the simulator would run ahead of it, and the trial would depend on the
+machine's load.
 """
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Callable
 
 log = logging.getLogger(__name__)
 
@@ -29,7 +33,8 @@ class LockstepParams:
     initial_period_s: float = 0.1  # a topic's period until two of its stamps are heard, s (sim)
     max_period_s: float = 1.0      # a longer stamp interval counts as this, s (sim)
     period_window: int = 8         # recent stamp intervals whose longest is the topic's period (count)
-    timeout_s: float = 2.0         # a topic silent this long (wall) is dropped from the sync, s (wall)
+    timeout_s: float = 2.0         # a topic silent this long (wall) with no publisher is dropped, s (wall)
+    alive_timeout_s: float = 30.0  # ... and one whose publisher is still connected (at least timeout_s), s (wall)
     startup_timeout_s: float = 60.0  # at the start, wait this long (wall) for a publisher on every topic, s
 
     def validate(self) -> None:
@@ -37,18 +42,21 @@ class LockstepParams:
             raise ValueError(f"sync margin_s must be >= 0, initial_period_s and max_period_s > 0 (sim s) and "
                              f"period_window >= 1, got {self.margin_s}, {self.initial_period_s}, "
                              f"{self.max_period_s}, {self.period_window}")
-        if self.timeout_s <= 0 or self.startup_timeout_s < 0:
-            raise ValueError(f"sync timeout_s must be > 0 and startup_timeout_s >= 0 (wall s), got "
-                             f"{self.timeout_s}, {self.startup_timeout_s}")
+        if self.timeout_s <= 0 or self.alive_timeout_s <= 0 or self.startup_timeout_s < 0:
+            raise ValueError(f"sync timeout_s and alive_timeout_s must be > 0 and startup_timeout_s >= 0 (wall s), "
+                             f"got {self.timeout_s}, {self.alive_timeout_s}, {self.startup_timeout_s}")
 
 
 class Lockstep:
     """Newest stamp per sync topic, and the blocking rule of the simulator's loop (thread-safe)."""
 
-    def __init__(self, params: LockstepParams, wall=time.monotonic) -> None:
+    def __init__(self, params: LockstepParams, wall=time.monotonic,
+                 connected: Callable[[str], bool] = lambda topic: False) -> None:
+        """connected(topic): whether a publisher of the topic is connected now (default: never known)."""
         params.validate()
         self.p = params
         self.wall = wall
+        self.connected = connected
         self.cv = threading.Condition()
         self.stamp: dict[str, float | None] = {t: None for t in params.topics}
         self.active: dict[str, bool] = {t: True for t in params.topics}
@@ -89,27 +97,30 @@ class Lockstep:
         return [t for t, s in self.stamp.items() if self.active[t] and s is not None
                 and s + self.period(t) + self.p.margin_s < t_next - 1e-9]
 
+    def _patience(self, topic: str) -> float:
+        """Wall s to wait for a late topic before dropping it: longer while its publisher is connected."""
+        return max(self.p.alive_timeout_s, self.p.timeout_s) if self.connected(topic) else self.p.timeout_s
+
     def wait_for(self, t_next: float, stop=lambda: False) -> list[str]:
-        """Block until every active topic allows stepping to t_next (sim s); topics silent for timeout_s
-        wall are dropped. Returns the topics dropped by this call (for the caller to report)."""
+        """Block until every active topic allows stepping to t_next (sim s); a topic silent for its patience
+        (_patience) is dropped. Returns the topics dropped by this call (for the caller to report)."""
         dropped: list[str] = []
         with self.cv:
-            start = self.wall()
-            deadline = start + self.p.timeout_s
+            t0 = start = self.wall()
             while not stop():
                 late = self.blocking(t_next)
                 if not late:
                     break
-                left = deadline - self.wall()
-                if left <= 0:
-                    for t in late:
-                        self.active[t] = False
-                        dropped.append(t)
-                    break
-                self.cv.wait(timeout=min(left, 0.1))
+                expired = [t for t in late if self.wall() - t0 >= self._patience(t)]
+                for t in expired:
+                    self.active[t] = False
+                    dropped.append(t)
+                if expired:
+                    continue
+                self.cv.wait(timeout=0.1)
                 self.waited[late[0]] += self.wall() - start
                 start = self.wall()
         for t in dropped:
             log.warning("lockstep: %s not heard in time for step %.2f s for %.1f s of wall time; the simulator goes on "
-                        "without it until it publishes again", t, t_next, self.p.timeout_s)
+                        "without it until it publishes again", t, t_next, self._patience(t))
         return dropped
