@@ -7,6 +7,8 @@
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>nanuk_sim</exec_depend>          <!-- the simulator, its terrains and outcomes; sim.launch -->
+  <exec_depend>nanuk_mission</exec_depend>      <!-- missions: mission.launch, run_mission, the result (trial_recorder --mission) -->
+  <exec_depend>dem_global_planner</exec_depend> <!-- missions: the bundle, the A* route through the waypoints -->
   <exec_depend>nanuk_bringup</exec_depend>      <!-- stack.launch: the method's nodes -->
   <exec_depend>nanuk_description</exec_depend>  <!-- the footprint of the metrics -->
   <exec_depend>nav_geometry</exec_depend>       <!-- the reference path's geometry, yaw of a pose -->
@@ -29,6 +31,7 @@
   <exec_depend>python3-distributed</exec_depend>   <!-- dispatch.py; the key is rosdep/nanuk.yaml's (docs/install.md) -->
   <exec_depend>python3-psutil</exec_depend>        <!-- scripts/soak: RSS and CPU of the nodes -->
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>         <!-- missions: the missions file -->
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rospkg</test_depend>

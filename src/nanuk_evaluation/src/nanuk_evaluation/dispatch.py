@@ -18,6 +18,7 @@ processes of trials whose worker died; on Ctrl-C the client has every worker kil
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 import re
 import signal
@@ -78,12 +79,14 @@ def run_trial_task(spec: TrialSpec, out: str, token: str, rp: RunParams) -> dict
     """A worker's task: one trial, in OUT/trials/KEY when OUT is shared, else in a temporary folder whose
     files come back in row['files'] (name -> bytes)."""
     kill_orphaned_trials()   # a worker that died here before left its trial running
+    # a spec with its own run (nanuk_evaluation.missions.MissionSpec) runs that; a TrialSpec runs run_trial
+    run = spec.run if hasattr(spec, "run") else functools.partial(run_trial, spec)
     token_file = Path(out) / TOKEN_FILE
     if token_file.is_file() and token_file.read_text().strip() == token:
-        return run_trial(spec, Path(out) / "trials" / spec.key, rp)
+        return run(Path(out) / "trials" / spec.key, rp)
     with tempfile.TemporaryDirectory(prefix="nanuk_trial_") as tmp:
         trial_dir = Path(tmp) / spec.key
-        row = run_trial(spec, trial_dir, rp)
+        row = run(trial_dir, rp)
         row["files"] = {f.name: f.read_bytes() for f in trial_dir.iterdir() if f.is_file()}
         row["worker_dir"] = str(trial_dir)
         return row

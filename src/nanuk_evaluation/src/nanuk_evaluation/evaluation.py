@@ -586,15 +586,19 @@ def trial_env(trial_dir: Path, port: int) -> dict:
     return env
 
 
-def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: RunParams) -> list[str]:
+def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: RunParams,
+                   launch_file: str = "sim_stack.launch", goal: tuple[float, float] | None = None) -> list[str]:
+    """roslaunch of a trial: LAUNCH_PACKAGE's launch_file (sim_stack.launch, or a launch file that includes it
+    and declares the same args) on the trial's terrain, start and goal (the terrain's, unless `goal` is given)."""
     sx, sy, syaw = terrain.start
+    gx, gy = terrain.goal if goal is None else goal
     world = [f"terrain:=file:{tif}"] if tif is not None else [f"terrain:={spec.terrain}",
                                                               f"course_length_m:={rp.course.course_length_m}"]
-    cmd = ["roslaunch", "--port", str(port), "--screen", LAUNCH_PACKAGE, "sim_stack.launch",
+    cmd = ["roslaunch", "--port", str(port), "--screen", LAUNCH_PACKAGE, launch_file,
            *world, f"seed:={spec.seed}", f"method:={spec.method}",
            f"real_time_factor:={rp.real_time_factor}", f"linear_speed:={rp.linear_speed}",
            f"start_x:={sx}", f"start_y:={sy}", f"start_yaw:={syaw}",
-           f"goal_x:={terrain.goal[0]}", f"goal_y:={terrain.goal[1]}", "gui:=false", "rviz:=false"]
+           f"goal_x:={gx}", f"goal_y:={gy}", "gui:=false", "rviz:=false"]
     if spec.terrain.startswith("bundle:"):   # the global path comes from the DEM planner on that bundle
         cmd += ["planner:=dem", f"bundle:={spec.terrain[7:]}"]
     cmd.append("wait_for_recorder:=true")   # the simulator's clock starts once trial_recorder listens
@@ -685,16 +689,34 @@ def run_trial(spec: TrialSpec, trial_dir: Path, rp: RunParams) -> dict:
     return row
 
 
+def recorder_command(rec_file: Path, time_limit_s: float, wall_timeout_s: float, *extra: str) -> list[str]:
+    """trial_recorder writing rec_file, with its limits (sim s, wall s) and any further options."""
+    return [*node_command(LAUNCH_PACKAGE, "trial_recorder"), "--out", str(rec_file), "--time-limit", str(time_limit_s),
+            "--wall-timeout", str(wall_timeout_s), *extra]
+
+
 def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Path | None) -> dict:
-    """One start of a trial's launch and recorder, on this thread's reused master (reuse_master_enabled) or
-    on a fresh master port of its own."""
+    """One start of a trial's launch and recorder (run_launch), scored."""
+    rec_file = trial_dir / "recording.npz"
+    row = run_launch(spec, trial_dir, rp, lambda port: launch_command(spec, terrain, tif, port, rp),
+                     recorder_command(rec_file, rp.time_limit_s, rp.wall_timeout_s))
+    if row.get("status") == "error":
+        return row
+    return {**row, **score_recording(rec_file, terrain, rp)}
+
+
+def run_launch(spec, trial_dir: Path, rp: RunParams, launch_cmd_of, rec_cmd: list[str], companion=None,
+               wall_timeout_s: float | None = None) -> dict:
+    """One start of a launch (launch_cmd_of(port): its command) and the recorder (rec_cmd, writing
+    trial_dir/recording.npz), on this thread's reused master (reuse_master_enabled) or on a fresh master port of
+    its own; the row without the scores (status error when the recording is missing). companion(env), when
+    given, is called once the recorder runs (e.g. a mission's client) and returns a function called before the
+    launch is stopped."""
     master = thread_master() if reuse_master_enabled(rp) else None
     port = master.port if master is not None else free_port()
     env = trial_env(trial_dir, port)
-    launch_cmd = launch_command(spec, terrain, tif, port, rp)
+    launch_cmd = launch_cmd_of(port)
     rec_file = trial_dir / "recording.npz"
-    rec_cmd = [*node_command(LAUNCH_PACKAGE, "trial_recorder"), "--out", str(rec_file),
-               "--time-limit", str(rp.time_limit_s), "--wall-timeout", str(rp.wall_timeout_s)]
     t_wall = time.monotonic()
     row: dict = {"key": spec.key, "terrain": spec.terrain, "seed": spec.seed, "method": spec.method,
                  "odometry": spec.odometry, "host": socket.gethostname()}
@@ -703,15 +725,20 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
     with open(trial_dir / "launch.log", "w") as log, open(trial_dir / "recorder.log", "w") as rlog:
         launch = subprocess.Popen(launch_cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         bag: list[subprocess.Popen] = []
+        stop_companion = None
         try:
             if master is not None:   # rospy reads /use_sim_time once, in init_node: not before roslaunch set it
                 _wait_param(env["ROS_MASTER_URI"], "/use_sim_time", rp.startup_timeout_s, poll_s=0.05)
             rec = subprocess.Popen(rec_cmd, stdout=rlog, stderr=subprocess.STDOUT, env=env)
             if spec.record_bag:
                 bag = start_bag(trial_dir, env, rp)
-            rec_rc, why = _wait_recorder(rec, launch, rp.wall_timeout_s + rp.startup_timeout_s, master)
+            stop_companion = companion(env) if companion is not None else None
+            rec_rc, why = _wait_recorder(rec, launch, (wall_timeout_s or rp.wall_timeout_s) + rp.startup_timeout_s,
+                                         master)
         finally:
             launch_rc = launch.poll()
+            if stop_companion is not None:
+                stop_companion()
             stop_bag(bag, trial_dir)
             if master is not None:
                 master.watch()
@@ -725,8 +752,7 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
     if rec_rc != 0 or not rec_file.exists():
         row.update(status="error", error=f"{why or 'recorder exit ' + str(rec_rc)} (launch exit {launch_rc}); "
                                          f"see {trial_dir}/launch.log and recorder.log")
-        return row
-    return {**row, **score_recording(rec_file, terrain, rp)}
+    return row
 
 
 def score_recording(rec_file: Path, terrain, rp: RunParams) -> dict:

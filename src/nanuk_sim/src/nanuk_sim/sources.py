@@ -45,6 +45,8 @@ class BundleCropParams:
     on_route_share: float = 0.5    # tiled: share of them on the route (the rest beside it)
     families: str = "pit,bump,trench,side_slope"   # tiled: the hazard families drawn
     apart_m: float = 3.0           # tiled: least gap (m) between two hazards' reaches
+    keep_clear: str = ""           # tiled: "x,y;x,y..." map points (m) kept clear of hazards as the start and
+                                   # the goal are (clear_radius_m): a mission's waypoints
 
 
 def make_terrain(source: str, seed: int, course: CourseParams | None = None,
@@ -127,7 +129,8 @@ def tile_settings(crop: BundleCropParams):
     from .tiles import TileSettings
     return TileSettings(tile_m=crop.tile_m, load_radius_m=crop.load_radius_m, cache_tiles=int(crop.cache_tiles),
                         hazards_per_100m=crop.hazards_per_100m, on_route_share=crop.on_route_share,
-                        families=crop.families, apart_m=crop.apart_m, physics_cells=int(crop.physics_cells))
+                        families=crop.families, apart_m=crop.apart_m, physics_cells=int(crop.physics_cells),
+                        keep_clear=crop.keep_clear)
 
 
 def crop_bundle(directory: str, seed: int, course: CourseParams, crop: BundleCropParams):

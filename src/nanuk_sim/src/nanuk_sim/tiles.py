@@ -55,6 +55,7 @@ class TileSettings:
     families: str = ",".join(HAZARD_FAMILIES)   # comma-separated subset of HAZARD_FAMILIES
     apart_m: float = 3.0            # a hazard's reach keeps this far (m) from an earlier one's: a way between
     physics_cells: int = 257        # side of the physics heightfield window (cells, odd; 25.6 m at 0.1 m)
+    keep_clear: str = ""            # "x,y;x,y..." map points (m) hazards keep clear of, as of the start and goal
 
 
 @dataclass
@@ -68,6 +69,18 @@ class Tile:
     height: np.ndarray     # float32 [N+1, N+1], row 0 north (the last row / column are its neighbours' first)
     hazard: np.ndarray     # bool [N, N]
     labels: np.ndarray     # int64 [N, N], 0 = none
+
+
+def keep_clear_points(text: str) -> list[tuple[float, float]]:
+    """TileSettings.keep_clear "x,y;x,y..." (map m) as points; ValueError naming a malformed one."""
+    points = []
+    for part in filter(None, (p.strip() for p in text.split(";"))):
+        try:
+            x, y = (float(v) for v in part.split(","))
+        except ValueError:
+            raise ValueError(f"keep_clear point {part!r} is not X,Y in metres") from None
+        points.append((x, y))
+    return points
 
 
 class TiledTerrain:
@@ -119,7 +132,7 @@ class TiledTerrain:
 
     def _keep(self, spec: dict) -> bool:
         reach = spec_reach(spec)
-        ends = (self.start[:2], self.goal)
+        ends = (self.start[:2], self.goal, *keep_clear_points(self.settings.keep_clear))
         if min(math.hypot(spec["x"] - e[0], spec["y"] - e[1]) for e in ends) < self.course.clear_radius_m + reach:
             return False
         r, c, inside = self.to_cell(spec["x"], spec["y"])
