@@ -7,7 +7,7 @@
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>nanuk_sim</exec_depend>          <!-- the simulator, its terrains and outcomes; sim.launch -->
-  <exec_depend>nanuk_mission</exec_depend>      <!-- missions: mission.launch, run_mission, the result (trial_recorder --mission) -->
+  <exec_depend>nanuk_mission</exec_depend>      <!-- missions: mission.launch, run_mission, the result (trial_recorder in mission mode) -->
   <exec_depend>dem_global_planner</exec_depend> <!-- missions: the bundle, the A* route through the waypoints -->
   <exec_depend>nanuk_bringup</exec_depend>      <!-- stack.launch: the method's nodes -->
   <exec_depend>nanuk_description</exec_depend>  <!-- the footprint of the metrics -->
