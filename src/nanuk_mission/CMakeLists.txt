@@ -19,8 +19,9 @@ install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  # test/ros/*.test: mission_refusal.test (the real global planner, no simulator) and mission_sim.test (the
-  # simulator and the fused stack, sim_stack.launch). The pytest files in test/ are run by pytest (pytest.ini).
+  # test/ros/*.test: mission_refusal.test (the real global planner, no simulator). mission_sim.test (the
+  # simulator and the fused stack, sim_stack.launch) is nanuk_evaluation's: it depends on this package.
+  # The pytest files in test/ are run by pytest (pytest.ini).
   file(GLOB MISSION_ROSTESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/*.test)
   foreach(t ${MISSION_ROSTESTS})
     add_rostest(${t})

@@ -26,5 +26,4 @@
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>nanuk_evaluation</test_depend>    <!-- sim_stack.launch: the simulator and the stack of the rostest -->
 </package>
