@@ -197,3 +197,19 @@ def test_hazard_entered_on_a_far_tile_is_reported(bundle):
         assert label in outcomes.hazards_touched(t, labels, [spec["x"]], [spec["y"]], [0.0], 0.98, 0.669)
     finally:
         sim.close()
+
+
+def test_keep_clear_points_have_no_hazard_near_them_and_the_rest_are_the_same(bundle):
+    """A mission's waypoints (~bundle/keep_clear) are kept clear as the start and goal are: the hazards within
+    clear_radius_m plus their reach of a point are dropped, every other one stays (the same draws)."""
+    from nanuk_sim.tiles import keep_clear_points, spec_reach
+    plain = tiled(bundle, hazards_per_100m=8.0)
+    near = plain.specs[len(plain.specs) // 2]
+    kept = tiled(bundle, hazards_per_100m=8.0, keep_clear=f"{near['x']:.3f},{near['y']:.3f}; 1e4,1e4")
+    radius = plain.course.clear_radius_m
+    dropped = [s for s in plain.specs if math.hypot(s["x"] - near["x"], s["y"] - near["y"]) < radius + spec_reach(s)]
+    assert near in dropped and near not in kept.specs
+    assert kept.specs == [s for s in plain.specs if s not in dropped]
+    assert keep_clear_points(" 1,2 ;3.5,-4;") == [(1.0, 2.0), (3.5, -4.0)]
+    with pytest.raises(ValueError, match="keep_clear point '1' is not X,Y"):
+        keep_clear_points("1")
