@@ -109,6 +109,23 @@ inline Cloud sample(const Terrain& terrain, double x0, double x1, double y0, dou
   return cloud;
 }
 
+// The cloud as the simulator's segmenter labels it: obstacle returns lower than below_z (metres) are ground
+// (it calls the lowest 0.1-0.3 m of a wall's face ground). Returns how many were relabelled.
+inline std::size_t lowObstacleAsGround(Cloud& cloud, double below_z)
+{
+  std::vector<float> kept;
+  std::size_t moved = 0;
+  for (std::size_t k = 0; k + 2 < cloud.obstacle.size(); k += 3)
+  {
+    const bool low = cloud.obstacle[k + 2] < below_z;
+    moved += low;
+    auto& out = low ? cloud.ground : kept;
+    out.insert(out.end(), cloud.obstacle.begin() + k, cloud.obstacle.begin() + k + 3);
+  }
+  cloud.obstacle.swap(kept);
+  return moved;
+}
+
 inline bool inBox(double x, double y, double x0, double x1, double y0, double y1)
 {
   return x >= x0 && x < x1 && y >= y0 && y < y1;

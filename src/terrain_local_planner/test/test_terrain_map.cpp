@@ -637,6 +637,37 @@ TEST(TerrainMap, AStaticWallIsNeverClearedOnADriveBy)
   EXPECT_GT(most, 60) << "the wall's face and top should be in the map";
 }
 
+TEST(TerrainMap, ARayEndingOnAWallsFootTakenForGroundClearsNothingInFrontOfIt)
+{
+  // The segmenter calls the lowest returns of a wall's face ground. In the simulator the face slopes across
+  // the cell before it and odometry drift moves it by centimetres, so that cell holds face returns too; rays
+  // ending on the feet passed through them and cleared them (a dead end's walls read as moving bodies: half
+  // speed). Row y = 0.05: the wall's cell (4.0-4.1) holds obstacle returns 0.3-0.9 m up and the feet, 0.25 m
+  // up, as ground; the rays to the feet must not clear the face returns 0.1-0.6 m up in the cell before
+  // (3.9-4.0). Row y = -0.95, the same rays end on bare ground: there they clear (a body that left).
+  TerrainMap map;
+  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
+  map.moveTo(0.0, 0.0);
+  std::vector<float> ground, obstacle;
+  for (const float y : { 0.05f, -0.95f })
+  {
+    for (float x = 0.55f; x < 3.9f; x += 0.1f)
+      ground.insert(ground.end(), { x, y, 0.0f });
+    obstacle.insert(obstacle.end(), { 3.95f, y, 0.1f, 3.95f, y, 0.6f });
+  }
+  obstacle.insert(obstacle.end(), { 4.05f, 0.05f, 0.3f, 4.05f, 0.05f, 0.9f });
+  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
+  map.update(view(ground), view(obstacle), sensor, 0.0);
+  // Later scans: the wall's returns and its feet again; the face returns before it not (out of this scan).
+  const std::vector<float> wall{ 4.05f, 0.05f, 0.3f, 4.05f, 0.05f, 0.9f };
+  const std::vector<float> feet{ 4.05f, 0.05f, 0.25f, 4.05f, -0.95f, 0.0f };
+  for (int k = 1; k <= 2 * map.params().clear_after_scans; ++k)
+    map.update(view(feet), view(wall), sensor, 0.1 * k);
+  const CellState before_wall = at(map, 3.95, 0.05), before_bare = at(map, 3.95, -0.95);
+  EXPECT_GT(before_wall.count, before_wall.ground_count) << "the face's returns before the wall were cleared";
+  EXPECT_EQ(before_bare.count, before_bare.ground_count) << "rays to bare ground did not clear what stood there";
+}
+
 TEST(TerrainMap, WalkersFurtherAwayAreClearedToo)
 {
   // Seen from 7-11 m the lowest rings hit the ground in front of a walker: its returns start well above the

@@ -145,17 +145,9 @@ TEST(Traversability, TheFootOfAWallsFaceTakenForGroundMakesNoPitBeforeIt)
   {
     const Eigen::Vector3d sensor(-4.8 + 0.4 * i, 0.0, kSensorHeight);
     map.moveTo(sensor.x(), sensor.y());
-    const scene::Cloud cloud = scene::scan(t, sensor);
-    scene::Cloud relabelled;
-    relabelled.ground = cloud.ground;
-    for (std::size_t k = 0; k < cloud.obstacle.size(); k += 3)
-    {
-      const bool low = cloud.obstacle[k + 2] < 0.3f;
-      foot += low;
-      auto& out = low ? relabelled.ground : relabelled.obstacle;
-      out.insert(out.end(), cloud.obstacle.begin() + k, cloud.obstacle.begin() + k + 3);
-    }
-    map.update(relabelled.groundView(), relabelled.obstacleView(), sensor, 0.1 * i);
+    scene::Cloud cloud = scene::scan(t, sensor);
+    foot += static_cast<int>(scene::lowObstacleAsGround(cloud, 0.3));
+    map.update(cloud.groundView(), cloud.obstacleView(), sensor, 0.1 * i);
   }
   ASSERT_GT(foot, 20) << "the scans hit the faces' feet";
   Traversability trav;

@@ -22,7 +22,9 @@
 // box (rays end on its face, and it is hit again in every scan that sees it), a pit or hole (rays that end on
 // ground beyond it pass above it; rays into it end on its floor, lower than its walls' returns, or on obstacle
 // returns, which clear nothing), the top of a low bump (rays grazing it pass above its top less clear_margin_m),
-// and anything out of view (no ray). An overhang is kept only when it starts higher than clear_stand_m above
+// and anything out of view (no ray). A ray ending on ground in a cell whose earlier obstacle returns rise more
+// than clear_margin_m above it ended at an obstacle's foot (the segmenter labels a wall's lowest face returns
+// ground) and clears nothing: it would clear the wall's face in front of it. An overhang is kept only when it starts higher than clear_stand_m above
 // the ground. At 10 scans per second a cell seen free is cleared within clear_after_scans / 10 s.
 #pragma once
 
@@ -278,6 +280,9 @@ private:
   // The rays of bin b: with the gap walk, each keeps only the part beyond the bin's nearer rays; then the
   // window rows of each part (a ray with nothing left spans none). Returns the rays with a part left.
   std::size_t trimBin(int b, const Eigen::Vector3d& sensor_origin);
+  // Whether a ray ending on a ground return ended at an obstacle's foot (it clears nothing): its end cell holds
+  // earlier obstacle returns more than clear_margin_m above the return.
+  bool endsAtAnObstaclesFoot(const RaySegment& ray) const;
   struct RowBand
   {
     int begin, end;  // window rows [begin, end): the cells one thread of update() writes

@@ -556,6 +556,8 @@ std::size_t TerrainMap::trimBin(int b, const Eigen::Vector3d& sensor_origin)
   std::size_t live = 0;
   for (auto ray = first; ray != last; ++ray)
   {
+    if (ray->ground_end && endsAtAnObstaclesFoot(*ray))
+      ray->ground_end = false;
     if (!(ray->t_begin < ray->t_end))
     {
       ray->row_lo = n_;  // nothing left: in no band
@@ -571,6 +573,19 @@ std::size_t TerrainMap::trimBin(int b, const Eigen::Vector3d& sensor_origin)
     ++live;
   }
   return live;
+}
+
+bool TerrainMap::endsAtAnObstaclesFoot(const RaySegment& ray) const
+{
+  // The segmenter labels the lowest returns of a wall's face ground: a ray ending there passed through the
+  // cells in front of the face, which hold the face's own returns (the world's face slopes across a cell),
+  // and would clear a static wall. Its end cell's earlier obstacle returns rising above it tell. Read before
+  // the bands write (planRays), so no other thread is changing the cell.
+  int row = 0, col = 0;
+  if (!cellOf(ray.end.x(), ray.end.y(), row, col))
+    return false;
+  const std::size_t i = storageIndex(row, col);
+  return count_[i] != ground_count_[i] && max_z_[i] > ray.end.z() + static_cast<float>(params_.clear_margin_m);
 }
 
 UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obstacle,
