@@ -20,6 +20,7 @@ mover_path_radius_m: 1.0     # ... and this close to it: speed limit 0, wait for
 mover_slow_radius_m: 6.0     # motion this close to the robot: speed limit mover_slow_speed_mps (m)
 mover_slow_speed_mps: 0.4    # (m/s)
 mover_min_cells: 3           # cleared cells needed to count as motion (count)
+mover_apart_m: 0.3           # ... each this far from obstacle returns now: not a wall odometry drift moved (m)
 stale_timeout_s: 0.3         # no cloud pair for this long: diagnostics ERROR (s)
 expected_rate_hz: 10.0       # cloud rate the frequency diagnostic expects, ok from half to twice this (Hz)
 prior_bundle: ""             # DEM cost-map bundle dir: far unobserved cells take its cost; "" = none (dir)

@@ -668,6 +668,32 @@ TEST(TerrainMap, ARayEndingOnAWallsFootTakenForGroundClearsNothingInFrontOfIt)
   EXPECT_EQ(before_bare.count, before_bare.ground_count) << "rays to bare ground did not clear what stood there";
 }
 
+TEST(TerrainMap, ClearedCellsNextToObstacleReturnsAreNoMotionWithApart)
+{
+  // Two cells cleared by rays to the ground beyond them: one 0.2 m from obstacle returns that are hit again
+  // in every scan (a wall that odometry drift moved by a cell), one with nothing near (a body that left).
+  TerrainMap map;
+  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
+  map.moveTo(0.0, 0.0);
+  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
+  std::vector<float> ground, obstacle;
+  for (const float y : { -0.95f, 1.05f })
+  {
+    for (float x = 0.55f; x < 3.9f; x += 0.1f)
+      ground.insert(ground.end(), { x, y, 0.0f });
+    obstacle.insert(obstacle.end(), { 3.95f, y, 0.1f, 3.95f, y, 0.6f });
+  }
+  const std::vector<float> wall{ 3.95f, -0.75f, 0.1f, 3.95f, -0.75f, 0.6f };
+  obstacle.insert(obstacle.end(), wall.begin(), wall.end());
+  map.update(view(ground), view(obstacle), sensor, 0.0);
+  const std::vector<float> beyond{ 4.05f, -0.95f, 0.0f, 4.05f, 1.05f, 0.0f };
+  for (int k = 1; k <= map.params().clear_after_scans; ++k)
+    map.update(view(beyond), view(wall), sensor, 0.1 * k);
+  EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05), 2u);
+  EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.3), 1u) << "the cell next to the wall's returns counted";
+  EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.1), 2u) << "0.2 m apart is beyond apart_m 0.1";
+}
+
 TEST(TerrainMap, WalkersFurtherAwayAreClearedToo)
 {
   // Seen from 7-11 m the lowest rings hit the ground in front of a walker: its returns start well above the

@@ -165,9 +165,10 @@ public:
   void clear();
 
   /// Cells within radius_m of (x, y) (odom, metres) whose obstacle returns rays cleared at or after `since`
-  /// (seconds): where something that was there has moved (a walker's trail, a car that left). What the
-  /// planner's wrapper slows down and waits for (moving bodies ahead).
-  std::size_t clearedNear(double x, double y, double radius_m, double since) const;
+  /// (seconds), and with no cell holding obstacle returns now within apart_m (metres; 0: any): where something
+  /// that was there has moved (a walker's trail, a car that left), not a static body that odometry drift moved
+  /// by a cell or two. What the planner's wrapper slows down and waits for (moving bodies ahead).
+  std::size_t clearedNear(double x, double y, double radius_m, double since, double apart_m = 0.0) const;
 
   /// Changes the forgetting thresholds (TerrainMapParams::clear_after_scans, clear_margin_m) of a running map
   /// (dynamic_reconfigure); throws std::invalid_argument naming a bad value, the map keeping its old ones.
@@ -283,6 +284,8 @@ private:
   // Whether a ray ending on a ground return ended at an obstacle's foot (it clears nothing): its end cell holds
   // earlier obstacle returns more than clear_margin_m above the return.
   bool endsAtAnObstaclesFoot(const RaySegment& ray) const;
+  // Whether a window cell within radius_m (metres) of window cell (row, col) holds obstacle returns.
+  bool obstacleWithin(int row, int col, double radius_m) const;
   struct RowBand
   {
     int begin, end;  // window rows [begin, end): the cells one thread of update() writes

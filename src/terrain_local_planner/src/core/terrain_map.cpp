@@ -264,7 +264,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   ++stats.cells_cleared;
 }
 
-std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since) const
+std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since, double apart_m) const
 {
   int row = 0, col = 0;
   if (!std::isfinite(radius_m) || radius_m < 0.0 || !cellOf(x, y, row, col))
@@ -276,9 +276,25 @@ std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double 
     for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
     {
       const double dx = (origin_col_ + c + 0.5) * res - x, dy = (origin_row_ + r + 0.5) * res - y;
-      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[storageIndex(r, c)] >= since;
+      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[storageIndex(r, c)] >= since &&
+           !obstacleWithin(r, c, apart_m);
     }
   return n;
+}
+
+bool TerrainMap::obstacleWithin(int row, int col, double radius_m) const
+{
+  // A cleared cell next to obstacle returns is a static body that odometry drift moved by a cell, not one
+  // that left: a wall in odom creeps by centimetres a second and its face cells are cleared behind it.
+  const int reach = static_cast<int>(std::floor(radius_m * inv_res_ + 1e-9));
+  for (int r = std::max(0, row - reach); r <= std::min(n_ - 1, row + reach); ++r)
+    for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
+    {
+      const std::size_t i = storageIndex(r, c);
+      if (count_[i] != ground_count_[i] && std::hypot(r - row, c - col) <= reach + 1e-9)
+        return true;
+    }
+  return false;
 }
 
 inline void TerrainMap::forgetStaleGround(std::size_t i, float ray_low)

@@ -317,6 +317,10 @@ PYBIND11_MODULE(core, m)
            "Start-up: ground on the plane through z at (x, y) with gradient (dz_dx, dz_dy) in the empty cells "
            "within radius_m of (x, y); returns cells filled.")
       .def("clear", &TerrainMap::clear)
+      .def("cleared_near", &TerrainMap::clearedNear, py::arg("x"), py::arg("y"), py::arg("radius_m"), py::arg("since"),
+           py::arg("apart_m") = 0.0,
+           "Cells within radius_m of (x, y) whose obstacle returns rays cleared at or after `since` (s), with no "
+           "obstacle returns now within apart_m (m): where something moved (the wrapper's moving bodies).")
       .def("layers", &layers, "Window-ordered numpy layers [row = y, col = x] and the origin.")
       .def_property_readonly("size", &TerrainMap::size)
       .def_property_readonly("resolution", &TerrainMap::resolution)

@@ -80,6 +80,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "mover_slow_radius_m", w.mover_slow_radius_m);
   param(pnh, "mover_slow_speed_mps", w.mover_slow_speed_mps);
   param(pnh, "mover_min_cells", w.mover_min_cells);
+  param(pnh, "mover_apart_m", w.mover_apart_m);
   t.num_threads = m.num_threads;  // one parameter for both cores
   // Traversability
   param(pnh, "max_step_m", t.max_step_m);
@@ -145,6 +146,9 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   positive(w.prior_resolution_m, "prior_resolution_m");
   if (w.sync_queue_size < 1)
     throw std::invalid_argument("~sync_queue_size must be >= 1");
+  if (!(std::isfinite(w.mover_apart_m) && w.mover_apart_m >= 0.0))
+    throw std::invalid_argument("~mover_apart_m must be a finite distance >= 0 m (0: every cleared cell counts), got " +
+                                std::to_string(w.mover_apart_m));
 }
 
 double yawOf(const Eigen::Isometry3d& T)
@@ -515,7 +519,8 @@ void LocalPlannerRos::moverSpeedLimit(LocalPlan& plan, const Eigen::Vector2d& ro
     return;
   const double since = stamp - p_.mover_memory_s;
   const auto moved = [&](const Eigen::Vector2d& q, double radius) {
-    return map_->clearedNear(q.x(), q.y(), radius, since) >= static_cast<std::size_t>(std::max(1, p_.mover_min_cells));
+    return map_->clearedNear(q.x(), q.y(), radius, since, p_.mover_apart_m) >=
+           static_cast<std::size_t>(std::max(1, p_.mover_min_cells));
   };
   if (!moved(robot, p_.mover_slow_radius_m))
     return;

@@ -68,6 +68,8 @@ struct LocalPlannerRosParams
   double mover_slow_radius_m = 6.0;    // how close to the robot for the slow-down (m)
   double mover_slow_speed_mps = 0.4;   // the slow-down's speed limit (m/s)
   int mover_min_cells = 3;             // cleared cells needed (count): one stray cell is noise
+  double mover_apart_m = 0.3;          // ... each this far from any obstacle return now: not a static body that
+                                       // odometry drift moved (a wall creeps in odom; its face cells clear) (m)
 };
 
 class LocalPlannerRos
