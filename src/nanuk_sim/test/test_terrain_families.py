@@ -293,10 +293,13 @@ def test_narrow_passages_are_1_1_to_1_6_vehicle_widths(seed):
     assert walls and walls[0]["full_span"]
     for w in walls:
         for ps in w["passages"]:
-            width = free_run_along(t, ps["x"], ps["y"], w["theta"])
+            # between the faces' feet: the surface slopes from the last wall cell's centre to the first free
+            # cell's, so the way is a cell narrower than the free cells (a vehicle passing the free cells
+            # edge to edge would ride up the faces)
+            width = free_run_along(t, ps["x"], ps["y"], w["theta"]) - RES
             assert 1.1 * VW - 1e-6 <= width <= 1.6 * VW + 1e-6, (width / VW, ps)
     # a full-span wall: its passages are the only way, so the best way is no wider than 1.6 vehicle widths
-    assert 1.1 * VW - RES <= bottleneck_width(t) <= 1.6 * VW + RES / 2
+    assert 1.1 * VW - RES <= bottleneck_width(t) - RES <= 1.6 * VW + RES / 2
 
 
 def test_narrow_some_walls_leave_a_way_round():

@@ -134,8 +134,8 @@ class StepsParams:
 
 @dataclass
 class NarrowParams:
-    """`narrow`: walls across the route, each cut by one or two passages 1.1-1.6 vehicle widths wide (free
-    cells edge to edge along the wall). A full-span wall crosses the whole terrain: its passages are the
+    """`narrow`: walls across the route, each cut by one or two passages 1.1-1.6 vehicle widths wide between
+    the feet of their faces (the free cells along the wall span one cell more: stamp_wall). A full-span wall crosses the whole terrain: its passages are the
     only way on; the others stop end_gap_m short of one edge, leaving a long way round (one of few ways).
     Free space is checked with the bare half width here (no way_clearance_m: the passages are narrower)."""
 
@@ -662,13 +662,15 @@ def _local(g: _Grid, cx: float, cy: float, theta: float, half_u: float, half_v: 
 
 def stamp_wall(g: _Grid, bump: np.ndarray, spec: dict) -> None:
     """A wall (positive obstacle with vertical sides): the cells whose centres lie in the rectangle, less
-    its gaps; a gap frees every cell overlapping it, so a gap of width w is at least w wide edge to edge."""
+    its gaps. A gap of width w is at least w wide between the feet of its faces: the simulated surface runs
+    between cell centres (a heightfield), so a face slopes from the last wall cell's centre to the first free
+    cell's centre, and the free cells span a cell more than the way between the faces."""
     cx, cy, th, hl, t, h = (spec[k] for k in ("x", "y", "theta", "half_length", "thickness", "height"))
     rs, cs, u, v = _local(g, cx, cy, th, hl, t / 2)
     inside = (np.abs(u) <= hl) & (np.abs(v) <= t / 2)
     half_cell = g.res * (abs(np.cos(th)) + abs(np.sin(th))) / 2
     for gu, w in spec.get("gaps", []):
-        inside &= ~(np.abs(u - gu) < w / 2 + half_cell)
+        inside &= ~(np.abs(u - gu) < w / 2 + half_cell + g.res / 2)
     bump[rs, cs] = np.maximum(bump[rs, cs], h * inside)
 
 
