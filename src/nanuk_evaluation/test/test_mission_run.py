@@ -67,8 +67,9 @@ def test_waypoint_errors_rss_and_wall_time_are_measured(run):
     assert len(errors) == 2 and all(e is not None and 0.0 < e < 1.0 for e in errors), errors   # RTK-class GNSS
     track = json.loads((out / "trials" / row["key"] / "track.geojson").read_text())
     assert track["features"][0]["properties"]["localisation_error_m"] == errors
-    assert row["sim_rss_samples"] >= 1 and 100.0 < row["sim_rss_mb_max"] < 4000.0   # a pybullet simulator's
-    assert row["sim_rss_mb_first"] <= row["sim_rss_mb_max"] and row["wall_time_s"] > 0
+    # sampled every 10 s of sim time (the mission takes ~140 s); growth over the ~10 m after the 100 m warm-up: None
+    assert row["sim_rss_samples"] >= 10 and 100.0 < row["sim_rss_mb_max"] < 4000.0   # a pybullet simulator's
+    assert row["sim_rss_mb_start"] <= row["sim_rss_mb_max"] and row["wall_time_s"] > 0
 
 
 def test_the_report_has_the_mission_and_its_plot(run):

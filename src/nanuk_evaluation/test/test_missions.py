@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from nanuk_evaluation.mission_report import summarise
+from nanuk_evaluation.metrics import Trajectory
 from nanuk_evaluation.missions import (BLOCKED, MissionError, blocked_legs, generate_missions, load_missions,
-                                       mission_figures, polyline_length, replans)
+                                       mission_figures, polyline_length, replans, rss_figures)
 
 ROOT = Path(__file__).resolve().parents[3]
 OK, NO_PATH = 0, 1
@@ -68,17 +69,32 @@ def test_a_path_right_after_a_goal_is_the_goals_and_paths_before_any_goal_are_no
 def test_summary_pools_the_missions_that_ran():
     row = {"status": "ok", "completed": True, "driven_m": 1000.0, "hazards_entered": 1, "tipped": False,
            "blocked_legs": 1, "replans": 2, "waypoint_loc_error_m": [0.5, 1.5, None], "distance_ratio": 1.1,
-           "time_ratio": 1.3, "duration_s": 1500.0, "wall_time_s": 500.0, "sim_rss_mb_first": 300.0,
-           "sim_rss_mb_last": 310.0, "sim_rss_mb_max": 320.0}
+           "time_ratio": 1.3, "duration_s": 1500.0, "wall_time_s": 500.0, "sim_rss_mb_max": 320.0,
+           "sim_rss_growth_mb_per_km": 10.0}
     other = {**row, "completed": False, "driven_m": 500.0, "hazards_entered": 0, "tipped": True,
-             "waypoint_loc_error_m": [3.0], "duration_s": 500.0, "wall_time_s": 500.0, "sim_rss_mb_last": 330.0}
+             "waypoint_loc_error_m": [3.0], "duration_s": 500.0, "wall_time_s": 500.0, "sim_rss_mb_max": 330.0,
+             "sim_rss_growth_mb_per_km": 60.0}
     s = summarise([row, other, {"status": "error", "key": "x"}])
     assert (s["missions"], s["ran"], s["completed"], s["tip_overs"]) == (3, 2, 1, 1)
     assert s["completed_share"] == 0.5 and s["driven_km"] == 1.5
     assert s["hazards_per_km"] == pytest.approx(1 / 1.5)
     assert s["waypoint_error_m_median"] == 1.5 and s["waypoint_error_m_max"] == 3.0
     assert s["real_time_factor"] == pytest.approx(2.0)
-    assert s["sim_rss_growth_mb_per_km_max"] == pytest.approx(60.0)   # (330 - 300) MB over 0.5 km
+    assert s["sim_rss_growth_mb_per_km_max"] == 60.0 and s["sim_rss_mb_max"] == 330.0
+
+
+def test_rss_growth_is_per_km_driven_after_the_warm_up():
+    # 1 m/s along x for 1000 s; RSS sampled every 100 s: 300 MB until 200 s, then +0.02 MB per metre
+    t = np.arange(0.0, 1001.0)
+    traj = Trajectory(t=t, x=t.copy(), y=np.zeros_like(t), yaw=np.zeros_like(t))
+    st = np.arange(0.0, 1001.0, 100.0)
+    samples = np.stack([st, np.where(st < 200, 300.0, 300.0 + 0.02 * (st - 200.0))], axis=1)
+    f = rss_figures(samples, traj, warm_up_m=150.0)     # the first sample at >= 150 m is at 200 m (300 MB)
+    assert (f["sim_rss_mb_start"], f["sim_rss_mb_end"], f["sim_rss_mb_max"]) == (300.0, 316.0, 316.0)
+    assert f["sim_rss_growth_mb_per_km"] == pytest.approx(16.0 / 0.8) and f["sim_rss_samples"] == 11
+    short = rss_figures(samples[:3], traj, warm_up_m=150.0)   # 200 m driven in all: no span after the warm-up
+    assert short["sim_rss_growth_mb_per_km"] is None and short["sim_rss_mb_max"] == 300.0
+    assert rss_figures(np.zeros((0, 2)), traj)["sim_rss_samples"] == 0
 
 
 # ---- missions files: good and bad ----------------------------------------------------------------------------------

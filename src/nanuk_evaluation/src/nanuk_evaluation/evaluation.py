@@ -28,6 +28,9 @@ import numpy as np
 
 from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial, mover_inputs
 from nanuk_evaluation.metrics import localisation_error
+from nanuk_evaluation.procfs import environ_entries as _environ_entries
+from nanuk_evaluation.procfs import master_entries
+from nanuk_evaluation.procfs import pids as _pids
 from nanuk_sim.geotiff import read_terrain_tif, write_terrain_tif
 from nanuk_sim.procedural import KINDS, CourseParams
 from nanuk_sim.sources import make_terrain
@@ -270,19 +273,7 @@ def _kill_processes_on(master_uri: str, keep: int | None = None) -> int:
     """SIGKILL every process whose environment names this ROS master (leftovers of a trial), except the
     pid KEEP (a reused master); how many were signalled. roslaunch hands its nodes the URI with a trailing
     slash (http://127.0.0.1:PORT/), trial_env without: both match."""
-    uri = master_uri.rstrip("/")
-    return _kill_where([f"ROS_MASTER_URI={uri}".encode(), f"ROS_MASTER_URI={uri}/".encode()], keep)
-
-
-def _environ_entries(pid_dir: Path) -> list[bytes]:
-    try:
-        return (pid_dir / "environ").read_bytes().split(b"\0")
-    except OSError:   # gone, or another user's process
-        return []
-
-
-def _pids() -> list[Path]:
-    return [d for d in Path("/proc").iterdir() if d.name.isdigit() and int(d.name) != os.getpid()]
+    return _kill_where(master_entries(master_uri), keep)
 
 
 def _kill_where(entries: bytes | list[bytes], keep: int | None = None) -> int:

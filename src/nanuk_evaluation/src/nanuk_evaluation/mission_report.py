@@ -22,7 +22,8 @@ CSV_FIELDS = ["key", "name", "bundle", "seed", "method", "odometry", "gnss_prese
               "reason", "legs", "waypoints_reached", "route_m", "driven_m", "distance_ratio", "duration_s",
               "time_ratio", "hazards_met", "hazards_entered", "hazards_per_km", "tipped", "stuck", "blocked_episodes",
               "blocked_legs", "replans", "waypoint_loc_error_m", "loc_error_m_median", "loc_error_m_max",
-              "wall_time_s", "real_time_factor", "sim_rss_mb_first", "sim_rss_mb_last", "sim_rss_mb_max", "error"]
+              "wall_time_s", "real_time_factor", "sim_rss_mb_start", "sim_rss_mb_end", "sim_rss_mb_max",
+              "sim_rss_growth_mb_per_km", "error"]
 MARGIN_M = 60.0     # the plot shows the route's box plus this (m)
 
 
@@ -39,8 +40,8 @@ def _errors(r: dict) -> str:
 
 def mission_table(rows: list[dict]) -> str:
     lines = ["| mission | bundle | outcome | route (m) | driven / route | time / route at cruise | hazards entered "
-             "(per km) | tipped | BLOCKED legs | replans | error at waypoints (m) | wall (s) | sim RSS max (MB) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "(per km) | tipped | BLOCKED legs | replans | error at waypoints (m) | wall (s) | sim RSS max (MB), growth "
+             "(MB/km) |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: r["key"]):
         if r.get("status") != "ok":
             lines.append(f"| {r.get('name', r['key'])} | {Path(r.get('bundle', '?')).name} | not run: "
@@ -50,7 +51,8 @@ def mission_table(rows: list[dict]) -> str:
             f"| {r['name']} | {Path(r['bundle']).name} | {r['outcome']} | {r['route_m']:.0f} | "
             f"{_fmt(r['distance_ratio'])} | {_fmt(r['time_ratio'])} | {r['hazards_entered']} "
             f"({_fmt(r['hazards_per_km'])}) | {'yes' if r['tipped'] else 'no'} | {_fmt(r['blocked_legs'], '{}')} | "
-            f"{r['replans']} | {_errors(r)} | {r['wall_time_s']:.0f} | {_fmt(r.get('sim_rss_mb_max'), '{:.0f}')} |")
+            f"{r['replans']} | {_errors(r)} | {r['wall_time_s']:.0f} | {_fmt(r.get('sim_rss_mb_max'), '{:.0f}')}, "
+            f"{_fmt(r.get('sim_rss_growth_mb_per_km'), '{:.1f}')} |")
     return "\n".join(lines)
 
 
@@ -60,8 +62,7 @@ def summarise(rows: list[dict]) -> dict:
     driven_km = sum(r["driven_m"] for r in ok) / 1000.0
     errs = [e for r in ok for e in (r.get("waypoint_loc_error_m") or []) if e is not None]
     sim_s, wall_s = sum(r["duration_s"] or 0.0 for r in ok), sum(r["wall_time_s"] for r in ok)
-    growth = [(r["sim_rss_mb_last"] - r["sim_rss_mb_first"]) / (r["driven_m"] / 1000.0) for r in ok
-              if r.get("sim_rss_mb_first") is not None and r["driven_m"] > 100.0]
+    growth = [r["sim_rss_growth_mb_per_km"] for r in ok if r.get("sim_rss_growth_mb_per_km") is not None]
     return {"missions": len(rows), "ran": len(ok), "completed": sum(bool(r["completed"]) for r in ok),
             "completed_share": sum(bool(r["completed"]) for r in ok) / len(ok) if ok else None,
             "driven_km": driven_km, "hazards_entered": sum(r["hazards_entered"] for r in ok),
@@ -94,7 +95,7 @@ def summary_markdown(s: dict) -> str:
         f"- driven / DEM route distance: median {_fmt(s['distance_ratio_median'])}; mission time / route at cruise "
         f"speed: median {_fmt(s['time_ratio_median'])}",
         f"- simulated time over wall time: {_fmt(s['real_time_factor'])}x; simulator RSS max "
-        f"{_fmt(s['sim_rss_mb_max'], '{:.0f}')} MB, growth (last - first sample per km driven) max "
+        f"{_fmt(s['sim_rss_mb_max'], '{:.0f}')} MB, growth per km driven (after the first 100 m) max "
         f"{_fmt(s['sim_rss_growth_mb_per_km_max'], '{:.1f}')} MB/km"])
 
 

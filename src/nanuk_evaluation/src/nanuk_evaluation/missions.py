@@ -19,8 +19,6 @@ import logging
 import math
 import re
 import subprocess
-import threading
-import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -40,7 +38,7 @@ EDGE_SHARE = 0.85              # generated points stay within this share of the 
 ATTEMPTS = 400                 # tries to draw one generated mission before giving up
 REPLAN_GAP_S = 1.0             # a global_path this long (sim s) after the latest goal is a replan, not the goal's
 BLOCKED = 3                    # LocalPlannerState.BLOCKED
-RSS_PERIOD_S = 5.0             # wall s between samples of the simulator's RSS
+RSS_WARM_UP_M = 100.0          # the simulator's RSS growth is measured from the first sample after this much driving
 SIM_END_OUTCOMES = {"TIPPED_OVER": "tipped", "STUCK": "stuck", "TIME_LIMIT": "time_limit",
                     "WALL_TIMEOUT": "wall_timeout", "SHUTDOWN": "shutdown"}   # recorder ends without a mission result
 
@@ -346,85 +344,26 @@ def run_mission(spec: MissionSpec, trial_dir: Path, rp: RunParams) -> dict:
     client = [*node_command("nanuk_mission", "run_mission"), "--waypoints", str(wp_csv), "--leg-timeout", f"{leg_s:.0f}",
               "--total-timeout", f"{limit_s:.0f}", "--track-dir", str(trial_dir), "--track-name", "track",
               "--server-wait", f"{rp.startup_timeout_s + 60:.0f}", "--quiet"]
-    rss = RssSampler()
     rec_cmd = recorder_command(trial_dir / "recording.npz", limit_s + 60.0, wall_s, "--mission", "--goal-resend-s", "0")
-    row = run_launch(spec, trial_dir, rp, launch, rec_cmd, companion=lambda env: start_client(client, env, trial_dir,
-                                                                                            rss), wall_timeout_s=wall_s)
-    row.update(name=spec.name, bundle=spec.bundle, route_m=route_m, legs=len(spec.waypoints), **rss.figures())
+    row = run_launch(spec, trial_dir, rp, launch, rec_cmd, companion=lambda env: start_client(client, env, trial_dir),
+                     wall_timeout_s=wall_s)
+    row.update(name=spec.name, bundle=spec.bundle, route_m=route_m, legs=len(spec.waypoints))
     if row.get("status") == "error":
         return row
     return {**row, **score_mission(trial_dir, terrain, route, rp, limit_s, row["wall_time_s"])}
 
 
-def start_client(cmd: list[str], env: dict, trial_dir: Path, rss: RssSampler):
-    """run_mission (output in mission.log) and the RSS sampler; the function that stops both."""
+def start_client(cmd: list[str], env: dict, trial_dir: Path):
+    """run_mission, its output in mission.log; the function that stops it."""
     log = open(trial_dir / "mission.log", "w")
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    rss.start(env["ROS_MASTER_URI"])
 
     def stop() -> None:
-        rss.stop()
         if proc.poll() is None:
             proc.kill()
         proc.wait()
         log.close()
     return stop
-
-
-class RssSampler:
-    """The simulator node's resident set size (MB) every RSS_PERIOD_S of wall time, from /proc: the process whose
-    environment names the mission's master and whose command line runs sim_node."""
-
-    def __init__(self) -> None:
-        self.samples: list[tuple[float, float]] = []   # wall s since start, RSS MB
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-
-    def start(self, master_uri: str) -> None:
-        self._thread = threading.Thread(target=self._run, args=(master_uri,), daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(10.0)
-
-    def _run(self, master_uri: str) -> None:
-        t0, pid = time.monotonic(), None
-        while not self._stop.wait(RSS_PERIOD_S):
-            pid = pid if pid is not None and Path(f"/proc/{pid}").exists() else sim_pid(master_uri)
-            mb = rss_mb(pid) if pid is not None else None
-            if mb is not None:
-                self.samples.append((time.monotonic() - t0, mb))
-
-    def figures(self) -> dict:
-        mb = [m for _, m in self.samples]
-        return {"sim_rss_mb_first": mb[0] if mb else None, "sim_rss_mb_last": mb[-1] if mb else None,
-                "sim_rss_mb_max": max(mb) if mb else None, "sim_rss_samples": len(mb)}
-
-
-def sim_pid(master_uri: str) -> int | None:
-    uri = master_uri.rstrip("/")
-    wanted = {f"ROS_MASTER_URI={uri}".encode(), f"ROS_MASTER_URI={uri}/".encode()}
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            if b"sim_node" in (d / "cmdline").read_bytes() and wanted & set((d / "environ").read_bytes().split(b"\0")):
-                return int(d.name)
-        except OSError:
-            continue
-    return None
-
-
-def rss_mb(pid: int) -> float | None:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return None
 
 
 # ---- scoring -------------------------------------------------------------------------------------------------
@@ -448,7 +387,27 @@ def score_mission(trial_dir: Path, terrain, route: np.ndarray, rp: RunParams, li
             "waypoint_loc_error_m": waypoint_errors(trial_dir / "track.geojson"),
             "real_time_factor": fig["duration_s"] / wall_s if wall_s > 0 else None,
             "hazard_events": [e for e in events if e["type"] == "HAZARD_ENTERED"],
-            **localisation_error(rec["loc"])}
+            **localisation_error(rec["loc"]),
+            **rss_figures(rec["sim_rss"] if "sim_rss" in rec.files else [], traj)}
+
+
+def rss_figures(samples, traj: Trajectory, warm_up_m: float = RSS_WARM_UP_M) -> dict:
+    """The simulator's RSS (samples [n, 2]: sim t, MB) over the drive: the largest; at the first sample once
+    warm_up_m were driven (the first tiles and caches are in) and at the last; the growth between them per km
+    driven (None when they are less than warm_up_m apart)."""
+    samples = np.asarray(samples, dtype=np.float64).reshape(-1, 2)
+    if not len(samples):
+        return {"sim_rss_mb_max": None, "sim_rss_mb_start": None, "sim_rss_mb_end": None,
+                "sim_rss_growth_mb_per_km": None, "sim_rss_samples": 0}
+    driven = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(traj.x), np.diff(traj.y)))])
+    at = np.interp(samples[:, 0], traj.t, driven)   # metres driven at each sample
+    i = int(np.searchsorted(at, warm_up_m))
+    i = min(i, len(at) - 1)
+    span_km = (at[-1] - at[i]) / 1000.0
+    growth = (samples[-1, 1] - samples[i, 1]) / span_km if span_km * 1000.0 >= warm_up_m else None
+    return {"sim_rss_mb_max": float(samples[:, 1].max()), "sim_rss_mb_start": float(samples[i, 1]),
+            "sim_rss_mb_end": float(samples[-1, 1]), "sim_rss_growth_mb_per_km": growth,
+            "sim_rss_samples": int(len(samples))}
 
 
 def waypoint_errors(track_geojson: Path) -> list[float | None]:
