@@ -143,13 +143,13 @@ def plot_mission(row: dict, trial_dir: Path, png: Path) -> bool:
     fig, ax = plt.subplots(figsize=(8, 8), constrained_layout=True)
     box = _box(np.vstack([route, poses[:, 1:3]]))
     _hillshade(ax, bundle, box)
-    ax.plot(route[:, 0], route[:, 1], "--", color="white", lw=1.2, label="DEM route")
-    ax.plot(poses[:, 1], poses[:, 2], color="tab:orange", lw=1.5, label="driven (ground truth)")
+    ax.plot(route[:, 0], route[:, 1], "--", color="black", lw=1.2, label="DEM route")
+    ax.plot(poses[:, 1], poses[:, 2], color="tab:red", lw=1.6, alpha=0.85, label="driven (ground truth)")
     _hazards(ax, hazards, row.get("hazard_events") or [])
     ax.plot(*route[0], "o", color="white", mec="black", ms=8, label="start")
     ax.plot(wps[:, 0], wps[:, 1], "*", color="yellow", mec="black", ms=12, label="waypoints")
     for i, (x, y) in enumerate(wps):
-        ax.annotate(str(i), (x, y), xytext=(4, 4), textcoords="offset points", color="yellow", fontsize=9)
+        ax.annotate(str(i), (x, y), xytext=(4, 4), textcoords="offset points", color="black", fontsize=10, fontweight="bold")
     ax.set(xlim=box[:2], ylim=box[2:], xlabel="x east (m)", ylabel="y north (m)", aspect="equal",
            title=f"{row['name']} on {Path(row['bundle']).name}: {row['outcome']}, {row['driven_m']:.0f} m driven "
                  f"of a {row['route_m']:.0f} m route, {row['hazards_entered']} hazards entered")
@@ -180,7 +180,10 @@ def _hillshade(ax, bundle, box) -> None:
                                                     vert_exag=exaggeration, dx=res, dy=res)
     x_w, y_n = bundle.pixel_to_map(r0, c0)
     extent = (x_w - res / 2, x_w - res / 2 + (c1 - c0) * res, y_n + res / 2 - (r1 - r0) * res, y_n + res / 2)
-    ax.imshow(shade, extent=extent, origin="upper", interpolation="nearest")
+    ax.imshow(shade, extent=extent, origin="upper", interpolation="bilinear")
+    sm = plt.cm.ScalarMappable(cmap="terrain", norm=plt.Normalize(float(elev.min()), float(elev.max())))
+    ax.figure.colorbar(sm, ax=ax, shrink=0.7, label=f"elevation (m), hill-shaded (vertical exaggeration "
+                                                     f"{exaggeration:.1f}x)")
 
 
 def _hazards(ax, hazards: list[dict], entered_events: list[dict]) -> None:
