@@ -19,8 +19,9 @@ def _devel_of_binding() -> Path:
 
 def test_demo_quick_runs_the_pipeline(tmp_path):
     env = dict(os.environ, DEMO_DEVEL=str(_devel_of_binding()))
+    # six 20 m trials and a 200 m mission: 592 s at load 8-17 (scripts/demo --quick, issue 20 item 6)
     r = subprocess.run([str(REPO / "scripts" / "demo"), "--quick", "--out", str(tmp_path / "demo")],
-                       capture_output=True, text=True, env=env, timeout=300)
+                       capture_output=True, text=True, env=env, timeout=1500)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "SYNTHESISING" in r.stdout and "NOT real terrain" in r.stdout
     for f in ("dem/N47W053.tif", "costmap/costmap.tif", "costmap/costmap.yaml", "costmap/quicklook.png",
@@ -30,6 +31,11 @@ def test_demo_quick_runs_the_pipeline(tmp_path):
     # the simulated comparison ran and printed its Table II beside the paper's
     assert (tmp_path / "demo" / "eval" / "report.md").is_file()
     assert "The paper's Table II" in r.stdout and "| Avoidance rate (%) |" in r.stdout
+    assert "| Our approach — Non-rough | Our approach — Obstacle | Fused — Non-rough | Fused — Obstacle |" in r.stdout
+    # the mission over the demo DEM: its report, and its plot written and named
+    plots = list((tmp_path / "demo" / "mission" / "plots").glob("*.png"))
+    assert len(plots) == 1 and f"mission plot (the driven track over the DEM's hillshade): {plots[0]}" in r.stdout
+    assert "missions run: 1 of 1" in r.stdout
 
 
 def test_demo_uses_the_tile_centre_when_the_paper_region_is_outside(tmp_path, real_dem_dir):
