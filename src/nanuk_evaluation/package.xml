@@ -36,4 +36,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rospkg</test_depend>
   <test_depend>rosgraph</test_depend>
+  <test_depend>actionlib</test_depend>         <!-- test/ros/mission_sim_check: the mission's action client -->
+  <test_depend>actionlib_msgs</test_depend>
+  <test_depend>python3-pyproj</test_depend>    <!-- mission_sim_check: lat/lon of a waypoint by Geod (the oracle) -->
 </package>
