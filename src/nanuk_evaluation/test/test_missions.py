@@ -154,3 +154,17 @@ def test_generated_missions_are_in_the_length_range_and_repeatable(bundle):
 def test_a_length_the_bundle_cannot_hold_is_an_error(bundle):
     with pytest.raises(MissionError, match="no mission of 5000-6000 m fits in bundle"):
         generate_missions([str(bundle)], 1, length_range=(5000.0, 6000.0))
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--missions", "3"], "--missions N needs N >= 1 and the bundles to draw them on: --terrain-bundle DIR"),
+    (["--missions", "2", "--terrain-bundle", "BUNDLE", "--mission-length", "900,100"],
+     "expected MIN,MAX in metres with 0 < MIN <= MAX, got '900,100'"),
+    (["--missions", "2", "--terrain-bundle", "BUNDLE", "--mission-length", "5000,6000"], "no mission of 5000-6000 m"),
+    (["--missions", "nope.yaml"], "cannot read missions file nope.yaml"),
+])
+def test_evaluate_refuses_bad_mission_arguments_with_exit_2(bundle, tmp_path, args, says):
+    args = [str(bundle) if a == "BUNDLE" else a for a in args]
+    run = subprocess.run([str(ROOT / "scripts" / "evaluate"), *args, "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 2 and says in run.stderr, run.stderr
