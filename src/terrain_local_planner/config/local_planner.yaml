@@ -21,6 +21,7 @@ mover_slow_radius_m: 6.0     # motion this close to the robot: speed limit mover
 mover_slow_speed_mps: 0.4    # (m/s)
 mover_min_cells: 3           # cleared cells needed to count as motion (count)
 mover_apart_m: 0.3           # ... each this far from obstacle returns now: not a wall odometry drift moved (m)
+mover_min_rise_m: 0.3        # ... whose cleared returns rose this far above the ground: not a pit floor relabelled (m)
 stale_timeout_s: 0.3         # no cloud pair for this long: diagnostics ERROR (s)
 expected_rate_hz: 10.0       # cloud rate the frequency diagnostic expects, ok from half to twice this (Hz)
 prior_bundle: ""             # DEM cost-map bundle dir: far unobserved cells take its cost; "" = none (dir)

@@ -22,4 +22,4 @@ int32 unknown_cells         # unobserved cells in the local map (count)
 float32 map_update_ms       # time of the terrain map update for this cloud (ms)
 float32 traversability_ms   # time of the traversability pass (ms)
 float32 plan_ms             # time of the local A* (ms)
-string reason               # why not OK, in words
+string reason               # why not OK, or why slower than the path allows (OK), in words

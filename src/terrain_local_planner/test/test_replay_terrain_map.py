@@ -25,3 +25,5 @@ def test_cleared_near_counts_the_cells_rays_cleared_within_the_radius_and_apart_
     assert m.cleared_near(0.0, 0.0, 3.0, 0.3) == 0               # not within 3 m
     assert m.cleared_near(0.0, 0.0, 6.0, 0.35) == 0              # nothing since
     assert m.cleared_near(0.0, 0.0, 6.0, 0.3, apart_m=0.3) == 1  # the one 0.2 m from the wall's returns is no motion
+    assert m.cleared_near(0.0, 0.0, 6.0, 0.3, min_rise_m=0.6) == 2   # they rose 0.6 m above the rays' ends
+    assert m.cleared_near(0.0, 0.0, 6.0, 0.3, min_rise_m=0.61) == 0

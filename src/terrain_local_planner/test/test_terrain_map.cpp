@@ -694,6 +694,28 @@ TEST(TerrainMap, ClearedCellsNextToObstacleReturnsAreNoMotionWithApart)
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.1), 2u) << "0.2 m apart is beyond apart_m 0.1";
 }
 
+TEST(TerrainMap, ClearedPitFloorReturnsAreNoMotionWithMinRise)
+{
+  // A pit's floor 0.4-0.9 m down, its returns labelled obstacle in one scan and ground in the next (the
+  // segmenter flickers on a wide ditch's floor): rays ending on the floor clear the cells they cross. Nothing
+  // stood there: with min_rise_m 0.3 they are no motion; a body 1.1 m high that left is.
+  TerrainMap map;
+  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
+  map.moveTo(0.0, 0.0);
+  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
+  std::vector<float> ground, obstacle;
+  for (float x = 0.55f; x < 3.9f; x += 0.1f)
+    ground.insert(ground.end(), { x, -0.95f, 0.0f, x, 1.05f, 0.0f });
+  obstacle.insert(obstacle.end(), { 3.95f, -0.95f, -0.9f, 3.95f, -0.95f, -0.4f });  // the floor
+  obstacle.insert(obstacle.end(), { 3.95f, 1.05f, 0.1f, 3.95f, 1.05f, 1.1f });      // a body
+  map.update(view(ground), view(obstacle), sensor, 0.0);
+  const std::vector<float> beyond{ 4.05f, -0.95f, -0.6f, 4.05f, 1.05f, 0.0f };  // the floor as ground; ground
+  for (int k = 1; k <= map.params().clear_after_scans; ++k)
+    map.update(view(beyond), PointsView{}, sensor, 0.1 * k);
+  EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05), 2u) << "both should be cleared";
+  EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.0, 0.3), 1u) << "the pit floor counted as motion";
+}
+
 TEST(TerrainMap, WalkersFurtherAwayAreClearedToo)
 {
   // Seen from 7-11 m the lowest rings hit the ground in front of a walker: its returns start well above the

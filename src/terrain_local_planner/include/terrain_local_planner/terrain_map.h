@@ -31,6 +31,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -165,10 +166,13 @@ public:
   void clear();
 
   /// Cells within radius_m of (x, y) (odom, metres) whose obstacle returns rays cleared at or after `since`
-  /// (seconds), and with no cell holding obstacle returns now within apart_m (metres; 0: any): where something
-  /// that was there has moved (a walker's trail, a car that left), not a static body that odometry drift moved
-  /// by a cell or two. What the planner's wrapper slows down and waits for (moving bodies ahead).
-  std::size_t clearedNear(double x, double y, double radius_m, double since, double apart_m = 0.0) const;
+  /// (seconds), with no cell holding obstacle returns now within apart_m (metres; 0: any), and whose cleared
+  /// returns rose at least min_rise_m above the ground the clearing ray ended on (metres; -inf: any): where
+  /// something standing has moved (a walker's trail, a car that left), not a static body that odometry drift
+  /// moved by a cell, nor a pit floor whose returns the segmenter labels now ground, now not. What the
+  /// planner's wrapper slows down and waits for (moving bodies ahead).
+  std::size_t clearedNear(double x, double y, double radius_m, double since, double apart_m = 0.0,
+                          double min_rise_m = -std::numeric_limits<double>::infinity()) const;
 
   /// Changes the forgetting thresholds (TerrainMapParams::clear_after_scans, clear_margin_m) of a running map
   /// (dynamic_reconfigure); throws std::invalid_argument naming a bad value, the map keeping its old ones.
@@ -317,6 +321,7 @@ private:
   std::vector<std::uint32_t> ub_seq_;           // update_seq_ of the rays that set its upper bound
   std::vector<std::uint32_t> miss_seq_;         // update_seq_ of its last contradiction
   std::vector<double> cleared_at_;              // stamp its obstacle returns were last cleared by rays (-inf: never)
+  std::vector<float> cleared_rise_;             // how far those returns rose above the clearing ray's end, metres
   std::uint32_t update_seq_ = 0;                // update() calls so far (wraps)
   std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
   int point_chunks_ = 0;                        // chunks of the last planRays

@@ -71,6 +71,7 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   ub_seq_.resize(cells);
   miss_seq_.resize(cells);
   cleared_at_.resize(cells);
+  cleared_rise_.resize(cells);
   clear();
   // Which of update()'s bands (one per thread) holds each window row, so that the pass over the points
   // can sort the returns to the bands.
@@ -101,6 +102,7 @@ void TerrainMap::clearStorage(std::size_t i)
   contradictions_[i] = 0;
   hit_seq_[i] = miss_seq_[i] = ground_seq_[i] = ub_seq_[i] = ~0u;
   cleared_at_[i] = kNever;
+  cleared_rise_[i] = 0.0f;
 }
 
 void TerrainMap::setClearing(int clear_after_scans, double clear_margin_m)
@@ -261,10 +263,12 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   max_z_[i] = -kInfF;
   contradictions_[i] = 0;
   cleared_at_[i] = stamp;
+  cleared_rise_[i] = top - end_z;
   ++stats.cells_cleared;
 }
 
-std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since, double apart_m) const
+std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since, double apart_m,
+                                    double min_rise_m) const
 {
   int row = 0, col = 0;
   if (!std::isfinite(radius_m) || radius_m < 0.0 || !cellOf(x, y, row, col))
@@ -276,7 +280,8 @@ std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double 
     for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
     {
       const double dx = (origin_col_ + c + 0.5) * res - x, dy = (origin_row_ + r + 0.5) * res - y;
-      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[storageIndex(r, c)] >= since &&
+      const std::size_t i = storageIndex(r, c);
+      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[i] >= since && cleared_rise_[i] >= min_rise_m &&
            !obstacleWithin(r, c, apart_m);
     }
   return n;

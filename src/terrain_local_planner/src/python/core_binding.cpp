@@ -318,9 +318,10 @@ PYBIND11_MODULE(core, m)
            "within radius_m of (x, y); returns cells filled.")
       .def("clear", &TerrainMap::clear)
       .def("cleared_near", &TerrainMap::clearedNear, py::arg("x"), py::arg("y"), py::arg("radius_m"), py::arg("since"),
-           py::arg("apart_m") = 0.0,
+           py::arg("apart_m") = 0.0, py::arg("min_rise_m") = -std::numeric_limits<double>::infinity(),
            "Cells within radius_m of (x, y) whose obstacle returns rays cleared at or after `since` (s), with no "
-           "obstacle returns now within apart_m (m): where something moved (the wrapper's moving bodies).")
+           "obstacle returns now within apart_m (m), that rose min_rise_m above the clearing ray's end (m): "
+           "where something moved (the wrapper's moving bodies).")
       .def("layers", &layers, "Window-ordered numpy layers [row = y, col = x] and the origin.")
       .def_property_readonly("size", &TerrainMap::size)
       .def_property_readonly("resolution", &TerrainMap::resolution)

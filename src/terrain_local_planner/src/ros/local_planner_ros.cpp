@@ -81,6 +81,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "mover_slow_speed_mps", w.mover_slow_speed_mps);
   param(pnh, "mover_min_cells", w.mover_min_cells);
   param(pnh, "mover_apart_m", w.mover_apart_m);
+  param(pnh, "mover_min_rise_m", w.mover_min_rise_m);
   t.num_threads = m.num_threads;  // one parameter for both cores
   // Traversability
   param(pnh, "max_step_m", t.max_step_m);
@@ -149,6 +150,9 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   if (!(std::isfinite(w.mover_apart_m) && w.mover_apart_m >= 0.0))
     throw std::invalid_argument("~mover_apart_m must be a finite distance >= 0 m (0: every cleared cell counts), got " +
                                 std::to_string(w.mover_apart_m));
+  if (!std::isfinite(w.mover_min_rise_m))
+    throw std::invalid_argument("~mover_min_rise_m must be a finite height (m), got " +
+                                std::to_string(w.mover_min_rise_m));
 }
 
 double yawOf(const Eigen::Isometry3d& T)
@@ -519,12 +523,14 @@ void LocalPlannerRos::moverSpeedLimit(LocalPlan& plan, const Eigen::Vector2d& ro
     return;
   const double since = stamp - p_.mover_memory_s;
   const auto moved = [&](const Eigen::Vector2d& q, double radius) {
-    return map_->clearedNear(q.x(), q.y(), radius, since, p_.mover_apart_m) >=
+    return map_->clearedNear(q.x(), q.y(), radius, since, p_.mover_apart_m, p_.mover_min_rise_m) >=
            static_cast<std::size_t>(std::max(1, p_.mover_min_cells));
   };
   if (!moved(robot, p_.mover_slow_radius_m))
     return;
   plan.speed_limit_mps = std::min(plan.speed_limit_mps, p_.mover_slow_speed_mps);
+  if (plan.reason.empty())
+    plan.reason = "slow: something moved within mover_slow_radius_m";
   // Along the path ahead, up to mover_wait_distance_m: something crossing there: wait for it.
   double along = 0.0;
   Eigen::Vector2d prev = robot;
@@ -705,6 +711,7 @@ void LocalPlannerRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
   else
     status.summary(diagnostic_updater::DiagnosticStatusWrapper::WARN, s.state_name + ": " + s.reason);
   status.add("state", s.state_name);
+  status.add("reason", s.reason);  // also when OK: a slow-down's, an approach's, a narrow passage's
   status.add("step limit (m)", trav_params_.max_step_m);
   status.add("tip limit (deg)", trav_params_.max_tip_deg);
   status.add("max speed (m/s)", planner_params_.max_speed_mps);

@@ -70,6 +70,8 @@ struct LocalPlannerRosParams
   int mover_min_cells = 3;             // cleared cells needed (count): one stray cell is noise
   double mover_apart_m = 0.3;          // ... each this far from any obstacle return now: not a static body that
                                        // odometry drift moved (a wall creeps in odom; its face cells clear) (m)
+  double mover_min_rise_m = 0.3;       // ... whose cleared returns rose this far above the ground (m): a body
+                                       // standing there, not a pit floor the segmenter relabels between scans
 };
 
 class LocalPlannerRos
