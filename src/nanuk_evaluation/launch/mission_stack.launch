@@ -9,6 +9,7 @@
   <arg name="route_csv"/>                          <!-- the route the tiled world follows (CSV x_m, y_m in map metres) -->
   <arg name="keep_clear" default=""/>              <!-- "x,y;x,y" map points (m) no sub-DEM hazard is placed near (the waypoints) -->
   <arg name="track_dir" default=""/>               <!-- folder of the mission's exported track -->
+  <arg name="world_width_m" default="48.0"/>       <!-- width of the tiled world's corridor along the route (m): room for replans -->
   <arg name="seed" default="0"/>
   <arg name="odometry" default="realistic"/>
   <arg name="gnss_preset" default=""/>
@@ -51,6 +52,7 @@
   <param name="sim/bundle/path_csv" value="$(arg route_csv)"/>
   <param name="sim/bundle/tiled" value="on"/>
   <param name="sim/bundle/keep_clear" value="$(arg keep_clear)"/>
+  <param name="sim/course_width_m" value="$(arg world_width_m)"/>
 
   <include file="$(find nanuk_mission)/launch/mission.launch">
     <arg name="bundle" value="$(arg bundle)"/>

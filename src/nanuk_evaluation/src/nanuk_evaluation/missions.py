@@ -38,6 +38,9 @@ EDGE_SHARE = 0.85              # generated points stay within this share of the 
 ATTEMPTS = 400                 # tries to draw one generated mission before giving up
 REPLAN_GAP_S = 1.0             # a global_path this long (sim s) after the latest goal is a replan, not the goal's
 BLOCKED = 3                    # LocalPlannerState.BLOCKED
+# The tiled world's corridor along the route (m): the trials' 24 m left a replan round what the LiDAR saw room for
+# 12 m each side, and a 1.2 km mission's replan took the vehicle 23 m off the route, out of the world (seed 1001).
+WORLD_WIDTH_M = 48.0
 RSS_WARM_UP_M = 100.0          # the simulator's RSS growth is measured from the first sample after this much driving
 SIM_END_OUTCOMES = {"TIPPED_OVER": "tipped", "STUCK": "stuck", "TIME_LIMIT": "time_limit",
                     "WALL_TIMEOUT": "wall_timeout", "SHUTDOWN": "shutdown"}   # recorder ends without a mission result
@@ -298,7 +301,7 @@ def mission_limits(route_m: float, leg_m: list[float], rp: RunParams) -> tuple[f
 def mission_world(spec: MissionSpec, route_csv: Path, route_m: float, rp: RunParams):
     """The simulator's tiled world of the mission (what sim_node makes from mission_stack.launch's parameters)."""
     from nanuk_sim.sources import BundleCropParams, crop_bundle
-    course = replace(rp.course, course_length_m=route_m + 1.0)
+    course = replace(rp.course, course_length_m=route_m + 1.0, width_m=WORLD_WIDTH_M)
     crop = BundleCropParams(path_csv=str(route_csv), tiled="on", keep_clear=keep_clear_text(spec))
     return crop_bundle(spec.bundle, spec.seed, course, crop)
 
@@ -339,7 +342,8 @@ def run_mission(spec: MissionSpec, trial_dir: Path, rp: RunParams) -> dict:
 
     def launch(port: int) -> list[str]:
         return launch_command(spec, terrain, None, port, mrp, launch_file="mission_stack.launch", goal=(sx, sy)) + [
-            f"route_csv:={route_csv}", f"keep_clear:={keep_clear_text(spec)}", f"track_dir:={trial_dir}"]
+            f"route_csv:={route_csv}", f"keep_clear:={keep_clear_text(spec)}", f"track_dir:={trial_dir}",
+            f"world_width_m:={WORLD_WIDTH_M}"]
 
     client = [*node_command("nanuk_mission", "run_mission"), "--waypoints", str(wp_csv), "--leg-timeout", f"{leg_s:.0f}",
               "--total-timeout", f"{limit_s:.0f}", "--track-dir", str(trial_dir), "--track-name", "track",
