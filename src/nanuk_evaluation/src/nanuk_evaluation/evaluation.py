@@ -23,6 +23,7 @@ import time
 import xmlrpc.client
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -696,7 +697,8 @@ def _run_once(spec: TrialSpec, trial_dir: Path, rp: RunParams, terrain, tif: Pat
     return {**row, **score_recording(rec_file, terrain, rp)}
 
 
-def run_launch(spec, trial_dir: Path, rp: RunParams, launch_cmd_of, rec_cmd: list[str], companion=None,
+def run_launch(spec: TrialSpec, trial_dir: Path, rp: RunParams, launch_cmd_of: Callable[[int], list[str]],
+               rec_cmd: list[str], companion: Callable[[dict], Callable[[], None]] | None = None,
                wall_timeout_s: float | None = None) -> dict:
     """One start of a launch (launch_cmd_of(port): its command) and the recorder (rec_cmd, writing
     trial_dir/recording.npz), on this thread's reused master (reuse_master_enabled) or on a fresh master port of
