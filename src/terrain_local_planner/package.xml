@@ -27,6 +27,7 @@
   <depend>eigen</depend>
   <build_depend>pybind11-dev</build_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rosbag</exec_depend>           <!-- scripts: replay_terrain_map, planner_reasons read trial bags -->
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>             <!-- test/ros/reconfigure_check -->
