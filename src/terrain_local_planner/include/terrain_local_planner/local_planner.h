@@ -86,7 +86,7 @@ struct LocalPlannerParams
   // outside the wall); from a metre it can be resolved. Ends for good (until a real path) once reached.
   double approach_standoff_m = 1.0;     ///< approach goals keep this far from all but observed ground, m (0 = off)
   double approach_min_advance_m = 0.5;  ///< an approach must get at least this far on along the path, metres
-  double approach_speed_mps = 0.4;      ///< speed limit while approaching, m/s
+  double approach_speed_mps = 0.8;      ///< speed limit while approaching, m/s (the free distance ahead limits it too)
 };
 
 enum class PlannerState : std::uint8_t
