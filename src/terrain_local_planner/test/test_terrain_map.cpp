@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
@@ -637,6 +638,31 @@ TEST(TerrainMap, AStaticWallIsNeverClearedOnADriveBy)
   EXPECT_GT(most, 60) << "the wall's face and top should be in the map";
 }
 
+namespace
+{
+// Hand-placed returns seen from (0, 0, 0.7): rows of ground at y = each of `rows` from 0.55 to 3.85 m, plus
+// `obstacle`, in one update; then clear_after_scans updates of `later_ground` and `later_obstacle` (what the
+// later scans see: the rays to later_ground's returns pass through the cells before them).
+PointsView view(const std::vector<float>& v)
+{
+  return PointsView{ v.data(), v.size() / 3, 3 };
+}
+
+void seeThenScan(TerrainMap& map, std::initializer_list<float> rows, const std::vector<float>& obstacle,
+                 const std::vector<float>& later_ground, const std::vector<float>& later_obstacle)
+{
+  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
+  map.moveTo(0.0, 0.0);
+  std::vector<float> ground;
+  for (const float y : rows)
+    for (float x = 0.55f; x < 3.9f; x += 0.1f)
+      ground.insert(ground.end(), { x, y, 0.0f });
+  map.update(view(ground), view(obstacle), sensor, 0.0);
+  for (int k = 1; k <= map.params().clear_after_scans; ++k)
+    map.update(view(later_ground), view(later_obstacle), sensor, 0.1 * k);
+}
+}  // namespace
+
 TEST(TerrainMap, ARayEndingOnAWallsFootTakenForGroundClearsNothingInFrontOfIt)
 {
   // The segmenter calls the lowest returns of a wall's face ground. In the simulator the face slopes across
@@ -646,23 +672,11 @@ TEST(TerrainMap, ARayEndingOnAWallsFootTakenForGroundClearsNothingInFrontOfIt)
   // up, as ground; the rays to the feet must not clear the face returns 0.1-0.6 m up in the cell before
   // (3.9-4.0). Row y = -0.95, the same rays end on bare ground: there they clear (a body that left).
   TerrainMap map;
-  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
-  map.moveTo(0.0, 0.0);
-  std::vector<float> ground, obstacle;
-  for (const float y : { 0.05f, -0.95f })
-  {
-    for (float x = 0.55f; x < 3.9f; x += 0.1f)
-      ground.insert(ground.end(), { x, y, 0.0f });
-    obstacle.insert(obstacle.end(), { 3.95f, y, 0.1f, 3.95f, y, 0.6f });
-  }
-  obstacle.insert(obstacle.end(), { 4.05f, 0.05f, 0.3f, 4.05f, 0.05f, 0.9f });
-  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
-  map.update(view(ground), view(obstacle), sensor, 0.0);
-  // Later scans: the wall's returns and its feet again; the face returns before it not (out of this scan).
   const std::vector<float> wall{ 4.05f, 0.05f, 0.3f, 4.05f, 0.05f, 0.9f };
-  const std::vector<float> feet{ 4.05f, 0.05f, 0.25f, 4.05f, -0.95f, 0.0f };
-  for (int k = 1; k <= 2 * map.params().clear_after_scans; ++k)
-    map.update(view(feet), view(wall), sensor, 0.1 * k);
+  std::vector<float> first{ 3.95f, 0.05f, 0.1f, 3.95f, 0.05f, 0.6f, 3.95f, -0.95f, 0.1f, 3.95f, -0.95f, 0.6f };
+  first.insert(first.end(), wall.begin(), wall.end());
+  // Later scans: the wall's returns and its feet again; the face returns before it not (out of this scan).
+  seeThenScan(map, { 0.05f, -0.95f }, first, { 4.05f, 0.05f, 0.25f, 4.05f, -0.95f, 0.0f }, wall);
   const CellState before_wall = at(map, 3.95, 0.05), before_bare = at(map, 3.95, -0.95);
   EXPECT_GT(before_wall.count, before_wall.ground_count) << "the face's returns before the wall were cleared";
   EXPECT_EQ(before_bare.count, before_bare.ground_count) << "rays to bare ground did not clear what stood there";
@@ -673,22 +687,10 @@ TEST(TerrainMap, ClearedCellsNextToObstacleReturnsAreNoMotionWithApart)
   // Two cells cleared by rays to the ground beyond them: one 0.2 m from obstacle returns that are hit again
   // in every scan (a wall that odometry drift moved by a cell), one with nothing near (a body that left).
   TerrainMap map;
-  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
-  map.moveTo(0.0, 0.0);
-  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
-  std::vector<float> ground, obstacle;
-  for (const float y : { -0.95f, 1.05f })
-  {
-    for (float x = 0.55f; x < 3.9f; x += 0.1f)
-      ground.insert(ground.end(), { x, y, 0.0f });
-    obstacle.insert(obstacle.end(), { 3.95f, y, 0.1f, 3.95f, y, 0.6f });
-  }
   const std::vector<float> wall{ 3.95f, -0.75f, 0.1f, 3.95f, -0.75f, 0.6f };
-  obstacle.insert(obstacle.end(), wall.begin(), wall.end());
-  map.update(view(ground), view(obstacle), sensor, 0.0);
-  const std::vector<float> beyond{ 4.05f, -0.95f, 0.0f, 4.05f, 1.05f, 0.0f };
-  for (int k = 1; k <= map.params().clear_after_scans; ++k)
-    map.update(view(beyond), view(wall), sensor, 0.1 * k);
+  std::vector<float> first{ 3.95f, -0.95f, 0.1f, 3.95f, -0.95f, 0.6f, 3.95f, 1.05f, 0.1f, 3.95f, 1.05f, 0.6f };
+  first.insert(first.end(), wall.begin(), wall.end());
+  seeThenScan(map, { -0.95f, 1.05f }, first, { 4.05f, -0.95f, 0.0f, 4.05f, 1.05f, 0.0f }, wall);
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05), 2u);
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.3), 1u) << "the cell next to the wall's returns counted";
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.1), 2u) << "0.2 m apart is beyond apart_m 0.1";
@@ -700,18 +702,10 @@ TEST(TerrainMap, ClearedPitFloorReturnsAreNoMotionWithMinRise)
   // segmenter flickers on a wide ditch's floor): rays ending on the floor clear the cells they cross. Nothing
   // stood there: with min_rise_m 0.3 they are no motion; a body 1.1 m high that left is.
   TerrainMap map;
-  const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
-  map.moveTo(0.0, 0.0);
-  const auto view = [](const std::vector<float>& v) { return PointsView{ v.data(), v.size() / 3, 3 }; };
-  std::vector<float> ground, obstacle;
-  for (float x = 0.55f; x < 3.9f; x += 0.1f)
-    ground.insert(ground.end(), { x, -0.95f, 0.0f, x, 1.05f, 0.0f });
-  obstacle.insert(obstacle.end(), { 3.95f, -0.95f, -0.9f, 3.95f, -0.95f, -0.4f });  // the floor
-  obstacle.insert(obstacle.end(), { 3.95f, 1.05f, 0.1f, 3.95f, 1.05f, 1.1f });      // a body
-  map.update(view(ground), view(obstacle), sensor, 0.0);
-  const std::vector<float> beyond{ 4.05f, -0.95f, -0.6f, 4.05f, 1.05f, 0.0f };  // the floor as ground; ground
-  for (int k = 1; k <= map.params().clear_after_scans; ++k)
-    map.update(view(beyond), PointsView{}, sensor, 0.1 * k);
+  const std::vector<float> floor_and_body{ 3.95f, -0.95f, -0.9f, 3.95f, -0.95f, -0.4f,   // the floor
+                                           3.95f, 1.05f,  0.1f,  3.95f, 1.05f,  1.1f };  // a body
+  // Later: the floor as ground beyond the floor cell; the ground beyond the body.
+  seeThenScan(map, { -0.95f, 1.05f }, floor_and_body, { 4.05f, -0.95f, -0.6f, 4.05f, 1.05f, 0.0f }, {});
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05), 2u) << "both should be cleared";
   EXPECT_EQ(map.clearedNear(0.0, 0.0, 6.0, 0.05, 0.0, 0.3), 1u) << "the pit floor counted as motion";
 }

@@ -135,8 +135,9 @@ class StepsParams:
 @dataclass
 class NarrowParams:
     """`narrow`: walls across the route, each cut by one or two passages 1.1-1.6 vehicle widths wide between
-    the feet of their faces (the free cells along the wall span one cell more: stamp_wall). A full-span wall crosses the whole terrain: its passages are the
-    only way on; the others stop end_gap_m short of one edge, leaving a long way round (one of few ways).
+    the feet of their faces (the free cells along the wall span one cell more: stamp_wall). A full-span wall
+    crosses the whole terrain: its passages are the only way on; the others stop end_gap_m short of one edge,
+    leaving a long way round (one of few ways).
     Free space is checked with the bare half width here (no way_clearance_m: the passages are narrower)."""
 
     gap_vehicle_widths: tuple[float, float] = (1.1, 1.6)   # passage width in vehicle widths (footprint width)
