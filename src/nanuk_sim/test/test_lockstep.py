@@ -106,7 +106,6 @@ def test_a_late_topic_whose_publisher_is_connected_is_waited_for_longer():
     ls.heard("state", 0.45)                       # the stalled node catches up: the step goes on
     th.join(timeout=2.0)
     assert done == [["other"]]
-    alive["state"] = True
     done.clear()
     th = threading.Thread(target=lambda: done.append(ls.wait_for(5.0)))
     th.start()

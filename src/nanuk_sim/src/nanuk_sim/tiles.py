@@ -115,6 +115,7 @@ class TiledTerrain:
         # drawn along the bundle's whole path, kept where the course's corridor is (clear of its ends): the
         # hazards of a place do not depend on the course's offset or length
         whole = self.route if whole_path is None else np.asarray(whole_path, np.float64)
+        self._clear_of = (self.start[:2], self.goal, *keep_clear_points(settings.keep_clear))
         self.specs = [h for h in route_hazards(whole, self.seed, course, settings) if self._keep(h)]
         self._spec_reach = np.array([spec_reach(s) for s in self.specs]).reshape(-1)
         self._spec_xy = np.array([[s["x"], s["y"]] for s in self.specs], np.float64).reshape(-1, 2)
@@ -132,8 +133,7 @@ class TiledTerrain:
 
     def _keep(self, spec: dict) -> bool:
         reach = spec_reach(spec)
-        ends = (self.start[:2], self.goal, *keep_clear_points(self.settings.keep_clear))
-        if min(math.hypot(spec["x"] - e[0], spec["y"] - e[1]) for e in ends) < self.course.clear_radius_m + reach:
+        if min(math.hypot(spec["x"] - e[0], spec["y"] - e[1]) for e in self._clear_of) < self.course.clear_radius_m + reach:
             return False
         r, c, inside = self.to_cell(spec["x"], spec["y"])
         return bool(inside) and (int(r) // self.n, int(c) // self.n) in self.corridor

@@ -24,8 +24,9 @@
 // returns, which clear nothing), the top of a low bump (rays grazing it pass above its top less clear_margin_m),
 // and anything out of view (no ray). A ray ending on ground in a cell whose earlier obstacle returns rise more
 // than clear_margin_m above it ended at an obstacle's foot (the segmenter labels a wall's lowest face returns
-// ground) and clears nothing: it would clear the wall's face in front of it. An overhang is kept only when it starts higher than clear_stand_m above
-// the ground. At 10 scans per second a cell seen free is cleared within clear_after_scans / 10 s.
+// ground) and clears nothing: it would clear the wall's face in front of it. An overhang is kept only when it
+// starts higher than clear_stand_m above the ground. At 10 scans per second a cell seen free is cleared within
+// clear_after_scans / 10 s.
 #pragma once
 
 #include <array>

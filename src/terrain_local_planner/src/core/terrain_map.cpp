@@ -291,6 +291,8 @@ bool TerrainMap::obstacleWithin(int row, int col, double radius_m) const
 {
   // A cleared cell next to obstacle returns is a static body that odometry drift moved by a cell, not one
   // that left: a wall in odom creeps by centimetres a second and its face cells are cleared behind it.
+  if (!(radius_m > 0.0))
+    return false;  // 0: every cleared cell counts
   const int reach = static_cast<int>(std::floor(radius_m * inv_res_ + 1e-9));
   for (int r = std::max(0, row - reach); r <= std::min(n_ - 1, row + reach); ++r)
     for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
