@@ -27,6 +27,7 @@ expected_rate_hz: 10.0       # cloud rate the frequency diagnostic expects, ok f
 prior_bundle: ""             # DEM cost-map bundle dir: far unobserved cells take its cost; "" = none (dir)
 prior_map_topic: ""          # without prior_bundle: latched OccupancyGrid whose lethal cells stay lethal unobserved (topic)
 prior_resolution_m: 0.5      # the bundle's cost is resampled into odom at this cell size (m)
+outside_prior_lethal: true   # with a prior: unobserved cells outside its extent are not traversable (bool; false: unknown_cost)
 
 # --- TerrainMap ---
 resolution_m: 0.1            # cell side (m)

@@ -43,6 +43,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "prior_bundle", w.prior_bundle);
   param(pnh, "map_frame", w.map_frame);
   param(pnh, "prior_resolution_m", w.prior_resolution_m);
+  param(pnh, "outside_prior_lethal", w.outside_prior_lethal);
   param(pnh, "replan_service", w.replan_service);
   param(pnh, "check_route_service", w.check_route_service);
   param(pnh, "prior_map_topic", w.prior_map_topic);
@@ -399,6 +400,9 @@ const PriorGrid* LocalPlannerRos::prior(const Eigen::Vector2d& robot)
   const int n = static_cast<int>(std::ceil(2.0 * half / p_.prior_resolution_m));
   prior_cost_.resize(static_cast<std::size_t>(n) * n);
   prior_grid_ = PriorGrid{ prior_cost_.data(), n, n, robot.x() - half, robot.y() - half, p_.prior_resolution_m };
+  // Outside the prior's extent: lethal, or no prior there (NaN: unknown_cost).
+  const float outside = p_.outside_prior_lethal ? std::numeric_limits<float>::infinity() :
+                                                  std::numeric_limits<float>::quiet_NaN();
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
     {
@@ -406,7 +410,7 @@ const PriorGrid* LocalPlannerRos::prior(const Eigen::Vector2d& robot)
                                     prior_grid_.origin_y + (r + 0.5) * p_.prior_resolution_m, 0.0);
       const Eigen::Vector3d m = map_T_odom * odom_pt;
       const auto cell = bundle_->cellAt(m.x(), m.y());
-      float v = std::numeric_limits<float>::quiet_NaN();  // outside the bundle: no prior (unknown_cost)
+      float v = outside;
       if (cell && bundle_->insideRegion(*cell))
       {
         v = bundle_->grid().at(*cell);

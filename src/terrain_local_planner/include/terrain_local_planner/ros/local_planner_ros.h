@@ -53,6 +53,9 @@ struct LocalPlannerRosParams
                                           // its cost; "" = none (unknown_cost)
   std::string map_frame = "map";          // the bundle's frame (TF odom <- map places it) (frame id)
   double prior_resolution_m = 0.5;        // the prior is resampled into odom at this cell size (m)
+  bool outside_prior_lethal = true;       // with a prior: unobserved cells outside its extent are not traversable
+                                          // (the global planner cannot route there; in simulation it is off the
+                                          // world); false: unknown_cost
   std::string prior_map_topic;            // without prior_bundle: a latched OccupancyGrid whose lethal (100) cells
                                           // are not traversable while unobserved (the simulator's sim/prior_map:
                                           // the world's edge); its other cells leave them at unknown_cost
