@@ -123,6 +123,26 @@ def test_clean_reports_what_it_could_not_remove(master):
     assert "/stranger" in master.clean()
 
 
+def test_clean_unsubscribes_a_nodelets_diagnostic_period_under_the_nodelets_name(master):
+    # A nodelet manager's diagnostic_updater reads the unset <nodelet>/diagnostic_period: the key is under the
+    # nodelet's name (a namespace of its topics), not the manager's; left subscribed, the manager stays known.
+    m = xmlrpc.client.ServerProxy(master.uri)
+    api = "http://127.0.0.1:9/"
+    m.registerPublisher("/manager", "/planner/state", "std_msgs/String", api)
+    m.subscribeParam("/manager", api, "/planner/diagnostic_period")
+    master.watch()
+    m.unregisterPublisher("/manager", "/planner/state", api)   # the manager exited without unsubscribing
+    assert master.clean() == ""
+    assert m.lookupNode("/t", "/manager")[0] == -1, "the manager is still known to the master"
+
+
+def test_graph_namespaces():
+    from nanuk_evaluation.evaluation import graph_namespaces
+    state = [[["/a/b/c", ["/n"]], ["/top", ["/n"]]], [], [["/srv/set_parameters", ["/m"]]]]
+    assert graph_namespaces(state) == {"/a", "/a/b", "/srv"}
+    assert graph_namespaces(None) == set()
+
+
 def test_the_master_listens_on_loopback_only(master):
     import psutil
     addrs = {c.laddr.ip for c in psutil.Process(master.pid).connections(kind="tcp") if c.status == psutil.CONN_LISTEN}

@@ -212,6 +212,17 @@ def graph_nodes(master_uri: str, timeout_s: float = 5.0) -> set[str]:
     return {n for kind in state for _, nodes in kind for n in nodes} if state else set()
 
 
+def graph_namespaces(state: list | None) -> set[str]:
+    """The namespaces of every topic and service name in a getSystemState answer ('/a/b/c' gives '/a' and
+    '/a/b'): where a nodelet's ~ parameters live, which its manager subscribes to under the nodelet's name."""
+    out: set[str] = set()
+    for kind in state or []:
+        for name, _ in kind:
+            parts = name.strip("/").split("/")[:-1]
+            out |= {"/" + "/".join(parts[:i]) for i in range(1, len(parts) + 1)}
+    return out
+
+
 def shutdown_nodes(master_uri: str, timeout_s: float = 5.0) -> int:
     """Ask every node on the master except /rosout (roslaunch stops it) to exit through its XML-RPC shutdown
     call, what `rosnode kill -a` does, from this process and to all nodes at once; how many were asked."""
@@ -364,6 +375,7 @@ class ReusedMaster:
                                          stderr=subprocess.STDOUT, env=env, start_new_session=True)
         self.trials = 0
         self.seen: set[str] = set()   # the nodes of the trial under way (watch)
+        self.namespaces: set[str] = set()   # the namespaces of its topics and services (watch)
         t_end = time.monotonic() + MASTER_START_TIMEOUT_S
         while time.monotonic() < t_end and self.proc.poll() is None:
             try:   # our process answers: not another server that took the port first
@@ -391,7 +403,9 @@ class ReusedMaster:
     def watch(self) -> None:
         """Note the nodes now on the graph (called during a trial: a node that dies mid-trial may leave
         parameter subscriptions, which getSystemState does not show, behind)."""
-        self.seen |= graph_nodes(self.uri, 2.0)
+        state = system_state(self.uri, 2.0)
+        self.seen |= {n for kind in state or [] for _, nodes in kind for n in nodes}
+        self.namespaces |= graph_namespaces(state)
 
     def clean(self) -> str:
         """After a trial's teardown (every node gone): unregister what dead nodes left (publications,
@@ -419,10 +433,13 @@ class ReusedMaster:
                     m.unregisterService(n, srv, srv_api if code == 1 else "")
             code, _, names = m.getParamNames(CALLER_ID)
             params = list(names) if code == 1 else []
+            # diagnostic_updater's ~diagnostic_period, of a node or of a nodelet (its manager subscribes under the
+            # nodelet's name, a namespace of its topics): unset, so not among params
+            periods = {f"{ns}/diagnostic_period" for ns in self.namespaces | graph_namespaces(state) | set(apis)}
             for name, api in apis.items():   # what rospy's get_param_cached and roscpp's getParamCached left
                 if m.lookupNode(CALLER_ID, name)[0] == 1:   # one request per node: a trial has ~200 parameters
                     batch = xmlrpc.client.MultiCall(m)
-                    for key in {*params, *CACHED_UNSET_PARAMS, f"{name}/diagnostic_period"}:
+                    for key in {*params, *CACHED_UNSET_PARAMS, *periods}:
                         batch.unsubscribeParam(name, api, key)
                     batch()
             code, _, tree = m.getParam(CALLER_ID, "/")
@@ -444,7 +461,7 @@ class ReusedMaster:
         except (OSError, xmlrpc.client.Error) as exc:
             return f"cleaning failed ({exc})"
         finally:
-            self.seen = set()
+            self.seen, self.namespaces = set(), set()
 
     def close(self) -> None:
         if self.proc.poll() is None:
