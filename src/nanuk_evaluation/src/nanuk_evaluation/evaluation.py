@@ -646,14 +646,15 @@ def _wait_param(master_uri: str, name: str, timeout_s: float, poll_s: float = 0.
 
 
 def start_bag(trial_dir: Path, env: dict, rp: RunParams) -> list[subprocess.Popen]:
-    """rosbag record of BAG_TOPICS into trial_dir/trial.bag, and the throttles feeding it (on sim time,
-    so they start once /use_sim_time is set). Each in a session of its own, for stop_bag's SIGINT."""
+    """rosbag record of BAG_TOPICS into trial_dir/trial.bag, and the scan throttle feeding it (on the clouds'
+    stamps; started once /use_sim_time is set). Each in a session of its own, for stop_bag's SIGINT."""
     if not _wait_param(env["ROS_MASTER_URI"], "/use_sim_time", rp.startup_timeout_s):
-        LOG.warning("no /use_sim_time on %s: the bag's cloud throttles run on wall time", env["ROS_MASTER_URI"])
+        LOG.warning("no /use_sim_time on %s: recording anyway", env["ROS_MASTER_URI"])
     with open(trial_dir / "bag.log", "w") as log:
-        procs = [subprocess.Popen(["rosrun", "topic_tools", "throttle", "messages", c, str(rp.bag_cloud_rate_hz),
-                                   f"bag/{c}", f"__name:=bag_throttle_{c}"], stdout=log, stderr=subprocess.STDOUT,
-                                  env=env, start_new_session=True) for c in BAG_CLOUDS]
+        # one throttle for the three: the same scans on each topic (a ground / obstacle pair shares its stamp)
+        procs = [subprocess.Popen(["rosrun", "nanuk_evaluation", "scan_throttle", "--rate-hz", str(rp.bag_cloud_rate_hz),
+                                   "--prefix", "bag", *BAG_CLOUDS, "__name:=bag_scan_throttle"], stdout=log,
+                                  stderr=subprocess.STDOUT, env=env, start_new_session=True)]
         procs.append(subprocess.Popen(["rosbag", "record", "--lz4", "-O", str(trial_dir / "trial.bag"),
                                        "-e", "|".join(BAG_TOPICS)],
                                       stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True))
