@@ -101,8 +101,9 @@ resume_free_distance_m: 5.0  # BLOCKED ends on a path observed free this far, no
 track_spacing_m: 0.1         # driven-track points at least this far apart (m)
 track_length_m: 5.0          # driven track kept (m)
 max_standing_slope_deg: 10.0 # no path: back out on along the track to ground at most this steep before stopping (deg; 0 off)
-approach_standoff_m: 1.0     # no way on: approach along the path, on observed ground, to this far from the rest (m; 0 off)
+approach_standoff_m: 1.0     # no way on: approach along the path to observed ground this far from hazards and their shadows (m; 0 off)
 approach_min_advance_m: 0.5  # ... when that gets at least this far on along the path (m)
+approach_shadow_m: 1.5       # unobserved cells this near a hazard, through unobserved cells, count as hazards there (m)
 approach_speed_mps: 0.8      # speed limit while approaching (m/s; the free distance ahead limits it too)
 
 # RouteRecovery (route_recovery.h): no way on -> another route from the global planner, or NO_ROUTE

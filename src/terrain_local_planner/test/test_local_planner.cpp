@@ -455,6 +455,14 @@ TraversabilityGrid wallAcross(double x)
     setCell(g, x, y, CellClass::kStep, kInf);
   return g;
 }
+
+// The cells with centres from x0 to below x1, across the whole map, set to cls and cost.
+void bandAcross(TraversabilityGrid& g, double x0, double x1, CellClass cls, float cost)
+{
+  for (double y = -9.95; y < 10.0; y += 0.1)
+    for (double x = x0; x < x1; x += 0.1)
+      setCell(g, x, y, cls, cost);
+}
 }  // namespace
 
 TEST(LocalPlanner, ApproachDrivesSlowlyUpToTheStandoffFromWhatBlocksTheWayThenStops)
@@ -488,19 +496,24 @@ TEST(LocalPlanner, ApproachDrivesSlowlyUpToTheStandoffFromWhatBlocksTheWayThenSt
   EXPECT_TRUE(plan.approach);
 }
 
-TEST(LocalPlanner, ApproachEndsOnObservedFreeGroundAndIsOffAtZeroStandoff)
+TEST(LocalPlanner, ApproachKeepsOffAHazardsShadowAndIsOffAtZeroStandoff)
 {
-  // Cells 2-4 m ahead are unobserved (finite cost, as far unknown is), observed free ground beyond them up to a
-  // wall at 7 m: the approach neither drives over the unknown (a trench's unseen rim) nor ends within the
-  // stand-off of it.
+  // A trench seen from afar: its far half observed (negative, 3-4 m ahead), its near rim and floor unobserved
+  // (2-3 m, finite cost as far unknown is), observed free ground before it: the approach neither drives over
+  // the shadow nor ends within the stand-off of it.
   TraversabilityGrid g = wallAcross(7.05);
-  for (double x = 2.05; x < 4.0; x += 0.1)
-    for (double y = -9.95; y < 10.0; y += 0.1)
-      setCell(g, x, y, CellClass::kUnknownFar, 5.0f);
+  bandAcross(g, 2.05, 3.0, CellClass::kUnknownFar, 5.0f);
+  bandAcross(g, 3.05, 4.0, CellClass::kNegative, kInf);
   const LocalPlan plan = LocalPlanner().plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
   EXPECT_TRUE(plan.approach);
-  EXPECT_NEAR(plan.path.back().x(), 1.05, 0.051) << "the stand-off from the unobserved cells too";
+  EXPECT_NEAR(plan.path.back().x(), 1.05, 0.051) << "the stand-off from the shadow too";
+  // A shadow deeper than approach_shadow_m: the cells beyond it are crossable ground again.
+  LocalPlannerParams shallow;
+  shallow.approach_shadow_m = 0.3;
+  const LocalPlan beyond = LocalPlanner(shallow).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(beyond.state, PlannerState::kOk) << beyond.reason;
+  EXPECT_NEAR(beyond.path.back().x(), 1.75, 0.051) << "1 m before the 0.3 m shadow at 2.75-3 m";
   LocalPlannerParams off;
   off.approach_standoff_m = 0.0;
   EXPECT_EQ(LocalPlanner(off).plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
@@ -508,6 +521,20 @@ TEST(LocalPlanner, ApproachEndsOnObservedFreeGroundAndIsOffAtZeroStandoff)
   const LocalPlan open = LocalPlanner().plan(openGrid(), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(open.state, PlannerState::kOk);
   EXPECT_FALSE(open.approach);
+}
+
+TEST(LocalPlanner, ApproachCrossesUnobservedBandsAwayFromHazards)
+{
+  // Open ground seen as ring lines from afar: bands of unobserved cells (finite cost) 2-3 m and 4-5 m ahead that
+  // touch no hazard, a wall at 7 m. The approach drives over them to 1 m before the wall (observed ground only
+  // would have ended it at 1 m before the first band).
+  TraversabilityGrid g = wallAcross(7.05);
+  bandAcross(g, 2.05, 3.0, CellClass::kUnknownFar, 5.0f);
+  bandAcross(g, 4.05, 5.0, CellClass::kUnknownFar, 5.0f);
+  const LocalPlan plan = LocalPlanner().plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_TRUE(plan.approach);
+  EXPECT_NEAR(plan.path.back().x(), 6.05, 0.051);
 }
 
 TEST(LocalPlanner, ABackOutGoesOnToGroundItCanStandOnAndSaysSoWhereThereIsNone)

@@ -87,6 +87,10 @@ struct LocalPlannerParams
   double approach_standoff_m = 1.0;     ///< approach goals keep this far from all but observed ground, m (0 = off)
   double approach_min_advance_m = 0.5;  ///< an approach must get at least this far on along the path, metres
   double approach_speed_mps = 0.8;      ///< speed limit while approaching, m/s (the free distance ahead limits it too)
+  double approach_shadow_m = 1.5;       ///< unobserved cells reached from an observed hazard through unobserved cells
+                                        ///< within this count as hazards for the approach (a trench's unseen near
+                                        ///< rim and floor); other unobserved cells (the bands between the LiDAR's
+                                        ///< ring lines) may be crossed, metres
 };
 
 enum class PlannerState : std::uint8_t
@@ -154,8 +158,11 @@ private:
   std::string exitGoals(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
                         const std::vector<Eigen::Vector2d>& global_path);
   // With no way on: a path to the farthest global-path cell ahead that is observed free and approach_standoff_m
-  // from observed hazards (full inflation); false when there is none at least approach_min_advance_m on.
+  // from observed hazards and their shadows (full inflation); false when there is none approach_min_advance_m on.
   bool approach(const TraversabilityGrid& grid, const dem_global_planner::Cell& start, LocalPlan& out);
+  // hazard_distance_ = 0 on observed hazards (and lethal priors) and on the unobserved cells within
+  // approach_shadow_m of them through unobserved cells; +inf elsewhere. True when there is any.
+  bool markShadows(const TraversabilityGrid& grid);
   void limitSpeed(const TraversabilityGrid& grid, LocalPlan& plan) const;
   void recordTrack(const Eigen::Vector2d& robot);
   bool observedFree(const LocalPlan& plan) const;  // free_distance_m covers resume_free_distance_m (or the path)
@@ -189,7 +196,8 @@ private:
   };
   std::vector<RouteSample> route_;      // the global path's cells inside the inset map, from the robot on (exitGoals)
   double route_remaining_ = 0.0;        // the global path's length from the robot's nearest point, metres
-  std::vector<float> hazard_distance_;  // cells to the nearest observed hazard (approach; reused)
+  std::vector<float> hazard_distance_;  // cells to the nearest observed hazard or shadow (approach; reused)
+  std::vector<int> shadow_queue_;       // cells of the shadow search (reused)
   bool approach_done_ = false;          // an approach ended: no more until a real path (or a new route)
   PlannerState state_ = PlannerState::kNoPath;
   bool episode_ = false;               // in an episode without a path (NO_PATH, BACKING_OUT or BLOCKED)

@@ -149,6 +149,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.approach_standoff_m >= 0.0 && p.approach_min_advance_m >= 0.0,
           "approach_standoff_m and approach_min_advance_m must be >= 0 (metres; standoff 0 = off)");
   require(p.approach_speed_mps > 0.0, "approach_speed_mps must be > 0 (m/s)");
+  require(p.approach_shadow_m >= 0.0, "approach_shadow_m must be >= 0 (metres)");
   require(p.max_standing_slope_deg >= 0.0, "max_standing_slope_deg must be >= 0 (degrees; 0 = off)");
 }
 
@@ -350,23 +351,66 @@ std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen:
   return "";
 }
 
+bool LocalPlanner::markShadows(const TraversabilityGrid& grid)
+{
+  const std::size_t cells = grid.cls.size();
+  hazard_distance_.assign(cells, kInfF);
+  const auto unobserved = [&](std::size_t i) {
+    return grid.cls[i] == CellClass::kUnknownNear || grid.cls[i] == CellClass::kUnknownFar;
+  };
+  shadow_queue_.clear();
+  for (std::size_t i = 0; i < cells; ++i)
+    if (isObservedHazard(grid.cls[i]) || (unobserved(i) && !std::isfinite(grid.cost[i])))
+    {
+      hazard_distance_[i] = 0.0f;
+      shadow_queue_.push_back(static_cast<int>(i));
+    }
+  const bool any = !shadow_queue_.empty();
+  // Breadth first into the unobserved, one ring of 8-neighbours per step, up to the shadow's depth.
+  const int depth = static_cast<int>(std::ceil(params_.approach_shadow_m / grid.resolution_m));
+  const int n = grid.size;
+  std::size_t begin = 0;
+  for (int step = 0; step < depth && begin < shadow_queue_.size(); ++step)
+  {
+    const std::size_t end = shadow_queue_.size();
+    for (std::size_t q = begin; q < end; ++q)
+    {
+      const int r0 = shadow_queue_[q] / n, c0 = shadow_queue_[q] % n;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc)
+        {
+          const int r = r0 + dr, c = c0 + dc;
+          if (r < 0 || r >= n || c < 0 || c >= n)
+            continue;
+          const std::size_t k = grid.index(r, c);
+          if (hazard_distance_[k] != 0.0f && unobserved(k))
+          {
+            hazard_distance_[k] = 0.0f;
+            shadow_queue_.push_back(static_cast<int>(k));
+          }
+        }
+    }
+    begin = end;
+  }
+  return any;
+}
+
 bool LocalPlanner::approach(const TraversabilityGrid& grid, const dem_global_planner::Cell& start, LocalPlan& out)
 {
   if (params_.approach_standoff_m <= 0.0 || episode_ || route_.empty())
     return false;
-  const std::size_t cells = grid.cls.size();
-  hazard_distance_.assign(cells, kInfF);
-  bool any = false;
-  // The stand-off is kept from whatever is not observed free ground, and the approach drives over observed ground
-  // only: the near rim and the floor of a trench seen from afar are unobserved (finite cost for the real plan),
-  // and an approach that kept its distance from the observed hazards alone stopped with its front over one.
-  for (std::size_t i = 0; i < cells; ++i)
-    if (grid.cls[i] != CellClass::kFree && grid.cls[i] != CellClass::kSupported)
-    {
-      hazard_distance_[i] = 0.0f;
+  // The stand-off is kept from observed hazards and from the unobserved cells in their shadow: the near rim and
+  // the floor of a trench seen from afar are unobserved (finite cost for the real plan), and an approach that
+  // kept its distance from the observed hazards alone stopped with its front over one. Other unobserved cells,
+  // the bands between the ring lines on open ground, may be driven over as by the real plan (the traversability's
+  // unknown-near guard holds the vehicle to what it has seen); an approach over observed ground only could not
+  // start from 10 m, where the ground is ring lines.
+  const bool any = markShadows(grid);
+  for (std::size_t i = 0; i < hazard_distance_.size(); ++i)
+    if (hazard_distance_[i] == 0.0f)
       search_cost_[i] = kInfF;
-      any = true;
-    }
+    else if (grid.cls[i] == CellClass::kUnknownFar && std::isfinite(search_cost_[i]))
+      search_cost_[i] = 0.0f;  // a band between ring lines costs what the ground the target is on does
   if (any)
     chamferDistance(hazard_distance_, grid.size);
   const float standoff = static_cast<float>(params_.approach_standoff_m / grid.resolution_m);

@@ -110,6 +110,7 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(approach_standoff_m),
                                                     FIELD(max_standing_slope_deg),
                                                     FIELD(approach_min_advance_m),
+                                                    FIELD(approach_shadow_m),
                                                     FIELD(approach_speed_mps) };
   return t;
 }

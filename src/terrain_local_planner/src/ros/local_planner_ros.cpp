@@ -135,6 +135,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "approach_standoff_m", l.approach_standoff_m);
   param(pnh, "max_standing_slope_deg", l.max_standing_slope_deg);
   param(pnh, "approach_min_advance_m", l.approach_min_advance_m);
+  param(pnh, "approach_shadow_m", l.approach_shadow_m);
   param(pnh, "approach_speed_mps", l.approach_speed_mps);
   auto positive = [](double v, const char* name) {
     if (!(std::isfinite(v) && v > 0))
@@ -401,8 +402,8 @@ const PriorGrid* LocalPlannerRos::prior(const Eigen::Vector2d& robot)
   prior_cost_.resize(static_cast<std::size_t>(n) * n);
   prior_grid_ = PriorGrid{ prior_cost_.data(), n, n, robot.x() - half, robot.y() - half, p_.prior_resolution_m };
   // Outside the prior's extent: lethal, or no prior there (NaN: unknown_cost).
-  const float outside = p_.outside_prior_lethal ? std::numeric_limits<float>::infinity() :
-                                                  std::numeric_limits<float>::quiet_NaN();
+  const float outside =
+      p_.outside_prior_lethal ? std::numeric_limits<float>::infinity() : std::numeric_limits<float>::quiet_NaN();
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
     {
