@@ -205,7 +205,9 @@ TEST(Traversability, PitSeenFrom8mStaysLethalInsideTheBlindZone)
   mp.keep_radius_m = 3.0;
   mp.max_age_s = 5.0;
   TerrainMap map(mp);
-  Traversability trav;
+  TraversabilityParams tp;
+  tp.hole_island_max_m2 = 0.0;  // the unobserved gaps beside the pits are hole islands from 8 m, not from beside
+  Traversability trav(tp);
   double stamp = 0.0;
   for (double x = 0.0; x <= 3.001; x += 0.25, stamp += 0.1)
   {
@@ -274,7 +276,9 @@ TEST(Traversability, UnobservedGroundNearTheRobotIsNotTraversable)
       if (!hole(x, y))
         pts.insert(pts.end(), { static_cast<float>(x), static_cast<float>(y), 0.0f });
   map.update(PointsView{ pts.data(), pts.size() / 3, 3 }, PointsView(), Eigen::Vector3d(0, 0, 40.0), 0.0);
-  Traversability trav;
+  TraversabilityParams tp;
+  tp.hole_island_max_m2 = 0.0;  // the holes here are enclosed islands: the unknown classes are what is tested
+  Traversability trav(tp);
   {
     // At 1 m/s braking at 1 m/s^2: 0.5 m to stop; unobserved within 0.59 + 0.5 + 0.2 m is not traversable.
     const Lookup at{ trav.compute(map, 0.5) };
@@ -405,4 +409,76 @@ TEST(Traversability, GroundAssumedOnTheVehiclesSlopeIsNoStepAgainstTheHillside)
   EXPECT_EQ(lethalNear(true), 0);
   TerrainMap map;
   EXPECT_THROW(map.assumeGround(0.0, 0.0, 0.0, 1.0, 0.0, std::nan(""), 0.0), std::invalid_argument);
+}
+
+namespace
+{
+// Flat ground with a round hole 0.5 m deep of diameter d at (x, 0) (its walls and floor non-ground); the vehicle
+// drives from x = 0 to 2 m towards it (16 rings, the scene's ray caster), its sensor 0.665 m up.
+TerrainMap approachHole(double x_hole, double d)
+{
+  scene::Terrain t;
+  t.height = [=](double x, double y) { return std::hypot(x - x_hole, y) < 0.5 * d ? -0.5 : 0.0; };
+  // No obstacle returns: the simulator's segmenter takes the few centimetres of far wall seen for ground.
+  TerrainMap map(smallMap());
+  double stamp = 0.0;
+  for (double x = 0.0; x <= 2.001; x += 0.2, stamp += 0.1)
+  {
+    const Eigen::Vector3d sensor(x, 0.0, kSensorHeight);
+    map.moveTo(sensor.x(), sensor.y());
+    const scene::Cloud c = scene::scan(t, sensor);
+    map.update(c.groundView(), c.obstacleView(), sensor, stamp);
+  }
+  return map;
+}
+
+std::size_t countClass(const TraversabilityGrid& g, CellClass k)
+{
+  std::size_t n = 0;
+  for (const CellClass c : g.cls)
+    n += c == k ? 1 : 0;
+  return n;
+}
+}  // namespace
+
+TEST(Traversability, AHoleSeenAsAnIslandOfUnobservedCellsIsANegativeObstacle)
+{
+  // A 0.5 m hole 4.5 m ahead of the start, seen from 4.5 to 2.5 m: nothing returns from inside it.
+  const TerrainMap map = approachHole(4.5, 0.5);
+  TraversabilityParams off;
+  off.hole_island_max_m2 = 0.0;
+  const Lookup without{ Traversability(off).compute(map, 0.0) };
+  ASSERT_EQ(without.cls(4.45, 0.05), CellClass::kUnknownFar) << "the hole's inside is unobserved";
+  Traversability trav;
+  const Lookup at{ trav.compute(map, 0.0) };
+  EXPECT_EQ(at.cls(4.45, 0.05), CellClass::kNegative);
+  EXPECT_FALSE(std::isfinite(at.cost(4.45, 0.05)));
+  // Nothing else of the flat ground in view became negative: only cells of the hole (within its radius + 5 cm).
+  const TraversabilityGrid& g = trav.grid();
+  for (int r = 0; r < g.size; ++r)
+    for (int c = 0; c < g.size; ++c)
+      if (g.cls[g.index(r, c)] == CellClass::kNegative)
+      {
+        const double x = g.origin_x + (c + 0.5) * g.resolution_m, y = g.origin_y + (r + 0.5) * g.resolution_m;
+        EXPECT_LT(std::hypot(x - 4.5, y), 0.3) << "negative at " << x << ", " << y;
+      }
+}
+
+TEST(Traversability, TheBandsBetweenRingLinesAreNoHoles)
+{
+  // Flat ground, no hole: scanned at rest and while driving, nothing is negative (the bands between the ring
+  // lines reach the window's edge or each other round the vehicle).
+  const TerrainMap driven = approachHole(100.0, 0.5);
+  Traversability trav;
+  EXPECT_EQ(countClass(trav.compute(driven, 0.0), CellClass::kNegative), 0u);
+  scene::Terrain flat;
+  flat.height = [](double, double) { return 0.0; };
+  TerrainMap at_rest(smallMap());
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  at_rest.moveTo(0.0, 0.0);
+  const scene::Cloud c = scene::scan(flat, sensor);
+  at_rest.update(c.groundView(), c.obstacleView(), sensor, 0.0);
+  const TraversabilityGrid& g = trav.compute(at_rest, 0.0);
+  EXPECT_EQ(countClass(g, CellClass::kNegative), 0u);
+  EXPECT_GT(countClass(g, CellClass::kUnknownFar), 1000u) << "the scene has bands to be mistaken";
 }

@@ -56,6 +56,15 @@ struct TraversabilityParams
                                             ///< round them a depression); else on every height (a pit's
                                             ///< floor fills its window), 0 .. 1 (> 1: always every height)
   int min_plane_cells = 6;                  ///< fewer ground cells in the window: no plane (slope 0), cells (>= 3)
+  // Holes seen from afar: a hole narrower than the vehicle returns nothing from inside (its far wall reads a few
+  // centimetres low, well under max_step_m) and is an island of unobserved cells in observed ground, where the
+  // bands between the LiDAR's ring lines reach the window's edge or each other and the ground under the vehicle
+  // is kSupported. Such an island is a negative obstacle.
+  double hole_island_max_m2 = 1.0;   ///< enclosed unobserved islands up to this area are holes, m^2 (0 = off)
+  int hole_island_min_cells = 6;     ///< ... of at least this many cells (stray unobserved cells are not), cells
+  double hole_island_range_m = 6.0;  ///< ... with a cell within this of the robot (coverage is dense there), metres
+  double hole_island_drop_m = 0.04;  ///< ... whose rim (the observed cells round it) has a cell this far below its
+                                     ///< median, the slope taken out (the far wall, seen through the hole), metres
   // Costs (dimensionless, added; the A* step cost is length * (1 + k * C)).
   double slope_weight = 1.0;        ///< cost at slope = max_tip_deg
   double step_weight = 1.0;         ///< cost at step = max_step_m
@@ -82,7 +91,8 @@ enum class CellClass : std::uint8_t
   kFree = 0,         ///< observed, finite cost
   kStep = 1,         ///< lethal: step > max_step_m
   kSlope = 2,        ///< lethal: slope > max_tip_deg
-  kNegative = 3,     ///< lethal: floor or upper bound more than max_step_m below a neighbour's ground
+  kNegative = 3,     ///< lethal: floor or upper bound more than max_step_m below a neighbour's ground, or a
+                     ///< hole island (hole_island_max_m2)
   kUnknownNear = 4,  ///< not traversable: unobserved within the footprint + stopping distance
   kUnknownFar = 5,   ///< unobserved, far: prior cost or unknown_cost (non-finite prior: lethal)
   kSupported = 6,    ///< unobserved under the vehicle footprint: supported_cost
@@ -156,6 +166,7 @@ private:
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
   float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
   bool isNegative(int row, int col) const;
+  void markHoleIslands(const TerrainMap& map);  // enclosed unobserved islands -> kNegative (one thread, whole grid)
 
   TraversabilityParams params_;
   double tan_tip_ = 0.0;
@@ -175,6 +186,10 @@ private:
   std::vector<float> min_g_, max_g_;               // and after the column pass
   std::vector<float> g_in_, gnd_in_;               // their inputs, -inf / +inf for none
   std::vector<float> neg_offsets_;                 // allowance per negative-window offset, metres
+  std::vector<std::uint8_t> island_seen_;          // markHoleIslands: cell visited (reused)
+  std::vector<int> island_cells_, island_queue_;   // its current island and search queue (reused)
+  std::vector<Eigen::Vector3d> island_rim_;        // the island's rim: column, row, ground height (reused)
+  std::vector<double> rim_gx_, rim_gy_, rim_buf_;  // its cells' plane gradients; rimDrop's buffer (reused)
   TraversabilityGrid out_;
 };
 

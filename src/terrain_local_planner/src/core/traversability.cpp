@@ -161,6 +161,9 @@ Traversability::Traversability(const TraversabilityParams& p) : params_(p)
           "the cost weights must be >= 0");
   require(p.unknown_cost >= 0.0 && std::isfinite(p.unknown_cost), "unknown_cost must be finite and >= 0");
   require(p.supported_cost >= 0.0 && std::isfinite(p.supported_cost), "supported_cost must be finite and >= 0");
+  require(p.hole_island_max_m2 >= 0.0 && p.hole_island_min_cells >= 1 && p.hole_island_range_m >= 0.0 &&
+              p.hole_island_drop_m >= 0.0,
+          "hole_island_max_m2, hole_island_range_m and hole_island_drop_m must be >= 0, hole_island_min_cells >= 1");
   require(p.num_threads >= 1 && p.num_threads <= kMaxThreads,
           "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one compute)");
   tan_tip_ = std::tan(p.max_tip_deg * kPi / 180.0);
@@ -219,6 +222,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     windowExtremes(begin, end);
     classify(map, stopping_distance_m, prior, begin, end);
   });
+  markHoleIslands(map);
   return out_;
 }
 
@@ -380,6 +384,103 @@ bool Traversability::isNegative(int row, int col) const
       return true;
   }
   return false;
+}
+
+namespace
+{
+// How far the lowest of the rim's cells (column, row, ground height) lies below their median once the ground's slope
+// is taken out (the rim cells' median plane gradient, metres per cell, gx along columns, gy along rows): a least
+// squares plane would tilt towards a hole's far wall, which all lies on one side. 0 for fewer than 4 cells.
+double rimDrop(const std::vector<Eigen::Vector3d>& rim, double gx, double gy, std::vector<double>& buf)
+{
+  if (rim.size() < 4)
+    return 0.0;
+  buf.clear();
+  for (const auto& q : rim)
+    buf.push_back(q.z() - gx * q.x() - gy * q.y());
+  const auto mid = buf.begin() + static_cast<std::ptrdiff_t>(buf.size() / 2);
+  std::nth_element(buf.begin(), mid, buf.end());
+  const double median = *mid;
+  return median - *std::min_element(buf.begin(), buf.end());
+}
+
+double median(std::vector<double>& v)
+{
+  if (v.empty())
+    return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+}  // namespace
+
+void Traversability::markHoleIslands(const TerrainMap& map)
+{
+  const double res = out_.resolution_m;
+  const std::size_t max_cells = static_cast<std::size_t>(params_.hole_island_max_m2 / (res * res));
+  if (max_cells == 0)
+    return;
+  const std::size_t cells = static_cast<std::size_t>(n_) * n_;
+  island_seen_.assign(cells, 0);
+  const auto unobserved = [&](std::size_t i) { return !(top_[i] == top_[i]) && out_.cls[i] != CellClass::kNegative; };
+  const Eigen::Vector2d robot = map.robot();
+  const double range2 = params_.hole_island_range_m * params_.hole_island_range_m;
+  for (std::size_t seed = 0; seed < cells; ++seed)
+  {
+    if (island_seen_[seed] || !unobserved(seed))
+      continue;
+    // One 4-connected island of unobserved cells: enclosed when it reaches neither the window's edge nor the
+    // cells under the vehicle; searched to its end even when too big, so its cells are not searched again.
+    island_cells_.clear();
+    island_queue_.assign(1, static_cast<int>(seed));
+    island_seen_[seed] = 1;
+    bool enclosed = true, in_range = false, beside_obstacle = false;
+    island_rim_.clear();  // the observed free cells round the island (a cell once per side it borders)
+    rim_gx_.clear();
+    rim_gy_.clear();
+    while (!island_queue_.empty())
+    {
+      const int i = island_queue_.back();
+      island_queue_.pop_back();
+      island_cells_.push_back(i);
+      const int r = i / n_, c = i % n_;
+      enclosed &= r > 0 && c > 0 && r + 1 < n_ && c + 1 < n_ && out_.cls[i] != CellClass::kSupported;
+      const double dx = out_.origin_x + (c + 0.5) * res - robot.x(), dy = out_.origin_y + (r + 0.5) * res - robot.y();
+      in_range |= dx * dx + dy * dy <= range2;
+      const int next[4][2] = { { r - 1, c }, { r + 1, c }, { r, c - 1 }, { r, c + 1 } };
+      for (const auto& rc : next)
+      {
+        if (rc[0] < 0 || rc[0] >= n_ || rc[1] < 0 || rc[1] >= n_)
+          continue;
+        const std::size_t k = static_cast<std::size_t>(rc[0]) * n_ + rc[1];
+        if (unobserved(k))
+        {
+          if (!island_seen_[k])
+          {
+            island_seen_[k] = 1;
+            island_queue_.push_back(static_cast<int>(k));
+          }
+        }
+        else if (out_.cls[k] == CellClass::kFree || out_.cls[k] == CellClass::kNegative)
+        {
+          island_rim_.emplace_back(rc[1], rc[0], g_[k]);
+          rim_gx_.push_back(grad_x_[k]);
+          rim_gy_.push_back(grad_y_[k]);
+        }
+        else
+          beside_obstacle = true;  // the shadow of a wall or a bump: lethal and inflated already
+      }
+    }
+    if (!enclosed || !in_range || beside_obstacle || island_cells_.size() > max_cells ||
+        island_cells_.size() < static_cast<std::size_t>(params_.hole_island_min_cells) ||
+        rimDrop(island_rim_, median(rim_gx_) * res, median(rim_gy_) * res, rim_buf_) < params_.hole_island_drop_m)
+      continue;
+    for (const int i : island_cells_)
+    {
+      out_.cls[i] = CellClass::kNegative;
+      out_.cost[i] = kInfF;
+    }
+  }
 }
 
 void Traversability::classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin,

@@ -95,6 +95,10 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "depression_window_radius_m", t.depression_window_radius_m);
   param(pnh, "depression_ground_share", t.depression_ground_share);
   param(pnh, "min_plane_cells", t.min_plane_cells);
+  param(pnh, "hole_island_max_m2", t.hole_island_max_m2);
+  param(pnh, "hole_island_min_cells", t.hole_island_min_cells);
+  param(pnh, "hole_island_range_m", t.hole_island_range_m);
+  param(pnh, "hole_island_drop_m", t.hole_island_drop_m);
   param(pnh, "slope_weight", t.slope_weight);
   param(pnh, "step_weight", t.step_weight);
   param(pnh, "roughness_weight", t.roughness_weight);
