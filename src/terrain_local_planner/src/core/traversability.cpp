@@ -425,6 +425,7 @@ void Traversability::markHoleIslands(const TerrainMap& map)
   const auto unobserved = [&](std::size_t i) { return !(top_[i] == top_[i]) && out_.cls[i] != CellClass::kNegative; };
   const Eigen::Vector2d robot = map.robot();
   const double range2 = params_.hole_island_range_m * params_.hole_island_range_m;
+  const float step = static_cast<float>(params_.max_step_m);
   for (std::size_t seed = 0; seed < cells; ++seed)
   {
     if (island_seen_[seed] || !unobserved(seed))
@@ -461,14 +462,14 @@ void Traversability::markHoleIslands(const TerrainMap& map)
             island_queue_.push_back(static_cast<int>(k));
           }
         }
-        else if (out_.cls[k] == CellClass::kFree || out_.cls[k] == CellClass::kNegative)
+        else if ((out_.cls[k] == CellClass::kFree || out_.cls[k] == CellClass::kNegative) && !(top_[k] > g_[k] + step))
         {
           island_rim_.emplace_back(rc[1], rc[0], g_[k]);
           rim_gx_.push_back(grad_x_[k]);
           rim_gy_.push_back(grad_y_[k]);
         }
         else
-          beside_obstacle = true;  // the shadow of a wall or a bump: lethal and inflated already
+          beside_obstacle = true;  // the shadow of a wall, a box or a bump (its top a step above its ground)
       }
     }
     if (!enclosed || !in_range || beside_obstacle || island_cells_.size() > max_cells ||
