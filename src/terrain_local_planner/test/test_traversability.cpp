@@ -50,6 +50,19 @@ TerrainMapParams smallMap()
   p.size_cells = 160;  // 16 m
   return p;
 }
+
+// The vehicle drives along y = 0 from x = 0 to x_end, a scan (16 rings, the scene's ray caster, the sensor
+// kSensorHeight up) every step metres and 0.1 s from stamp on.
+void driveEast(TerrainMap& map, const scene::Terrain& t, double x_end, double step, double& stamp)
+{
+  for (double x = 0.0; x <= x_end + 1e-3; x += step, stamp += 0.1)
+  {
+    const Eigen::Vector3d sensor(x, 0.0, kSensorHeight);
+    map.moveTo(sensor.x(), sensor.y());
+    const scene::Cloud c = scene::scan(t, sensor);
+    map.update(c.groundView(), c.obstacleView(), sensor, stamp);
+  }
+}
 }  // namespace
 
 TEST(Traversability, BumpBelowTheStepLimitIsPassableAndOneAboveIsNot)
@@ -209,13 +222,7 @@ TEST(Traversability, PitSeenFrom8mStaysLethalInsideTheBlindZone)
   tp.hole_island_max_m2 = 0.0;  // the unobserved gaps beside the pits are hole islands from 8 m, not from beside
   Traversability trav(tp);
   double stamp = 0.0;
-  for (double x = 0.0; x <= 3.001; x += 0.25, stamp += 0.1)
-  {
-    const Eigen::Vector3d sensor(x, 0.0, kSensorHeight);
-    map.moveTo(sensor.x(), sensor.y());
-    const scene::Cloud c = scene::scan(t, sensor);
-    map.update(c.groundView(), c.obstacleView(), sensor, stamp);
-  }
+  driveEast(map, t, 3.0, 0.25, stamp);
   const double seen_until = stamp;
   const Eigen::Vector2d beside(10.5, 2.2);  // later: beside the far end of the pit ahead
   std::vector<Eigen::Vector2d> near_lethal, right_lethal;
@@ -413,22 +420,15 @@ TEST(Traversability, GroundAssumedOnTheVehiclesSlopeIsNoStepAgainstTheHillside)
 
 namespace
 {
-// Flat ground with a round hole 0.5 m deep of diameter d at (x, 0) (its walls and floor non-ground); the vehicle
-// drives from x = 0 to 2 m towards it (16 rings, the scene's ray caster), its sensor 0.665 m up.
+// Flat ground with a round hole 0.5 m deep of diameter d at (x, 0), all ground to the segmenter (the simulator's
+// takes the few centimetres of far wall seen for ground); the vehicle drives from x = 0 to 2 m towards it.
 TerrainMap approachHole(double x_hole, double d)
 {
   scene::Terrain t;
   t.height = [=](double x, double y) { return std::hypot(x - x_hole, y) < 0.5 * d ? -0.5 : 0.0; };
-  // No obstacle returns: the simulator's segmenter takes the few centimetres of far wall seen for ground.
   TerrainMap map(smallMap());
   double stamp = 0.0;
-  for (double x = 0.0; x <= 2.001; x += 0.2, stamp += 0.1)
-  {
-    const Eigen::Vector3d sensor(x, 0.0, kSensorHeight);
-    map.moveTo(sensor.x(), sensor.y());
-    const scene::Cloud c = scene::scan(t, sensor);
-    map.update(c.groundView(), c.obstacleView(), sensor, stamp);
-  }
+  driveEast(map, t, 2.0, 0.2, stamp);
   return map;
 }
 
