@@ -27,3 +27,25 @@ def test_cleared_near_counts_the_cells_rays_cleared_within_the_radius_and_apart_
     assert m.cleared_near(0.0, 0.0, 6.0, 0.3, apart_m=0.3) == 1  # the one 0.2 m from the wall's returns is no motion
     assert m.cleared_near(0.0, 0.0, 6.0, 0.3, min_rise_m=0.6) == 2   # they rose 0.6 m above the rays' ends
     assert m.cleared_near(0.0, 0.0, 6.0, 0.3, min_rise_m=0.61) == 0
+
+
+def _replay_module() -> dict:
+    import runpy
+    from pathlib import Path
+    return runpy.run_path(str(Path(__file__).resolve().parents[1] / "scripts" / "replay_terrain_map"),
+                          run_name="replay_terrain_map_test")
+
+
+def test_config_gives_the_cores_the_fields_the_planners_yaml_sets_and_nothing_else():
+    from pathlib import Path
+    mod = _replay_module()
+    config = mod["read_config"](str(Path(__file__).resolve().parents[1] / "config" / "local_planner.yaml"))
+    assert "map_rate_hz" in config and "odom_frame" not in config   # scalars only; names are no scalars
+    map_fields = mod["fields_of"](core.TerrainMap, config)
+    trav_fields = mod["fields_of"](core.Traversability, config)
+    assert "resolution_m" in map_fields and "max_step_m" in trav_fields and "hole_island_max_m2" in trav_fields
+    assert "map_rate_hz" not in map_fields and "map_rate_hz" not in trav_fields   # the wrapper's, not a core's
+    core.TerrainMap(**map_fields)
+    core.Traversability(**trav_fields)
+    with pytest.raises(ValueError, match="--config /no/such.yaml"):
+        mod["read_config"]("/no/such.yaml")
