@@ -426,12 +426,21 @@ void Traversability::markHoleIslands(const TerrainMap& map)
   const Eigen::Vector2d robot = map.robot();
   const double range2 = params_.hole_island_range_m * params_.hole_island_range_m;
   const float step = static_cast<float>(params_.max_step_m);
+  // Only a box round the robot is searched: the range plus the span of a round island of max_cells, its edge
+  // counting as the window's (no island reaching it is enclosed, so a longer one is not a hole): most of the
+  // window beyond is unobserved, and searching it cost the most.
+  const int reach = static_cast<int>(std::ceil(params_.hole_island_range_m / res) + std::sqrt(2.0 * max_cells)) + 1;
+  int robot_r = 0, robot_c = 0;
+  out_.cellOf(robot.x(), robot.y(), robot_r, robot_c);
+  const int r_lo = std::max(0, robot_r - reach), r_hi = std::min(n_ - 1, robot_r + reach);
+  const int c_lo = std::max(0, robot_c - reach), c_hi = std::min(n_ - 1, robot_c + reach);
   for (std::size_t seed = 0; seed < cells; ++seed)
   {
-    if (island_seen_[seed] || !unobserved(seed))
+    const int seed_r = static_cast<int>(seed) / n_, seed_c = static_cast<int>(seed) % n_;
+    if (seed_r < r_lo || seed_r > r_hi || seed_c < c_lo || seed_c > c_hi || island_seen_[seed] || !unobserved(seed))
       continue;
-    // One 4-connected island of unobserved cells: enclosed when it reaches neither the window's edge nor the
-    // cells under the vehicle; searched to its end even when too big, so its cells are not searched again.
+    // One 4-connected island of unobserved cells: enclosed when it reaches neither the box's edge nor the cells
+    // under the vehicle; searched to its end even when too big, so its cells are not searched again.
     island_cells_.clear();
     island_queue_.assign(1, static_cast<int>(seed));
     island_seen_[seed] = 1;
@@ -445,13 +454,13 @@ void Traversability::markHoleIslands(const TerrainMap& map)
       island_queue_.pop_back();
       island_cells_.push_back(i);
       const int r = i / n_, c = i % n_;
-      enclosed &= r > 0 && c > 0 && r + 1 < n_ && c + 1 < n_ && out_.cls[i] != CellClass::kSupported;
+      enclosed &= r > r_lo && c > c_lo && r < r_hi && c < c_hi && out_.cls[i] != CellClass::kSupported;
       const double dx = out_.origin_x + (c + 0.5) * res - robot.x(), dy = out_.origin_y + (r + 0.5) * res - robot.y();
       in_range |= dx * dx + dy * dy <= range2;
       const int next[4][2] = { { r - 1, c }, { r + 1, c }, { r, c - 1 }, { r, c + 1 } };
       for (const auto& rc : next)
       {
-        if (rc[0] < 0 || rc[0] >= n_ || rc[1] < 0 || rc[1] >= n_)
+        if (rc[0] < r_lo || rc[0] > r_hi || rc[1] < c_lo || rc[1] > c_hi)
           continue;
         const std::size_t k = static_cast<std::size_t>(rc[0]) * n_ + rc[1];
         if (unobserved(k))
