@@ -28,6 +28,7 @@
   <build_depend>pybind11-dev</build_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rosbag</exec_depend>           <!-- scripts: replay_terrain_map, planner_reasons read trial bags -->
+  <exec_depend>python3-yaml</exec_depend>     <!-- replay_terrain_map: its config option reads a parameter file -->
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>             <!-- test/ros/reconfigure_check -->
