@@ -445,7 +445,7 @@ void Traversability::markHoleIslands(const TerrainMap& map)
     island_queue_.assign(1, static_cast<int>(seed));
     island_seen_[seed] = 1;
     bool enclosed = true, in_range = false, beside_obstacle = false;
-    island_rim_.clear();  // the observed free cells round the island (a cell once per side it borders)
+    island_rim_.clear();  // the observed free or negative cells round it (a cell once per side it borders)
     rim_gx_.clear();
     rim_gy_.clear();
     while (!island_queue_.empty())
