@@ -168,10 +168,22 @@ def test_consecutive_trials_share_one_clean_master_and_reach_the_goal(tmp_path):
         assert row["status"] == "ok", row.get("error")
         assert row["reached_goal"] and row["end"] == "goal"
     assert masters[0] == masters[1], "the second trial did not run on the first one's master (it was not clean)"
-    # the same seed on a reused and on a fresh master: the same drive within the lock-step's margin
-    assert abs(rows[1]["time_to_goal_s"] - fresh["time_to_goal_s"]) < 0.5, \
-        _drive_log(tmp_path / "t1") + _drive_log(tmp_path / "fresh")
+    # the same seed on a reused and on a fresh master: the same drive within the lock-step's margin, timed from
+    # the global path's arrival (the simulator does not wait for straight_path_publisher's subscription to the
+    # latched sim/start: on a loaded machine the path came 10 s of sim time late, a start-up race of either master)
+    drive = [row["time_to_goal_s"] - _path_time(tmp_path / name) for row, name in ((rows[1], "t1"), (fresh, "fresh"))]
+    assert abs(drive[0] - drive[1]) < 0.5, _drive_log(tmp_path / "t1") + _drive_log(tmp_path / "fresh")
     assert abs(rows[1]["path_length_m"] - fresh["path_length_m"]) < 0.1
+
+
+def _path_time(trial_dir) -> float:
+    """Sim time (s) of the trial's first global path, from straight_path_publisher's line in its launch log."""
+    import re
+    for line in (trial_dir / "launch.log").read_text(errors="replace").splitlines():
+        m = re.search(r"\[[\d.]+, ([\d.]+)\]: straight_path_publisher: global_path", line)
+        if m:
+            return float(m.group(1))
+    raise AssertionError(f"no global path in {trial_dir}/launch.log")
 
 
 def _drive_log(trial_dir) -> str:
