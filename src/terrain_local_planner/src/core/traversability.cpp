@@ -388,6 +388,16 @@ bool Traversability::isNegative(int row, int col) const
 
 namespace
 {
+// The median of v (reordered in place); 0 when empty.
+double median(std::vector<double>& v)
+{
+  if (v.empty())
+    return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
 // How far the lowest of the rim's cells (column, row, ground height) lies below their median once the ground's slope
 // is taken out (the rim cells' median plane gradient, metres per cell, gx along columns, gy along rows): a least
 // squares plane would tilt towards a hole's far wall, which all lies on one side. 0 for fewer than 4 cells.
@@ -398,19 +408,8 @@ double rimDrop(const std::vector<Eigen::Vector3d>& rim, double gx, double gy, st
   buf.clear();
   for (const auto& q : rim)
     buf.push_back(q.z() - gx * q.x() - gy * q.y());
-  const auto mid = buf.begin() + static_cast<std::ptrdiff_t>(buf.size() / 2);
-  std::nth_element(buf.begin(), mid, buf.end());
-  const double median = *mid;
-  return median - *std::min_element(buf.begin(), buf.end());
-}
-
-double median(std::vector<double>& v)
-{
-  if (v.empty())
-    return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+  const double lowest = *std::min_element(buf.begin(), buf.end());
+  return median(buf) - lowest;
 }
 }  // namespace
 
