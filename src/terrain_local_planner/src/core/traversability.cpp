@@ -433,63 +433,65 @@ void Traversability::markHoleIslands(const TerrainMap& map)
   out_.cellOf(robot.x(), robot.y(), robot_r, robot_c);
   const int r_lo = std::max(0, robot_r - reach), r_hi = std::min(n_ - 1, robot_r + reach);
   const int c_lo = std::max(0, robot_c - reach), c_hi = std::min(n_ - 1, robot_c + reach);
-  for (std::size_t seed = 0; seed < cells; ++seed)
-  {
-    const int seed_r = static_cast<int>(seed) / n_, seed_c = static_cast<int>(seed) % n_;
-    if (seed_r < r_lo || seed_r > r_hi || seed_c < c_lo || seed_c > c_hi || island_seen_[seed] || !unobserved(seed))
-      continue;
-    // One 4-connected island of unobserved cells: enclosed when it reaches neither the box's edge nor the cells
-    // under the vehicle; searched to its end even when too big, so its cells are not searched again.
-    island_cells_.clear();
-    island_queue_.assign(1, static_cast<int>(seed));
-    island_seen_[seed] = 1;
-    bool enclosed = true, in_range = false, beside_obstacle = false;
-    island_rim_.clear();  // the observed free or negative cells round it (a cell once per side it borders)
-    rim_gx_.clear();
-    rim_gy_.clear();
-    while (!island_queue_.empty())
+  for (int seed_r = r_lo; seed_r <= r_hi; ++seed_r)
+    for (int seed_c = c_lo; seed_c <= c_hi; ++seed_c)
     {
-      const int i = island_queue_.back();
-      island_queue_.pop_back();
-      island_cells_.push_back(i);
-      const int r = i / n_, c = i % n_;
-      enclosed &= r > r_lo && c > c_lo && r < r_hi && c < c_hi && out_.cls[i] != CellClass::kSupported;
-      const double dx = out_.origin_x + (c + 0.5) * res - robot.x(), dy = out_.origin_y + (r + 0.5) * res - robot.y();
-      in_range |= dx * dx + dy * dy <= range2;
-      const int next[4][2] = { { r - 1, c }, { r + 1, c }, { r, c - 1 }, { r, c + 1 } };
-      for (const auto& rc : next)
+      const std::size_t seed = static_cast<std::size_t>(seed_r) * n_ + seed_c;
+      if (island_seen_[seed] || !unobserved(seed))
+        continue;
+      // One 4-connected island of unobserved cells: enclosed when it reaches neither the box's edge nor the cells
+      // under the vehicle; searched to its end even when too big, so its cells are not searched again.
+      island_cells_.clear();
+      island_queue_.assign(1, static_cast<int>(seed));
+      island_seen_[seed] = 1;
+      bool enclosed = true, in_range = false, beside_obstacle = false;
+      island_rim_.clear();  // the observed free or negative cells round it (a cell once per side it borders)
+      rim_gx_.clear();
+      rim_gy_.clear();
+      while (!island_queue_.empty())
       {
-        if (rc[0] < r_lo || rc[0] > r_hi || rc[1] < c_lo || rc[1] > c_hi)
-          continue;
-        const std::size_t k = static_cast<std::size_t>(rc[0]) * n_ + rc[1];
-        if (unobserved(k))
+        const int i = island_queue_.back();
+        island_queue_.pop_back();
+        island_cells_.push_back(i);
+        const int r = i / n_, c = i % n_;
+        enclosed &= r > r_lo && c > c_lo && r < r_hi && c < c_hi && out_.cls[i] != CellClass::kSupported;
+        const double dx = out_.origin_x + (c + 0.5) * res - robot.x(), dy = out_.origin_y + (r + 0.5) * res - robot.y();
+        in_range |= dx * dx + dy * dy <= range2;
+        const int next[4][2] = { { r - 1, c }, { r + 1, c }, { r, c - 1 }, { r, c + 1 } };
+        for (const auto& rc : next)
         {
-          if (!island_seen_[k])
+          if (rc[0] < r_lo || rc[0] > r_hi || rc[1] < c_lo || rc[1] > c_hi)
+            continue;
+          const std::size_t k = static_cast<std::size_t>(rc[0]) * n_ + rc[1];
+          if (unobserved(k))
           {
-            island_seen_[k] = 1;
-            island_queue_.push_back(static_cast<int>(k));
+            if (!island_seen_[k])
+            {
+              island_seen_[k] = 1;
+              island_queue_.push_back(static_cast<int>(k));
+            }
           }
+          else if ((out_.cls[k] == CellClass::kFree || out_.cls[k] == CellClass::kNegative) &&
+                   !(top_[k] > g_[k] + step))
+          {
+            island_rim_.emplace_back(rc[1], rc[0], g_[k]);
+            rim_gx_.push_back(grad_x_[k]);
+            rim_gy_.push_back(grad_y_[k]);
+          }
+          else
+            beside_obstacle = true;  // the shadow of a wall, a box or a bump (its top a step above its ground)
         }
-        else if ((out_.cls[k] == CellClass::kFree || out_.cls[k] == CellClass::kNegative) && !(top_[k] > g_[k] + step))
-        {
-          island_rim_.emplace_back(rc[1], rc[0], g_[k]);
-          rim_gx_.push_back(grad_x_[k]);
-          rim_gy_.push_back(grad_y_[k]);
-        }
-        else
-          beside_obstacle = true;  // the shadow of a wall, a box or a bump (its top a step above its ground)
+      }
+      if (!enclosed || !in_range || beside_obstacle || island_cells_.size() > max_cells ||
+          island_cells_.size() < static_cast<std::size_t>(params_.hole_island_min_cells) ||
+          rimDrop(island_rim_, median(rim_gx_) * res, median(rim_gy_) * res, rim_buf_) < params_.hole_island_drop_m)
+        continue;
+      for (const int i : island_cells_)
+      {
+        out_.cls[i] = CellClass::kNegative;
+        out_.cost[i] = kInfF;
       }
     }
-    if (!enclosed || !in_range || beside_obstacle || island_cells_.size() > max_cells ||
-        island_cells_.size() < static_cast<std::size_t>(params_.hole_island_min_cells) ||
-        rimDrop(island_rim_, median(rim_gx_) * res, median(rim_gy_) * res, rim_buf_) < params_.hole_island_drop_m)
-      continue;
-    for (const int i : island_cells_)
-    {
-      out_.cls[i] = CellClass::kNegative;
-      out_.cost[i] = kInfF;
-    }
-  }
 }
 
 void Traversability::classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin,
