@@ -68,6 +68,9 @@
   <param name="sim/clock_rate_hz" value="$(arg clock_rate_hz)"/>
   <param name="sim/clock_on_outputs" value="$(arg clock_on_outputs)"/>
   <rosparam if="$(arg wait_for_recorder)" param="sim/start_after_subscribers">[ground_truth/odom, sim/events]</rosparam>
+  <!-- the straight path comes from a Python node that can start seconds after the simulator on a loaded machine:
+       the clock starts once its latched path is out (the DEM planner needs the vehicle's TF first, so not it) -->
+  <rosparam if="$(eval arg('planner') == 'straight')" param="sim/start_after_messages">[global_path]</rosparam>
 
   <!-- the simulator node is /sim (sim.launch): its private start / goal parameters (scripts/evaluate sets them) -->
   <param if="$(eval arg('start_x') != '')" name="sim/start_x" value="$(arg start_x)"/>

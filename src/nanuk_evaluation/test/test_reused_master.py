@@ -169,8 +169,8 @@ def test_consecutive_trials_share_one_clean_master_and_reach_the_goal(tmp_path):
         assert row["reached_goal"] and row["end"] == "goal"
     assert masters[0] == masters[1], "the second trial did not run on the first one's master (it was not clean)"
     # the same seed on a reused and on a fresh master: the same drive within the lock-step's margin, timed from
-    # the global path's arrival (the simulator does not wait for straight_path_publisher's subscription to the
-    # latched sim/start: on a loaded machine the path came 10 s of sim time late, a start-up race of either master)
+    # the global path's arrival (on a loaded machine it came 10 s of sim time late before the simulator waited
+    # for it, ~start_after_messages: a start-up race of either master, not the master's)
     drive = [row["time_to_goal_s"] - _path_time(tmp_path / name) for row, name in ((rows[1], "t1"), (fresh, "fresh"))]
     assert abs(drive[0] - drive[1]) < 0.5, _drive_log(tmp_path / "t1") + _drive_log(tmp_path / "fresh")
     assert abs(rows[1]["path_length_m"] - fresh["path_length_m"]) < 0.1

@@ -62,3 +62,11 @@ def test_wait_for_recorder_gates_the_simulators_clock_on_the_recorders_topics():
     gated = load("nanuk_evaluation", "sim_stack.launch", ["wait_for_recorder:=true"])
     assert gated.params["/sim/start_after_subscribers"].value == ["ground_truth/odom", "sim/events"]
     assert "/sim/start_after_subscribers" not in load("nanuk_evaluation", "sim_stack.launch", []).params
+
+
+def test_the_straight_paths_clock_waits_for_the_path_and_the_planners_does_not():
+    def gate(*args: str):
+        param = load("nanuk_evaluation", "sim_stack.launch", list(args)).params.get("/sim/start_after_messages")
+        return param and param.value
+    assert gate() == ["global_path"]
+    assert not gate("method:=fused")   # the planner on sim/prior_map plans from the vehicle's TF
