@@ -42,3 +42,24 @@ def test_trial_specs_cover_the_families_for_every_method(evaluate, tmp_path):
     specs = evaluate.trial_specs(a)
     assert len(specs) == len(KINDS) * 2 * 3
     assert {s.terrain for s in specs} == set(KINDS) and {s.method for s in specs} == {"baseline", "paper", "fused"}
+
+
+def test_a_local_planner_config_reaches_the_launch_and_a_bad_one_is_refused(evaluate, tmp_path):
+    from nanuk_evaluation import evaluation as ev
+    from nanuk_sim.procedural import generate
+    good = tmp_path / "planner.yaml"
+    good.write_text("no_route_confirm_s: 10.0\n")
+    evaluate.check_planner_config(good)
+    for bad, text in (("empty.yaml", ""), ("list.yaml", "- 1\n"), ("broken.yaml", "a: [\n")):
+        (tmp_path / bad).write_text(text)
+        with pytest.raises(evaluate.BadInput, match="local-planner-config"):
+            evaluate.check_planner_config(tmp_path / bad)
+    with pytest.raises(evaluate.BadInput, match="local-planner-config"):
+        evaluate.check_planner_config(tmp_path / "absent.yaml")
+    spec = ev.TrialSpec("flat", 0, "fused")
+    terrain = generate("flat", 0, ev.RunParams().course)
+    cmd = ev.launch_command(spec, terrain, None, 11311, ev.RunParams(local_planner_config=str(good)))
+    assert f"local_planner_config:={good}" in cmd
+    assert not any(c.startswith("local_planner_config:=") for c in ev.launch_command(spec, terrain, None, 11311,
+                                                                                       ev.RunParams()))
+

@@ -90,6 +90,7 @@ class RunParams:
     bag_cloud_rate_hz: float = 2.0     # bags: point clouds (points, obstacle/ground points) throttled to this (Hz, sim time)
     reuse_master: bool = True          # one ROS master per runner thread, cleaned between its trials (ReusedMaster)
     gnss_preset: str = ""              # the simulator's ~gnss/preset ('' = none, outage: nanuk_sim.gnss.GNSS_PRESETS)
+    local_planner_config: str = ""     # the fused method's local planner YAML instead of the package's (absolute path)
     metrics: MetricParams = field(default_factory=MetricParams)
 
 
@@ -611,6 +612,8 @@ def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: Ru
     if spec.terrain.startswith("bundle:"):   # the global path comes from the DEM planner on that bundle
         cmd += ["planner:=dem", f"bundle:={spec.terrain[7:]}"]
     cmd.append("wait_for_recorder:=true")   # the simulator's clock starts once trial_recorder listens
+    if rp.local_planner_config:
+        cmd.append(f"local_planner_config:={rp.local_planner_config}")
     if rp.gnss_preset:
         if not launch_declares("gnss_preset"):
             raise ValueError("gnss_preset asked for, but this workspace's sim_stack.launch has no gnss_preset arg")
@@ -624,10 +627,11 @@ def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: Ru
 
 
 # What a person replaying a trial in RViz or rqt_bag needs (regexes, whole names). The clouds come
-# throttled, under bag/ (rosbag play remaps them back, README "Replaying a trial").
+# throttled, under bag/ (rosbag play remaps them back, README "Replaying a trial"); the fused method's local_map
+# (2 Hz) is the live map, which a replay of the throttled clouds does not rebuild exactly.
 BAG_TOPICS = ["/odom", "/tf", "/tf_static", "/global_path", "/local_path", "/cmd_vel", "/corrector/.*",
               "/ground_plane", "/adjuster/status", "/sim/events", "/sim/start", "/sim/goal", "/ground_truth/odom",
-              "/terrain_cloud", "/terrain_hazards", "/diagnostics", "/bag/.*"]
+              "/terrain_cloud", "/terrain_hazards", "/diagnostics", "/local_map", "/bag/.*"]
 BAG_CLOUDS = ["points", "obstacle_points", "ground_points"]
 
 
