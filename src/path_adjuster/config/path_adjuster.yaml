@@ -24,6 +24,7 @@ max_angular: 2.5           # output limit on |omega|, also on the corrector's co
 rejoin_hold_distance: 1.0  # after an override ends, drive straight this far before rejoining the path (m); 0 = off
 use_local_path: false      # the fused method: follow local_path while fresh, cap v at local_planner/state's speed_limit (bool)
 local_path_timeout: 0.5    # a local path or speed limit older than this is not used: the global path is followed (s)
+local_min_lookahead: 0.6   # under the local planner's speed limit the local path's look-ahead shrinks in proportion, to this at least (m; 0 = fixed)
 odom_min_rate_hz: 10.0     # diagnostics: odom slower than this is a warning (Hz); the control loop runs at 20
 odom_max_rate_hz: 200.0    # diagnostics: odom faster than this is a warning (Hz)
 points_min_rate_hz: 5.0    # diagnostics: points slower than this is a warning (Hz); a VLP-16 spins at 5-20 Hz

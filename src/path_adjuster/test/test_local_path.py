@@ -78,3 +78,37 @@ def test_at_the_end_of_a_short_local_path_the_global_path_leads_to_the_goal():
     core.set_local_path([(37.9, 0.0), (38.0, 0.0)], 1.0)   # ends within the goal tolerance of the robot
     r = core.step(1.0)
     assert r.mode is Mode.ADJUST and r.command.linear > 0.1   # not stopped 2 m short of the goal
+
+
+LEAD_IN = [(1.0, 0.0), (1.6, 0.0), (2.2, 0.3), (8.0, 0.3)]   # local frame: a step sideways onto a passage's middle
+
+
+def _drive(core: AdjusterCore, limit: float, seconds: float = 8.0, dt: float = 0.05) -> list:
+    """Closed loop: a unicycle from (1, 0) heading east following LEAD_IN under speed limit `limit` (m/s);
+    the (x, y) it drives."""
+    x, y, yaw, track = 1.0, 0.0, 0.0, []
+    for k in range(int(seconds / dt)):
+        now = 1.0 + k * dt
+        core.set_pose(x, y, yaw, now)
+        core.set_local_pose(x, y, yaw)
+        core.set_local_path(LEAD_IN, now)
+        core.set_speed_limit(limit, now)
+        cmd = core.step(now).command
+        x, y = x + cmd.linear * math.cos(yaw) * dt, y + cmd.linear * math.sin(yaw) * dt
+        yaw += cmd.angular * dt
+        track.append((x, y))
+    return track
+
+
+def test_under_a_speed_limit_the_local_look_ahead_shrinks_and_the_lead_in_is_followed_closely():
+    # A narrow passage's lead-in: 0.3 m sideways over 0.6 m, then straight. At 0.3 m/s the look-ahead is
+    # 2 m x 0.3 / 0.8 = 0.75 m and the vehicle is within 1 cm of the passage's line from 0.8 m after the step; with the
+    # fixed 2 m look-ahead it cut the step and was still 6 cm off there (a passage gives 4-12 cm a side).
+    def off_line(track):
+        return max(abs(py - 0.3) for px, py in track if 3.0 <= px <= 4.0)
+    tight = off_line(_drive(fused_core(), 0.3))
+    fixed = off_line(_drive(fused_core(local_min_lookahead=0.0), 0.3))
+    assert tight < 0.03 < fixed
+    assert fused_core()._local_lookahead(0.3) == pytest.approx(0.75)
+    assert fused_core()._local_lookahead(None) is None and fused_core()._local_lookahead(0.8) is None
+    assert fused_core()._local_lookahead(0.05) == pytest.approx(0.6)     # never below local_min_lookahead

@@ -11,6 +11,7 @@ using terrain_local_planner::CellClass;
 using terrain_local_planner::LocalPlan;
 using terrain_local_planner::LocalPlanner;
 using terrain_local_planner::LocalPlannerParams;
+using terrain_local_planner::ObstacleBox;
 using terrain_local_planner::PlannerState;
 using terrain_local_planner::TraversabilityGrid;
 
@@ -443,6 +444,100 @@ TEST(LocalPlanner, APassageALittleWiderThanTheVehicleIsTakenSlowlyOnlyWhenThereI
   const LocalPlan free_plan = open.plan(openGrid(), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   EXPECT_TRUE(free_plan.reason.empty());
   EXPECT_GT(free_plan.speed_limit_mps, open.params().narrow_speed_mps);
+}
+
+namespace
+{
+// A wall of step cells across the map from x = 2.9 to 3.3 with one passage between faces at y = lo and y = hi
+// (lo < 0 < hi): the cell holding each face has its returns on the face (its box), the wall's other cells none.
+TraversabilityGrid wallWithFaces(double lo, double hi)
+{
+  TraversabilityGrid g = openGrid();
+  g.obstacle_box.assign(g.cls.size(), ObstacleBox());
+  const auto sub = [&](double y, int r) { return static_cast<std::uint8_t>((y - g.origin_y - r * 0.1) / 0.1 * 256.0); };
+  for (int r = 0; r < g.size; ++r)
+    for (int c = 0; c < g.size; ++c)
+    {
+      const double y0 = g.origin_y + r * 0.1, y1 = y0 + 0.1, x = g.origin_x + (c + 0.5) * 0.1;
+      if (x < 2.9 || x > 3.3 || (y0 >= lo && y1 <= hi))  // off the wall, or wholly in the passage
+        continue;
+      const std::size_t i = g.index(r, c);
+      g.cls[i] = CellClass::kStep;
+      g.cost[i] = kInf;
+      for (const double face : { lo, hi })
+        if (y0 < face && face < y1)
+          g.obstacle_box[i].add(0, sub(face, r)), g.obstacle_box[i].add(255, sub(face, r));
+    }
+  return g;
+}
+
+// Distance from p to the wall's two blocks (the oracle: the faces drawn, not the cells).
+double wallClearance(double lo, double hi, const Eigen::Vector2d& p)
+{
+  const double dx = std::max({ 2.9 - p.x(), 0.0, p.x() - 3.3 });
+  const double dy = std::min(std::max(0.0, p.y() - lo), std::max(0.0, hi - p.y()));
+  return std::hypot(dx, dy);
+}
+}  // namespace
+
+TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesReturns)
+{
+  // Faces 0.79 m apart at +-0.395: their cells' centres (+-0.35) say 0.70 m, closed at 0.37 m; the returns
+  // say 0.79 m, and the path's points move to the middle, 0.395 m from each face.
+  LocalPlanner planner(noApproach());
+  const double need = planner.params().narrow_inflation_radius_m;
+  const TraversabilityGrid g = wallWithFaces(-0.395, 0.395);
+  const LocalPlan plan = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_NE(plan.reason.find("narrow"), std::string::npos);
+  bool through = false;
+  for (const auto& p : plan.path)
+  {
+    ASSERT_GE(wallClearance(-0.395, 0.395, p), need - 1e-6) << "at " << p.transpose();
+    if (p.x() > 2.9 && p.x() < 3.3)
+    {
+      through = true;
+      EXPECT_NEAR(p.y(), 0.0, 0.006) << "at " << p.transpose();
+    }
+  }
+  EXPECT_TRUE(through);
+  // Without the returns' boxes the cell centres close it.
+  TraversabilityGrid centres = g;
+  centres.obstacle_box.clear();
+  LocalPlanner by_centres(noApproach());
+  EXPECT_EQ(by_centres.plan(centres, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
+  // Faces 0.71 m apart in cells whose centres are 0.80 m apart: the centres would open it, the faces close it.
+  LocalPlanner strict(noApproach());
+  EXPECT_EQ(strict.plan(wallWithFaces(-0.305, 0.405), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state,
+            PlannerState::kNoPath);
+  // An off-centre passage, 0.80 m: through its middle at y = 0.027.
+  LocalPlanner off(noApproach());
+  const LocalPlan shifted = off.plan(wallWithFaces(-0.373, 0.427), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(shifted.state, PlannerState::kOk) << shifted.reason;
+  for (const auto& p : shifted.path)
+    ASSERT_GE(wallClearance(-0.373, 0.427, p), need - 1e-6) << "at " << p.transpose();
+}
+
+TEST(LocalPlanner, ANarrowPathKeepsTheFullInflationAlongAWallAndMeetsThePassageThroughItsMouth)
+{
+  // From beside the wall, 0.3 m before its face and 2.8 m off the passage, with no clearance cost to keep it
+  // off the face: the narrow inflation holds only where hazards hem the vehicle on opposite sides (the passage
+  // and its mouth) and within a vehicle length of where it stands; elsewhere along the face it keeps the full
+  // inflation (its corners' sweep), so it does not slide along the face into the passage.
+  LocalPlannerParams p = noApproach();
+  p.clearance_cost = 0.0;
+  LocalPlanner planner(p);
+  const TraversabilityGrid g = wallWithFaces(-0.395, 0.395);
+  const Eigen::Vector2d start(2.6, 2.8);
+  const LocalPlan plan = planner.plan(g, start, 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  // (the wall's front has no boxes here: its cells' centres, 0.05 m behind the face drawn, are what counts)
+  const double full = planner.params().inflation_radius_m - 0.05 - 1e-6;
+  const double stand = 2.0 * planner.params().footprint_front_m + 0.1;
+  for (const auto& q : plan.path)
+    if (wallClearance(-0.395, 0.395, q) < full && (q - start).norm() > stand)
+      EXPECT_LT(std::abs(q.y()), 0.6) << "within " << full << " m of the wall away from its passage at "
+                                      << q.transpose();
 }
 
 namespace

@@ -12,6 +12,7 @@
 #include "terrain_local_planner/terrain_map.h"
 
 using terrain_local_planner::CellState;
+using terrain_local_planner::ObstacleBox;
 using terrain_local_planner::PointsView;
 using terrain_local_planner::TerrainMap;
 using terrain_local_planner::TerrainMapParams;
@@ -819,4 +820,40 @@ TEST(TerrainMap, AClearedWalkerLeavesNoGroundAtItsFeet)
       EXPECT_TRUE(s.ground_count == 0 || std::abs(s.ground) < 0.05f)
           << "feet left at " << x << ", " << y << ": " << s.ground;
     }
+}
+
+TEST(TerrainMap, AnObstacleCellHoldsWhereInItItsReturnsLieAndForgetsItWithThem)
+{
+  // A vertical face at x = 2.537 m: the cell holding it knows its x to a 256th of the cell, not half a cell;
+  // ground cells hold no box, and the box stays with its cell when the window moves.
+  std::vector<float> face, ground;
+  for (double y = -0.5; y <= 0.5; y += 0.013)
+    for (double z = 0.05; z <= 0.5; z += 0.05)
+      face.insert(face.end(), { 2.537f, static_cast<float>(y), static_cast<float>(z) });
+  for (double x = 1.0; x < 2.5; x += 0.02)
+    ground.insert(ground.end(), { static_cast<float>(x), 0.0f, 0.0f });
+  TerrainMap map;
+  map.moveTo(0.0, 0.0);
+  const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+  map.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ face.data(), face.size() / 3, 3 }, sensor,
+             0.0);
+  const auto check = [&](const char* when) {
+    int row = 0, col = 0;
+    ASSERT_TRUE(map.cellOf(2.537, 0.21, row, col));
+    const ObstacleBox b = map.cell(row, col).obstacle_box;
+    ASSERT_FALSE(b.empty()) << when;
+    const double res = map.resolution(), x0 = map.originX() + col * res;
+    EXPECT_LE(x0 + b.x_lo * res / 256.0, 2.537 + 1e-6) << when;
+    EXPECT_GE(x0 + (b.x_hi + 1) * res / 256.0, 2.537 - 1e-6) << when;
+    EXPECT_LE(b.x_hi - b.x_lo, 1) << when;
+    EXPECT_LT(b.y_lo, 40) << when;  // returns every 1.3 cm along y: the box spans the cell's y
+    EXPECT_GT(b.y_hi, 215) << when;
+    EXPECT_TRUE(at(map, 1.55, 0.0).obstacle_box.empty()) << when;
+  };
+  check("after the update");
+  map.moveTo(1.03, 0.47);
+  check("after the window moved");
+  map.moveTo(60.0, 0.0);  // the cell leaves the window, its returns and their box with it
+  map.moveTo(0.0, 0.0);
+  EXPECT_TRUE(at(map, 2.537, 0.21).obstacle_box.empty());
 }

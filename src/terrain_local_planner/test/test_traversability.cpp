@@ -174,6 +174,45 @@ TEST(Traversability, TheFootOfAWallsFaceTakenForGroundMakesNoPitBeforeIt)
     EXPECT_NE(at.cls(x, 0.05), CellClass::kNegative) << x;
 }
 
+TEST(Traversability, AFacesFootTakenForGroundBesideItMakesNoPitButAHolesRimDoes)
+{
+  // A wall along y = 0.5 (from x = -1 to 1) over flat ground: the cells holding its face, y in [0.5, 0.6), have
+  // returns to 0.6 m; the row before, y in [0.4, 0.5), caught only the face's foot (0.05-0.25 m), which the
+  // segmenter calls ground: a cell a step above the floor beside it, not a hole's rim. The floor within 0.3 m
+  // of it read as a hole (a passage lost a cell or two each side). A hole's rim at the same height, with no
+  // face beside it, still makes the ground below it a hole: the same heights without the wall.
+  const auto build = [](bool wall) {
+    std::vector<float> ground, obstacle;
+    for (double x = -1.5; x < 1.5; x += 0.025)
+      for (double y = -1.0; y < 1.2; y += 0.025)
+      {
+        if (y >= 0.4 && y < 0.5)
+          for (double z = 0.05; z <= 0.25; z += 0.05)
+            ground.insert(ground.end(), { float(x), float(y), float(z) });  // the foot (or a rim at its height)
+        else if (wall && y >= 0.5 && y < 0.6)
+          for (double z = 0.05; z <= 0.6; z += 0.05)
+            (z < 0.3 ? ground : obstacle).insert((z < 0.3 ? ground : obstacle).end(), { float(x), float(y), float(z) });
+        else if (y < 0.4)
+          ground.insert(ground.end(), { float(x), float(y), -0.12f + (wall ? 0.12f : 0.0f) });
+      }
+    TerrainMap map(smallMap());
+    map.moveTo(0.0, -2.0);
+    map.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ obstacle.data(), obstacle.size() / 3, 3 },
+               Eigen::Vector3d(0.0, -2.0, 0.665), 0.0);
+    return map;
+  };
+  Traversability trav;
+  const TerrainMap with_wall = build(true);
+  const Lookup at{ trav.compute(with_wall, 0.0) };
+  for (double x = -0.55; x < 0.6; x += 0.1)
+    for (double y = 0.05; y < 0.4; y += 0.1)
+      EXPECT_NE(at.cls(x, y), CellClass::kNegative) << x << ", " << y;
+  Traversability trav2;
+  const TerrainMap rim = build(false);  // ground at -0.12 below a 0.05-0.25 m band: a drop, no face
+  const Lookup hole{ trav2.compute(rim, 0.0) };
+  EXPECT_EQ(hole.cls(0.05, 0.35), CellClass::kNegative);
+}
+
 TEST(Traversability, SlopeBelowTheTipLimitIsPassableAboveIsNotAndIsNoStep)
 {
   for (const double deg : { 15.0, 30.0 })

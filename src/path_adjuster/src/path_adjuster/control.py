@@ -148,8 +148,10 @@ class PathFollower:
             proj = path.project(x, y)
         return proj
 
-    def update(self, x: float, y: float, yaw: float) -> Tuple[Command, TrackingState]:
-        """One control step from the pose (m, m, rad) in the path's frame."""
+    def update(self, x: float, y: float, yaw: float,
+               lookahead: Optional[float] = None) -> Tuple[Command, TrackingState]:
+        """One control step from the pose (m, m, rad) in the path's frame; `lookahead` (m) instead of the
+        parameter's for this step."""
         path = self._require_path()
         p = self.params
         proj = self.project(x, y)
@@ -159,7 +161,7 @@ class PathFollower:
         near_end = proj.progress >= path.length - p.goal_pass_tolerance   # not at the start of a closed path
         if d_goal < p.goal_tolerance or (d_goal < p.goal_pass_tolerance and near_end and passed_end(path, x, y)):
             self._goal_reached = True
-        lx, ly = path.point_at(proj.progress + p.lookahead)
+        lx, ly = path.point_at(proj.progress + (p.lookahead if lookahead is None else lookahead))
         heading_error = wrap_angle(math.atan2(ly - y, lx - x) - yaw) if (lx, ly) != (x, y) else 0.0
         w_cross = cross_track_omega(proj.cross_track, p.k_p, p.dead_band)
         w_heading = p.k_heading * heading_error

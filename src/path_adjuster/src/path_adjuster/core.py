@@ -34,6 +34,9 @@ class AdjusterParams:
     rejoin_hold_distance: float = 1.0  # after an override ends, drive straight this far before rejoining (m); 0 = off
     use_local_path: bool = False   # follow local_path (the fused method's local planner) while it is fresh
     local_path_timeout: float = 0.5    # a local path or speed limit older than this is not used (s)
+    local_min_lookahead: float = 0.6   # under a speed limit the local path's look-ahead shrinks with it, to this
+                                       # at least (m; 0 = fixed): at a narrow passage's 0.3 m/s the 2 m look-ahead
+                                       # cut the lead-in to the passage's middle by 0.2 m and clipped its face
 
     def watched(self) -> List[str]:
         names = [ODOM]
@@ -177,14 +180,24 @@ class AdjusterCore:
         tracks progress and the goal), at most at the local planner's fresh speed limit."""
         if not self.params.use_local_path or state.goal_reached:
             return cmd
+        limit = self._speed_limit[0] if self._speed_limit is not None and self._fresh(self._speed_limit[1], now) \
+            else None
         if self._fresh(self._local_time, now) and self._local_pose is not None:   # a fresh time implies a path
-            local, local_state = self.local_follower.update(*self._local_pose)
+            local, local_state = self.local_follower.update(*self._local_pose, lookahead=self._local_lookahead(limit))
             if not local_state.goal_reached:   # at the local path's end (e.g. by the goal) the global path leads
                 v = goal_speed(state.distance_to_goal, self.params.controller) if local.linear > 0 else 0.0
                 cmd = Command(v, local.angular)
-        if self._speed_limit is not None and self._fresh(self._speed_limit[1], now):
-            cmd = Command(min(cmd.linear, self._speed_limit[0]), cmd.angular)
+        if limit is not None:
+            cmd = Command(min(cmd.linear, limit), cmd.angular)
         return cmd
+
+    def _local_lookahead(self, limit: Optional[float]) -> Optional[float]:
+        """The local path's look-ahead (m) under speed limit `limit` (m/s): in proportion to it against the
+        cruise speed, at least local_min_lookahead; None (the parameter's) without a limit below cruise."""
+        c, floor = self.params.controller, self.params.local_min_lookahead
+        if limit is None or floor <= 0 or not limit < c.linear_speed:
+            return None
+        return max(floor, min(c.lookahead, c.lookahead * limit / c.linear_speed))
 
     def _corrector_age(self, now: float) -> Optional[float]:
         if self._corrector_cmd_time is None or now < self._corrector_cmd_time:

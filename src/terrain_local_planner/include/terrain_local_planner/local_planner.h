@@ -32,6 +32,10 @@ struct LocalPlannerParams
                                             ///< (half the 0.669 m width + 3.5 cm): a passage little wider than the
                                             ///< vehicle, taken straight and slowly, metres (0 = off)
   double narrow_speed_mps = 0.3;            ///< speed limit on such a path, m/s
+  double narrow_centre_shift_m = 0.1;       ///< a narrow path's points move up to this far sideways to the middle
+                                            ///< of the passage, where they keep narrow_inflation_radius_m from the
+                                            ///< hazards' returns (a cell centre is up to half a cell off it);
+                                            ///< the search then admits cells half a cell nearer, metres (0 = off)
   double clearance_radius_m = 1.0;          ///< beyond the inflation, cells this close to an observed hazard cost
                                             ///< extra (like costmap_2d's inflation decay): the path keeps its
                                             ///< distance where there is room and still takes a narrow gap, metres
@@ -147,7 +151,9 @@ public:
   const std::deque<Eigen::Vector2d>& track() const { return track_; }
 
 private:
-  void inflate(const TraversabilityGrid& grid, double hard_radius_m);
+  void inflate(const TraversabilityGrid& grid, double hard_radius_m, bool clearance = true);
+  // The narrow search's cost_: hazards grown by hard_radius_m, the clearance cost from full_cost_.
+  void narrowCost(const TraversabilityGrid& grid, double hard_radius_m);
   // path_distance_ from the global path; returns the corridor half width to use, metres (+inf: off).
   double corridorHalfWidth(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
                            const std::vector<Eigen::Vector2d>& global_path);
@@ -178,16 +184,37 @@ private:
   std::vector<float> path_distance_;       // distance of each cell from the global path, metres (reused)
   std::vector<float> previous_distance_;   // distance of each cell from the previous plan, cells (reused)
   std::vector<Eigen::Vector2d> previous_;  // the previous cycle's plan (odom), empty after a cycle without one
-  std::vector<std::pair<int, int>> disc_;  // (dr, dc) within the inflation radius
+  // Offsets from a hazard cell, by the distance d of their centre from its centre: disc_ within the inflation
+  // less half a cell's diagonal (lethal wherever in the hazard cell its returns lie), ring_ within half a
+  // diagonal of the inflation (lethal when within it of the hazard: its centre, or its obstacle box), soft_disc_
+  // beyond the ring, out to the clearance radius.
+  std::vector<std::pair<int, int>> disc_;
+  struct RingCell
+  {
+    int dr, dc;
+    float d;     // centre to centre, metres
+    float cost;  // clearance cost where it is not lethal
+  };
+  std::vector<RingCell> ring_;
   struct SoftCell
   {
     int dr, dc;
     float cost;  // clearance cost at this offset
   };
-  std::vector<SoftCell> soft_disc_;  // offsets between the inflation and the clearance radius
-  double disc_res_ = 0.0;            // resolution the discs were built for, metres
-  double disc_hard_ = 0.0;           // hard radius they were built for, metres
-  std::vector<float> extra_;         // clearance cost per cell (reused)
+  std::vector<SoftCell> soft_disc_;
+  void inflateRing(const TraversabilityGrid& grid, int r, int c, double hard, bool clearance);
+  // After narrowCost: the cells the full inflation closed (full_cost_) stay closed unless hazards hem them on opposite
+  // sides (a passage, its mouth): along a single wall the vehicle keeps the full inflation (its corners'
+  // sweep), so a narrow path meets a passage through its mouth instead of along the wall's face; within a
+  // vehicle length of the robot (cell `robot`) the narrow inflation holds: it may stand nearer already.
+  void keepOneSidedClosed(const TraversabilityGrid& grid, const dem_global_planner::Cell& robot);
+  std::vector<float> full_cost_;  // cost_ of the full inflation while the narrow one is searched (reused)
+  // narrow_centre_shift_m: moves the path's points (beyond a vehicle length from the first, where it stands)
+  // to the middle of the passage; false where one cannot keep narrow_inflation_radius_m (`why` says where).
+  bool centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path, std::string& why) const;
+  double disc_res_ = 0.0;     // resolution the discs were built for, metres
+  double disc_hard_ = 0.0;    // hard radius they were built for, metres
+  std::vector<float> extra_;  // clearance cost per cell (reused)
   std::vector<dem_global_planner::ExitGoal> goals_;
   struct RouteSample
   {

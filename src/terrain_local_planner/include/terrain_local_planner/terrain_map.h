@@ -29,6 +29,7 @@
 // clear_after_scans / 10 s.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -115,6 +116,23 @@ struct UpdateStats
   std::size_t cells_cleared = 0;   ///< cells whose obstacle returns were cleared by rays through them
 };
 
+/// Where in its cell a cell's obstacle returns lie: their bounding box in 256ths of the cell side from the
+/// cell's lower-left corner, both ends inclusive (x_lo > x_hi: no obstacle return). A wall face's cell holds its
+/// face to a few millimetres, where the cell centre says it only to half a cell (what a passage a few
+/// centimetres wider than the vehicle needs).
+struct ObstacleBox
+{
+  std::uint8_t x_lo = 255, x_hi = 0, y_lo = 255, y_hi = 0;
+  bool empty() const { return x_lo > x_hi; }
+  void add(std::uint8_t fx, std::uint8_t fy)
+  {
+    x_lo = std::min(x_lo, fx);
+    x_hi = std::max(x_hi, fx);
+    y_lo = std::min(y_lo, fy);
+    y_hi = std::max(y_hi, fy);
+  }
+};
+
 /// One cell's state (a copy), as the tests and the binding read it.
 struct CellState
 {
@@ -126,6 +144,7 @@ struct CellState
   std::uint32_t count = 0;          ///< all returns (ground + obstacle)
   double last_seen = 0.0;           ///< stamp of the last return or ray, seconds (-inf: never)
   std::uint8_t contradictions = 0;  ///< updates whose rays passed through its obstacle returns since its last one
+  ObstacleBox obstacle_box;         ///< where in the cell its obstacle returns lie
 };
 
 class TerrainMap
@@ -223,6 +242,7 @@ public:
   const std::vector<std::uint32_t>& groundCountLayer() const { return ground_count_; }
   const std::vector<std::uint32_t>& countLayer() const { return count_; }
   const std::vector<double>& lastSeenLayer() const { return last_seen_; }
+  const std::vector<ObstacleBox>& obstacleBoxLayer() const { return obstacle_box_; }
 
 private:
   int wrap(long long global) const
@@ -233,7 +253,7 @@ private:
   void clearStorage(std::size_t i);
   void clearStorageColumn(int storage_col);
   void clearStorageRow(int storage_row);
-  void addReturn(std::size_t i, float z, bool ground, double stamp);
+  void addReturn(std::size_t i, float z, bool ground, double stamp, std::uint8_t fx = 0, std::uint8_t fy = 0);
   // A ray ending on ground at height end_z passed over cell i at heights [lo, hi] (metres): counts against
   // its obstacle returns when it passed through where they were (see the class comment).
   void contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats);
@@ -258,6 +278,7 @@ private:
   {
     std::uint32_t storage;  // storage index of the return's cell
     float z;                // its height, metres (odom)
+    std::uint8_t fx, fy;    // where in the cell, 256ths of its side from its lower-left corner
   };
   // One chunk of points, on one thread: its returns per band of rows (in point order) and its rays.
   // Buffers sized for the worst case, never shrunk; cache-line aligned: chunks fill side by side on
@@ -314,6 +335,7 @@ private:
   bool placed_ = false;                        // moveTo called at least once
   Eigen::Vector2d robot_ = Eigen::Vector2d::Zero();
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
+  std::vector<ObstacleBox> obstacle_box_;                    // where in the cell its obstacle returns lie
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
   std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns

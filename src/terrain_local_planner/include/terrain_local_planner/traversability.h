@@ -127,12 +127,16 @@ struct TraversabilityGrid
   double resolution_m = 0.1;  ///< cell side, metres
   double origin_x = 0.0;      ///< lower-left corner of cell (0, 0), metres (odom)
   double origin_y = 0.0;
-  std::vector<float> cost;         ///< dimensionless, >= 0; +inf = not traversable
-  std::vector<CellClass> cls;      ///< why
-  std::vector<float> step_m;       ///< step height, metres (0 where unobserved)
-  std::vector<float> slope_deg;    ///< plane slope, degrees (0 where no plane)
-  std::vector<float> roughness_m;  ///< RMS plane residual, metres
-  std::vector<float> height_m;     ///< g (ground or lowest obstacle return), NaN where unobserved
+  std::vector<float> cost;                ///< dimensionless, >= 0; +inf = not traversable
+  std::vector<CellClass> cls;             ///< why
+  std::vector<float> step_m;              ///< step height, metres (0 where unobserved)
+  std::vector<float> slope_deg;           ///< plane slope, degrees (0 where no plane)
+  std::vector<float> roughness_m;         ///< RMS plane residual, metres
+  std::vector<float> height_m;            ///< g (ground or lowest obstacle return), NaN where unobserved
+  std::vector<ObstacleBox> obstacle_box;  ///< where in the cell its obstacle returns lie, on step cells whose
+                                          ///< returns are a face (over its ground or alone) and on negative cells
+                                          ///< holding a face over their ground (a wall's foot): the planner's
+                                          ///< inflation measures from them; empty elsewhere
 
   std::size_t index(int row, int col) const { return static_cast<std::size_t>(row) * size + col; }
   /// Cell holding odom (x, y); false outside.
@@ -166,6 +170,8 @@ private:
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
   float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
   bool isNegative(int row, int col) const;
+  void faceReferences(int begin, int end);      // ref_: gnd_ less the face-lifted ground cells beside a wall's face
+  void keepFaceBoxes(int begin, int end);       // obstacle_box: kept on the cells whose hazard is their returns
   void markHoleIslands(const TerrainMap& map);  // enclosed unobserved islands -> kNegative (one thread, whole grid)
 
   TraversabilityParams params_;
@@ -175,6 +181,11 @@ private:
   int n_ = 0;
   std::vector<float> g_, gnd_, top_, floor_;       // window order; NaN = none (floor: +inf = none); gnd_: ground
                                                    // returns only (the reference a negative obstacle is below)
+  std::vector<float> low_;                         // lowest return (ground mean or obstacle), +inf = none
+  std::vector<float> ref_;                         // gnd_ but NaN where face returns taken for ground lift a cell
+                                                   // a step above the ground beside it (no rim of a hole)
+  std::vector<std::uint8_t> face_;                 // obstacle returns rise a step above the cell's own ground (1)
+                                                   // or stand without ground (2); 0 otherwise
   std::vector<WindowSums> plane_sums_, dep_sums_;  // per thread: the plane and depression windows' sums
   std::vector<WindowSums> dep_gnd_sums_;           // per thread: the depression window's, ground returns only
   std::vector<float> grad_x_, grad_y_;             // plane gradients dz/dx, dz/dy (0 without a plane)

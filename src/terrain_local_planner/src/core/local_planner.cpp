@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -32,6 +33,52 @@ void takePath(const TraversabilityGrid& grid, const dem_global_planner::AStarRes
   out.path.reserve(r.path.size());
   for (const auto& c : r.path)
     out.path.push_back(cellCentre(grid, c.row, c.col));
+}
+
+// An observed hazard as inflate and centreInPassage measure it: a face cell's obstacle returns (their box),
+// any other hazard cell's centre; metres, in the frame of the cell's lower-left corner given to extentOf.
+struct HazardBox
+{
+  double x_lo, x_hi, y_lo, y_hi;
+  double distance2(const Eigen::Vector2d& p) const
+  {
+    const double dx = std::max({ x_lo - p.x(), 0.0, p.x() - x_hi }), dy = std::max({ y_lo - p.y(), 0.0, p.y() - y_hi });
+    return dx * dx + dy * dy;
+  }
+  double distance(const Eigen::Vector2d& p) const { return std::sqrt(distance2(p)); }
+};
+
+// Hazard cell i's extent, its lower-left corner at (x0, y0).
+HazardBox extentOf(const TraversabilityGrid& g, std::size_t i, double x0, double y0)
+{
+  const double res = g.resolution_m, k = res / 256.0;
+  if (g.obstacle_box.size() == g.cls.size() && !g.obstacle_box[i].empty())
+  {
+    const ObstacleBox& b = g.obstacle_box[i];  // 256ths of the cell, both ends inclusive
+    return { x0 + b.x_lo * k, x0 + (b.x_hi + 1) * k, y0 + b.y_lo * k, y0 + (b.y_hi + 1) * k };
+  }
+  return { x0 + 0.5 * res, x0 + 0.5 * res, y0 + 0.5 * res, y0 + 0.5 * res };
+}
+
+// The hazards within `reach` cells of odom point p, into `out` (cleared first).
+void hazardsNear(const TraversabilityGrid& g, const Eigen::Vector2d& p, int reach, std::vector<HazardBox>& out)
+{
+  out.clear();
+  const double res = g.resolution_m;
+  const int r0 = static_cast<int>(std::floor((p.y() - g.origin_y) / res));
+  const int c0 = static_cast<int>(std::floor((p.x() - g.origin_x) / res));
+  for (int r = std::max(0, r0 - reach); r <= std::min(g.size - 1, r0 + reach); ++r)
+    for (int c = std::max(0, c0 - reach); c <= std::min(g.size - 1, c0 + reach); ++c)
+      if (isObservedHazard(g.cls[g.index(r, c)]))
+        out.push_back(extentOf(g, g.index(r, c), g.origin_x + c * res, g.origin_y + r * res));
+}
+
+double clearanceAmong(const std::vector<HazardBox>& hazards, const Eigen::Vector2d& p)
+{
+  double best = std::numeric_limits<double>::infinity();
+  for (const HazardBox& h : hazards)
+    best = std::min(best, h.distance(p));
+  return best;
 }
 
 // Two-pass chamfer distance transform in place (Borgefors 1986, weights 1 and sqrt 2): each cell's
@@ -134,6 +181,8 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.corridor_half_width_m >= 0.0, "corridor_half_width_m must be >= 0 (metres; 0 = off)");
   require(p.off_path_exit_penalty >= 0.0, "off_path_exit_penalty must be >= 0");
   require(p.narrow_inflation_radius_m >= 0.0, "narrow_inflation_radius_m must be >= 0 (metres; 0 = off)");
+  require(p.narrow_centre_shift_m >= 0.0 && p.narrow_centre_shift_m <= 0.5,
+          "narrow_centre_shift_m must be in [0, 0.5] (metres; 0 = off)");
   require(p.narrow_speed_mps > 0.0, "narrow_speed_mps must be > 0 (m/s)");
   require(p.keep_side_cost >= 0.0 && std::isfinite(p.keep_side_cost), "keep_side_cost must be finite and >= 0");
   require(p.keep_side_width_m > 0.0, "keep_side_width_m must be > 0 (metres)");
@@ -175,22 +224,31 @@ void LocalPlanner::newRoute()
   backout_points_ = 0;
 }
 
-void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard)
+void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard, bool clearance)
 {
   const int n = grid.size;
   const double res = grid.resolution_m;
   const double soft = std::max(hard, params_.clearance_radius_m);
-  const int reach = static_cast<int>(std::floor(soft / res));
+  const double half_diagonal = res * std::sqrt(0.5);
+  const int reach = static_cast<int>(std::floor(std::max(soft, hard + half_diagonal) / res));
   if (disc_.empty() || disc_res_ != res || disc_hard_ != hard)
   {
     disc_.clear();
+    ring_.clear();
     soft_disc_.clear();
     for (int dr = -reach; dr <= reach; ++dr)
       for (int dc = -reach; dc <= reach; ++dc)
       {
         const double d = std::hypot(dr, dc) * res;
-        if ((dr != 0 || dc != 0) && d <= hard + 1e-9)
+        if (dr == 0 && dc == 0)
+          continue;
+        if (d <= hard - half_diagonal)
           disc_.emplace_back(dr, dc);
+        else if (d <= hard + half_diagonal)  // not lethal: the clearance cost of the inflation's edge or beyond
+          ring_.push_back({ dr, dc, static_cast<float>(d),
+                            soft > hard ? static_cast<float>(params_.clearance_cost *
+                                                             std::max(0.0, soft - std::max(d, hard)) / (soft - hard))
+                                        : 0.0f });
         else if (d <= soft && soft > hard)  // clearance cost falls linearly from clearance_cost to 0 at soft
           soft_disc_.push_back({ dr, dc, static_cast<float>(params_.clearance_cost * (soft - d) / (soft - hard)) });
       }
@@ -215,6 +273,9 @@ void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard)
         if (rr >= 0 && rr < n && cc >= 0 && cc < n)
           cost_[grid.index(rr, cc)] = kInfF;
       }
+      inflateRing(grid, r, c, hard, clearance);
+      if (!clearance)
+        continue;
       for (const SoftCell& s : soft_disc_)
       {
         const int rr = r + s.dr, cc = c + s.dc;
@@ -227,6 +288,161 @@ void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard)
     }
   for (std::size_t i = 0; i < cost_.size(); ++i)
     cost_[i] += extra_[i];  // +inf stays +inf
+}
+
+void LocalPlanner::narrowCost(const TraversabilityGrid& grid, double hard)
+{
+  // The hard inflation alone; the clearance cost is the full inflation's (full_cost_), and the edge's
+  // (clearance_cost) on the cells only the narrow inflation opens: one pass of stamping instead of two.
+  inflate(grid, hard, false);
+  const float edge = static_cast<float>(params_.clearance_cost);
+  for (std::size_t i = 0; i < cost_.size(); ++i)
+    if (!std::isinf(cost_[i]))
+      cost_[i] = std::isinf(full_cost_[i]) ? cost_[i] + edge : full_cost_[i];
+}
+
+void LocalPlanner::inflateRing(const TraversabilityGrid& grid, int r, int c, double hard, bool clearance)
+{
+  // A cell with an obstacle box (a wall's face, Traversability says which) is as far as its returns, to
+  // millimetres; other hazards (a pit, a wall's top seen as ground) are as far as their centre.
+  const int n = grid.size;
+  const double res = grid.resolution_m, half = 0.5 * res, hard2 = (hard + 1e-9) * (hard + 1e-9);
+  const std::size_t i = grid.index(r, c);
+  const bool boxed = grid.obstacle_box.size() == grid.cls.size() && !grid.obstacle_box[i].empty();
+  const HazardBox box = extentOf(grid, i, -half, -half);  // from the hazard cell's centre
+  for (const RingCell& ring : ring_)
+  {
+    const int rr = r + ring.dr, cc = c + ring.dc;
+    if (rr < 0 || rr >= n || cc < 0 || cc >= n)
+      continue;
+    const bool lethal =
+        boxed ? box.distance2(Eigen::Vector2d(ring.dc * res, ring.dr * res)) <= hard2 : ring.d <= hard + 1e-9;
+    const std::size_t j = grid.index(rr, cc);
+    if (lethal)
+      cost_[j] = kInfF;
+    else if (clearance)
+      extra_[j] = std::max(extra_[j], ring.cost);
+  }
+}
+
+void LocalPlanner::keepOneSidedClosed(const TraversabilityGrid& grid, const dem_global_planner::Cell& robot)
+{
+  // A passage that the full inflation closes is narrower than both inflations and a cell: its far side lies
+  // within that of a cell's nearest hazard; "opposite": over 95 degrees from the nearest hazard's direction
+  // (a straight wall's cells all lie within 90 of it; in a passage's mouth its two corners lie over 95 apart).
+  const double res = grid.resolution_m, full = params_.inflation_radius_m;
+  const double across = 2.0 * full + res;
+  const int n = grid.size;
+  // Where the vehicle stands (within its length) it may already be nearer a wall than the full inflation,
+  // after a back-out or a turn: the narrow inflation lets it move off.
+  const double free_near = 2.0 * params_.footprint_front_m / res;
+  const auto hazardsWithin = [&](int r, int c, double radius, auto&& visit) {
+    const int reach = static_cast<int>(std::ceil(radius / res));
+    for (int rr = std::max(0, r - reach); rr <= std::min(n - 1, r + reach); ++rr)
+      for (int cc = std::max(0, c - reach); cc <= std::min(n - 1, c + reach); ++cc)
+        if (isObservedHazard(grid.cls[grid.index(rr, cc)]))
+        {
+          const Eigen::Vector2d d((cc - c) * res, (rr - r) * res);
+          if (d.norm() <= radius && visit(d))
+            return;
+        }
+  };
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+    {
+      const std::size_t i = grid.index(r, c);
+      if (!std::isinf(full_cost_[i]) || std::isinf(cost_[i]) ||
+          (r - robot.row) * (r - robot.row) + (c - robot.col) * (c - robot.col) <= free_near * free_near)
+        continue;
+      Eigen::Vector2d nearest = Eigen::Vector2d::Zero();
+      double best = std::numeric_limits<double>::infinity();
+      hazardsWithin(r, c, full + res, [&](const Eigen::Vector2d& d) {
+        if (d.norm() < best)
+          best = d.norm(), nearest = d;
+        return false;
+      });
+      bool hemmed = false;
+      if (std::isfinite(best))
+        hazardsWithin(r, c, across - best,
+                      [&](const Eigen::Vector2d& d) { return hemmed = d.dot(nearest) <= -0.09 * d.norm() * best; });
+      if (!hemmed)
+        cost_[i] = kInfF;
+    }
+}
+
+bool LocalPlanner::centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path,
+                                   std::string& why) const
+{
+  const double need = params_.narrow_inflation_radius_m, shift = params_.narrow_centre_shift_m;
+  const double step = 0.005;                     // metres between the sideways positions tried
+  const double slide = 0.5 * grid.resolution_m;  // and along the path (the points keep their order)
+  const int reach = static_cast<int>(std::ceil((need + shift + slide) / grid.resolution_m)) + 1;
+  const std::size_t n = path.size();
+  const double stand = 2.0 * params_.footprint_front_m;
+  std::vector<HazardBox> near;
+  std::vector<Eigen::Vector2d> offset(n, Eigen::Vector2d::Zero());
+  std::vector<bool> moved(n, false);
+  std::vector<std::size_t> moved_at;
+  std::vector<Eigen::Vector2d> normal(n, Eigen::Vector2d::Zero());
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Eigen::Vector2d along = path[std::min(i + 1, n - 1)] - path[i > 0 ? i - 1 : 0];
+    if (along.norm() < 1e-9)
+      continue;
+    normal[i] = Eigen::Vector2d(-along.y(), along.x()).normalized();
+    if ((path[i] - path.front()).norm() <= stand)
+      continue;  // where the vehicle stands it may be nearer already (keepOneSidedClosed): it moves off
+    hazardsNear(grid, path[i], reach, near);  // the candidates below lie within shift + slide of path[i]
+    if (clearanceAmong(near, path[i]) >= need)
+      continue;
+    // The position with the most clearance up to `shift` sideways and half a cell along the path (a path
+    // meeting a passage's mouth at an angle has its middle off its own normal); of equals the nearest.
+    const Eigen::Vector2d tangent(normal[i].y(), -normal[i].x());
+    double best = -1.0;
+    for (double a = 0.0; a <= slide + 1e-9; a += 2.0 * step)
+      for (const double signed_a : { a, -a })
+        for (double t = 0.0; t <= shift + 1e-9; t += step)
+          for (const double signed_t : { t, -t })
+          {
+            const Eigen::Vector2d o = signed_t * normal[i] + signed_a * tangent;
+            const double c = clearanceAmong(near, path[i] + o);
+            if (c > best + 1e-6)
+              best = c, offset[i] = o;
+          }
+    if (best < need)
+    {
+      std::ostringstream s;
+      s << "at (" << path[i].x() << ", " << path[i].y() << ") the middle keeps " << best
+        << " m from the hazards' returns, under narrow_inflation_radius_m " << need;
+      why = s.str();
+      return false;
+    }
+    moved[i] = true;
+    moved_at.push_back(i);
+  }
+  // The points before and after a moved one lead to it over one vehicle length (so the vehicle enters the
+  // passage on its middle, not on a kink), where that keeps their clearance.
+  const double lead = 2.0 * params_.footprint_front_m;
+  std::vector<Eigen::Vector2d> lead_in(n, Eigen::Vector2d::Zero());
+  for (std::size_t j = 0; j < n; ++j)
+  {
+    if (moved[j])
+      continue;
+    double weight = 0.0;
+    for (const std::size_t i : moved_at)
+    {
+      const double w = 1.0 - (path[i] - path[j]).norm() / lead;
+      if (w > weight)  // its sideways part only: along the path it would bunch the points up
+        weight = w, lead_in[j] = w * offset[i].dot(normal[j]) * normal[j];
+    }
+    if (weight > 0.0)
+      hazardsNear(grid, path[j], reach, near);
+    if (weight <= 0.0 || clearanceAmong(near, path[j] + lead_in[j]) < need)
+      lead_in[j].setZero();
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    path[i] += moved[i] ? offset[i] : lead_in[i];
+  return true;
 }
 
 std::string LocalPlanner::exitGoals(const TraversabilityGrid& grid, const Eigen::Vector2d& robot,
@@ -645,8 +861,12 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
         params_.narrow_inflation_radius_m < params_.inflation_radius_m)
     {
       // No way with the full inflation: a passage only a little wider than the vehicle, taken slowly and
-      // centred (the clearance cost), with the inflation of half its width + a margin.
-      inflate(grid, params_.narrow_inflation_radius_m);
+      // centred, with the inflation of half its width + a margin (from cell centres half a cell less, then
+      // centreInPassage moves the path's points to the middle).
+      const double centring = params_.narrow_centre_shift_m > 0.0 ? 0.5 * grid.resolution_m : 0.0;
+      full_cost_ = cost_;
+      narrowCost(grid, params_.narrow_inflation_radius_m - centring);
+      keepOneSidedClosed(grid, dem_global_planner::Cell{ row, col });
       searchCost(grid, corridor_half, keep_side);
       r = astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size },
                            dem_global_planner::Cell{ row, col }, goals_);
@@ -677,6 +897,9 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   }
   out.state = PlannerState::kOk;
   takePath(grid, r, goals_.size(), out);
+  std::string off_centre;
+  if (narrow && params_.narrow_centre_shift_m > 0.0 && !centreInPassage(grid, out.path, off_centre))
+    return noPath(grid, robot, now, "narrow passage: " + off_centre);
   limitSpeed(grid, out);
   if (narrow)
   {

@@ -27,6 +27,12 @@ inline long long floorIndex(double v)
   return i - (v < static_cast<double>(i) ? 1 : 0);
 }
 
+// A point's offset within its cell (0 <= f < 1, cells) in 256ths of the cell side.
+inline std::uint8_t subCell(double f)
+{
+  return static_cast<std::uint8_t>(std::clamp(static_cast<int>(f * 256.0), 0, 255));
+}
+
 void require(bool ok, const std::string& what)
 {
   if (!ok)
@@ -61,6 +67,7 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   ground_.resize(cells);
   min_z_.resize(cells);
   max_z_.resize(cells);
+  obstacle_box_.resize(cells);
   upper_bound_.resize(cells);
   ground_count_.resize(cells);
   count_.resize(cells);
@@ -95,6 +102,7 @@ void TerrainMap::clearStorage(std::size_t i)
   ground_[i] = 0.0f;
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
+  obstacle_box_[i] = ObstacleBox();
   upper_bound_[i] = kInfF;
   ground_count_[i] = 0;
   count_[i] = 0;
@@ -183,10 +191,11 @@ CellState TerrainMap::cell(int row, int col) const
   s.count = count_[i];
   s.last_seen = last_seen_[i];
   s.contradictions = contradictions_[i];
+  s.obstacle_box = obstacle_box_[i];
   return s;
 }
 
-inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double stamp)
+inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double stamp, std::uint8_t fx, std::uint8_t fy)
 {
   ++count_[i];
   if (ground)
@@ -211,6 +220,7 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   {
     min_z_[i] = std::min(min_z_[i], z);
     max_z_[i] = std::max(max_z_[i], z);
+    obstacle_box_[i].add(fx, fy);
     contradictions_[i] = 0;  // seen again: whatever contradicted it before is outdated
     hit_seq_[i] = update_seq_;
   }
@@ -261,6 +271,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   }
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
+  obstacle_box_[i] = ObstacleBox();
   contradictions_[i] = 0;
   cleared_at_[i] = stamp;
   cleared_rise_[i] = top - end_z;
@@ -513,6 +524,8 @@ void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstac
     BandPoint& point = chunk.band[b][count[b]++];
     point.storage = static_cast<std::uint32_t>(storageIndex(row, col));
     point.z = pf.z();
+    point.fx = subCell(pf.x() * inv_res_ - static_cast<double>(origin_col_ + col));
+    point.fy = subCell(pf.y() * inv_res_ - static_cast<double>(origin_row_ + row));
     if (is_ground)
       ground_count[b] = count[b];
     const double drop = sensor_origin.z() - pf.z();
@@ -662,7 +675,7 @@ void TerrainMap::updateBand(const Eigen::Vector3d& sensor_origin, double stamp, 
     const PointChunk& points = chunks_[static_cast<std::size_t>(c)];
     const BandPoint* returns = points.band[b].data();
     for (std::size_t j = 0; j < points.count[b]; ++j)
-      addReturn(returns[j].storage, returns[j].z, j < points.ground[b], stamp);
+      addReturn(returns[j].storage, returns[j].z, j < points.ground[b], stamp, returns[j].fx, returns[j].fy);
     stats.points_binned += points.count[b];
   }
   for (const RaySegment& ray : rays_)

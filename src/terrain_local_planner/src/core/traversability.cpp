@@ -13,6 +13,8 @@ namespace terrain_local_planner
 namespace
 {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr std::uint8_t kFaceOverGround = 1;  // face_: obstacle returns rise a step above the cell's own ground
+constexpr std::uint8_t kFaceAlone = 2;       // face_: obstacle returns and no ground return
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kChunksPerThread = 4;  // bands of rows per thread (interleaved: observed cells are uneven)
@@ -179,9 +181,10 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   {
     n_ = map.size();
     const std::size_t cells = static_cast<std::size_t>(n_) * n_;
-    for (auto* v :
-         { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_g_, &tmp_gnd_, &min_g_, &max_g_, &g_in_, &gnd_in_ })
+    for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_g_, &tmp_gnd_, &min_g_, &max_g_, &g_in_,
+                     &gnd_in_, &low_, &ref_ })
       v->assign(cells, 0.0f);
+    face_.assign(cells, 0);
     tan_slope_.assign(static_cast<std::size_t>(kMaxThreads) * n_, 0.0);
     dep_blocks_ = (n_ + kBlock - 1) / kBlock;
     dep_planes_.assign(static_cast<std::size_t>(dep_blocks_) * dep_blocks_, LocalPlane{});
@@ -190,6 +193,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     for (auto* v : { &out_.cost, &out_.step_m, &out_.slope_deg, &out_.roughness_m, &out_.height_m })
       v->assign(cells, 0.0f);
     out_.cls.assign(cells, CellClass::kFree);
+    out_.obstacle_box.assign(cells, ObstacleBox());
     plane_r_ = std::max(1, cellsOf(params_.plane_window_radius_m, res));
     step_r_ = std::max(1, cellsOf(params_.step_window_radius_m, res));
     neg_r_ = std::max(1, cellsOf(params_.negative_window_radius_m, res));
@@ -215,12 +219,14 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int thread) {
     fitPlanes(begin, end, thread);
     fitDepressionPlanes(begin, end, thread);
+    faceReferences(begin, end);
     slideRows(g_in_, tmp_g_, n_, step_r_, false, begin, end);
     slideRows(gnd_in_, tmp_gnd_, n_, neg_r_, true, begin, end);
   });
   forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
     windowExtremes(begin, end);
     classify(map, stopping_distance_m, prior, begin, end);
+    keepFaceBoxes(begin, end);
   });
   markHoleIslands(map);
   return out_;
@@ -234,6 +240,7 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
   const auto& ub = map.upperBoundLayer();
   const auto& gc = map.groundCountLayer();
   const auto& count = map.countLayer();
+  const auto& box = map.obstacleBoxLayer();
   const int sr0 = map.storageRowOffset(), sc0 = map.storageColOffset();
   const float step_max = static_cast<float>(params_.max_step_m);
   for (int r = begin; r < end; ++r)
@@ -252,7 +259,10 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
       top_[w] = has_ground || has_obstacle ? std::max(has_ground ? ground[s] : -kInfF, has_obstacle ? max_z[s] : -kInfF)
                                            : kNaN;
       floor_[w] = std::min({ has_ground ? ground[s] : kInfF, has_obstacle ? min_z[s] : kInfF, ub[s] });
+      low_[w] = std::min(has_ground ? ground[s] : kInfF, has_obstacle ? min_z[s] : kInfF);
+      face_[w] = obstacle_cell ? kFaceOverGround : (has_obstacle && !has_ground ? kFaceAlone : 0);
       out_.height_m[w] = g_[w];
+      out_.obstacle_box[w] = box[s];
     }
   }
 }
@@ -367,6 +377,47 @@ void Traversability::windowExtremes(int begin, int end)
   slideColumns(tmp_gnd_, max_g_, n_, neg_r_, true, begin, end);
 }
 
+void Traversability::faceReferences(int begin, int end)
+{
+  // A wall's face returns the segmenter takes for ground lift the mean of a cell beside the face a step above the
+  // floor next to it; as a reference that floor would read as a hole round the wall, and a passage between
+  // two walls would close by a cell or two each side. A hole's rim has no face standing a step above it beside it
+  // (a hole's cells may hold deep ground returns under higher obstacle ones: a "face" below the rim).
+  const float step = static_cast<float>(params_.max_step_m);
+  for (int r = begin; r < end; ++r)
+    for (int c = 0; c < n_; ++c)
+    {
+      const std::size_t w = static_cast<std::size_t>(r) * n_ + c;
+      ref_[w] = gnd_[w];
+      if (!(gnd_[w] == gnd_[w]))
+        continue;
+      bool beside_face = false;
+      float lowest = kInfF;
+      for (int rr = std::max(0, r - 1); rr <= std::min(n_ - 1, r + 1); ++rr)
+        for (int cc = std::max(0, c - 1); cc <= std::min(n_ - 1, c + 1); ++cc)
+        {
+          const std::size_t v = static_cast<std::size_t>(rr) * n_ + cc;
+          beside_face |= face_[v] != 0 && top_[v] > gnd_[w] + step;  // a wall standing above it, not a hole's wall
+          lowest = std::min(lowest, low_[v]);
+        }
+      if (beside_face && gnd_[w] > lowest + step)
+        ref_[w] = kNaN;
+    }
+}
+
+void Traversability::keepFaceBoxes(int begin, int end)
+{
+  for (std::size_t w = static_cast<std::size_t>(begin) * n_; w < static_cast<std::size_t>(end) * n_; ++w)
+  {
+    // A step cell whose returns are a face (over its ground or alone), a negative one holding a face over its
+    // ground (a wall's foot); elsewhere the returns need not lie where the hazard is (a pit floor's, a ledge
+    // edge's stray return): the cell's centre, as before the boxes.
+    const CellClass cls = out_.cls[w];
+    if (!((cls == CellClass::kStep && face_[w] != 0) || (cls == CellClass::kNegative && face_[w] == kFaceOverGround)))
+      out_.obstacle_box[w] = ObstacleBox();
+  }
+}
+
 bool Traversability::isNegative(int row, int col) const
 {
   const float limit = floor_[static_cast<std::size_t>(row) * n_ + col] + static_cast<float>(params_.max_step_m);
@@ -374,7 +425,7 @@ bool Traversability::isNegative(int row, int col) const
   const int c0 = std::max(0, col - neg_r_), c1 = std::min(n_ - 1, col + neg_r_);
   for (int r = std::max(0, row - neg_r_); r <= std::min(n_ - 1, row + neg_r_); ++r)
   {
-    const float* g = gnd_.data() + static_cast<std::size_t>(r) * n_ + c0;
+    const float* g = ref_.data() + static_cast<std::size_t>(r) * n_ + c0;
     const float* allowance =
         neg_offsets_.data() + static_cast<std::size_t>(r - row + neg_r_) * side + (c0 - col + neg_r_);
     bool below = false;  // no early exit within a row: the loop vectorises (NaN g compares false)
