@@ -150,6 +150,25 @@ def test_height_follows_the_truth_but_a_long_climb_measures_high():
     assert odo.z - 0.15 == pytest.approx(1.02 * (z - 0.15), rel=1e-6)
 
 
+def test_a_sideways_skid_down_a_cross_slope_is_seen_in_neither_position_nor_height():
+    """Rolled 18 deg on a cross slope, the body slides 0.3 m along its own y axis (downhill) without wheel
+    travel: the odometry's x, y and z all stay (scans placed with it stay consistent with the earlier ones);
+    a drop along gravity without travel (settling) is still followed."""
+    roll = math.radians(18.0)    # about x: the body's y axis rises by sin(roll) per metre
+    q = (math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2))
+    odo = odometry()
+    odo.reset((0.0, 0.0, 0.2), q)
+    v_side = -0.3 / 1.0           # body -y is downhill for this roll (its y axis rises by sin(roll))
+    z = 0.2
+    for _ in range(50):
+        z += v_side * DT * math.sin(roll)
+        odo.step(DT, z, q, 0.0, v_side, 0.0)
+    assert z - 0.2 == pytest.approx(-0.3 * math.sin(roll))
+    assert (odo.x, odo.y, odo.z) == pytest.approx((0.0, 0.0, 0.2), abs=1e-9)
+    odo.step(DT, z - 0.05, q, 0.0, 0.0, 0.0)   # settles 5 cm without moving
+    assert odo.z == pytest.approx(0.15)
+
+
 def test_rotate_quat_about_z_keeps_roll_and_pitch():
     q = (0.1, -0.2, 0.3, math.sqrt(1 - 0.14))
     r = rotate_quat_about_z(q, 0.5)

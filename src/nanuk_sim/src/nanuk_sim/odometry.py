@@ -17,7 +17,10 @@ WheelOdometry: the true body motion of each odom tick plus errors, integrated li
     and Feng 1996), and noise growing with the turn and with slip.
   - roll and pitch come from the IMU's gravity reference and are taken as true (their error is not
     modelled); z is the true height change plus the distance error along the climb (the settling at the
-    spawn and the bounce of the suspension are not wheel travel; a climb measured too long is too high).
+    spawn and the bounce of the suspension are not wheel travel; a climb measured too long is too high),
+    less the height the body's sideways skid changed: the odometry sees that skid neither in x, y nor z
+    (a skid-steer turning on a cross slope slides downhill; with z following it and x, y not, every scan
+    was placed lower than the last by the slope times the slide, and a planar slope read as holes).
 Gnss: a fix of the true horizontal position at `rate_hz` with white noise plus a first-order
 Gauss-Markov bias (GNSS errors are correlated over tens of seconds: multipath, atmosphere). Outages (no
 fix) and multipath episodes (biased fixes) on top of it: nanuk_sim.gnss (off by default; `preset outage`).
@@ -234,13 +237,14 @@ class WheelOdometry:
         ds_odo = ds * (1.0 + self.scale) + n() * math.sqrt(p.distance_noise_m_per_sqrt_m ** 2 * abs(ds)
                                                            + slip_sd * slip_sd)
         self.offset += self._heading_error(dt, dyaw, ds)
-        # the body's forward axis (true roll / pitch) turned by the heading error
+        # the body's forward axis (true roll / pitch) turned by the heading error; its sideways axis's rise
         x, y, z, w = quat
         fx, fy, fz = 1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)
+        side_z = 2 * (y * z + x * w)
         c, s = math.cos(self.offset), math.sin(self.offset)
         self.x += (c * fx - s * fy) * ds_odo
         self.y += (s * fx + c * fy) * ds_odo
-        self.z += dz + fz * (ds_odo - ds)
+        self.z += dz + fz * (ds_odo - ds) - side_z * v_sideways * dt
         self.quat = rotate_quat_about_z(quat, self.offset)
         self.v = ds_odo / dt
         self.distance += abs(ds)
