@@ -63,3 +63,13 @@ def test_a_local_planner_config_reaches_the_launch_and_a_bad_one_is_refused(eval
     assert not any(c.startswith("local_planner_config:=") for c in ev.launch_command(spec, terrain, None, 11311,
                                                                                        ev.RunParams()))
 
+
+
+def test_the_bags_cloud_rate_reaches_the_run_and_a_bad_one_is_refused(evaluate, tmp_path):
+    a = evaluate.parse_args(["--terrains", "narrow", "--bag-cloud-rate", "10", "--out", str(tmp_path)])
+    assert evaluate.rp_from_args(a).bag_cloud_rate_hz == 10.0
+    assert evaluate.rp_from_args(evaluate.parse_args(["--out", str(tmp_path)])).bag_cloud_rate_hz == 2.0
+    for bad in ("0", "-1", "500"):
+        a = evaluate.parse_args(["--bag-cloud-rate", bad, "--out", str(tmp_path)])
+        with pytest.raises(evaluate.BadInput, match="--bag-cloud-rate"):
+            evaluate.check_launch(a)

@@ -49,3 +49,79 @@ def test_config_gives_the_cores_the_fields_the_planners_yaml_sets_and_nothing_el
     core.Traversability(**trav_fields)
     with pytest.raises(ValueError, match="--config /no/such.yaml"):
         mod["read_config"]("/no/such.yaml")
+
+
+def _write_bag(path, wall: bool, map_odom_yaw: float) -> None:
+    """Ten scans from a robot standing at the odom origin on flat ground (base_link 0.165 m up), with a wall
+    across the whole map 4 m east or none; a global path due east in map; map -> odom turned by map_odom_yaw."""
+    import math
+
+    import rosbag
+    import rospy
+    from geometry_msgs.msg import PoseStamped, TransformStamped
+    from nav_msgs.msg import Path
+    from sensor_msgs import point_cloud2
+    from std_msgs.msg import Header
+    from tf2_msgs.msg import TFMessage
+    ground = np.array([[x, y, -0.165] for x in np.arange(-2, 12, 0.1) for y in np.arange(-6, 6, 0.1)
+                       if not (wall and x > 3.95)], np.float32)
+    faces = [[4.0, y, z] for y in np.arange(-15, 15, 0.05) for z in (-0.1, 0.2, 0.5)] if wall else []
+    obstacles = np.array(faces, np.float32).reshape(-1, 3)
+    global_path = Path()
+    global_path.header.frame_id = "map"
+    for x in np.arange(0.5, 25, 0.5):
+        pose = PoseStamped()
+        pose.pose.position.x, pose.pose.orientation.w = x, 1.0
+        global_path.poses.append(pose)
+    with rosbag.Bag(str(path), "w") as bag:
+        for k in range(10):
+            t = rospy.Time.from_sec(0.1 * (k + 1))
+            tf = TFMessage()
+            for parent, child, z, yaw in (("odom", "base_link", 0.165, 0.0), ("map", "odom", 0.0, map_odom_yaw)):
+                tr = TransformStamped()
+                tr.header.stamp, tr.header.frame_id, tr.child_frame_id = t, parent, child
+                tr.transform.translation.z = z
+                tr.transform.rotation.z, tr.transform.rotation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+                tf.transforms.append(tr)
+            bag.write("/tf", tf, t)
+            if k == 0:
+                global_path.header.stamp = t
+                bag.write("/global_path", global_path, t)
+            header = Header(stamp=t, frame_id="base_link")
+            bag.write("/bag/ground_points", point_cloud2.create_cloud_xyz32(header, ground), t)
+            bag.write("/bag/obstacle_points", point_cloud2.create_cloud_xyz32(header, obstacles), t)
+
+
+@pytest.mark.parametrize("wall,yaw,expect", [(False, 0.0, "plan OK 1.00 m/s: -"),
+                                             (True, 0.0, "none of the 100 traversable goals is reachable"),
+                                             (True, -np.pi / 2, "plan OK 1.00 m/s: -")])
+def test_plan_runs_the_local_planner_on_the_replayed_map_to_the_bags_global_path(tmp_path, caplog, wall, yaw, expect):
+    """--plan: open ground, a plan at full speed; a wall across the map, no way east; the same wall with map ->
+    odom turned by -90 deg, the global path runs north in odom and the plan is free again (the TF is applied)."""
+    pytest.importorskip("rosbag", reason="source devel/setup.bash (rosbag)")
+    from pathlib import Path
+    bag = tmp_path / "trial.bag"
+    _write_bag(bag, wall, yaw)
+    mod = _replay_module()
+    config = str(Path(__file__).resolve().parents[1] / "config" / "local_planner.yaml")
+    with caplog.at_level("INFO", logger="replay_terrain_map"):
+        assert mod["main"]([str(bag), "--config", config, "--every-s", "0.5", "--plan", "--picture", "0,0,3"]) == 0
+    lines = [r.getMessage() for r in caplog.records if r.name == "replay_terrain_map"]
+    plans = [line for line in lines if " plan " in line]
+    assert len(plans) == 3 and all(expect in line for line in plans), "\n".join(plans)
+    if expect.startswith("plan OK"):
+        assert any("*" in line for line in lines), "the picture does not draw the path"
+
+
+def test_plan_without_a_global_path_in_the_bag_is_refused(tmp_path, capsys):
+    pytest.importorskip("rosbag", reason="source devel/setup.bash (rosbag)")
+    import rosbag
+    bag = tmp_path / "trial.bag"
+    _write_bag(bag, False, 0.0)
+    stripped = tmp_path / "no_path.bag"
+    with rosbag.Bag(str(bag)) as src, rosbag.Bag(str(stripped), "w") as dst:
+        for topic, m, t in src.read_messages():
+            if topic != "/global_path":
+                dst.write(topic, m, t)
+    assert _replay_module()["main"]([str(stripped), "--plan"]) == 2
+    assert "no /global_path" in capsys.readouterr().err
