@@ -213,6 +213,52 @@ TEST(Traversability, AFacesFootTakenForGroundBesideItMakesNoPitButAHolesRimDoes)
   EXPECT_EQ(hole.cls(0.05, 0.35), CellClass::kNegative);
 }
 
+TEST(Traversability, AWallsTopTiltsNoFloorPlaneButABankSeenAsObstacleReturnsStillReadsSlope)
+{
+  // A wall 0.5 m thick along y = 0.5 over flat ground: its face cells (y in [0.5, 0.6)) hold the foot the
+  // segmenter calls ground and obstacle returns to 0.7 m, its top cells only obstacle returns at 0.7 m. In the
+  // plane windows (0.4 m) of the floor before it the top stood 0.7 m up: the floor up to 0.4 m from the face
+  // read slope (a 0.84 m passage between two such walls lost a cell each side). A bank of 35 deg seen only as
+  // obstacle returns (the segmenter's choice on steep ground) is a surface, no step between its cells: slope.
+  const auto build = [](bool wall) {
+    std::vector<float> ground, obstacle;
+    const double grade = std::tan(35.0 * scene::kPi / 180.0);
+    for (double x = -1.5; x < 1.5; x += 0.025)
+      for (double y = -1.0; y < 1.2; y += 0.025)
+      {
+        if (!wall && y >= 0.5)
+          obstacle.insert(obstacle.end(), { float(x), float(y), float(grade * (y - 0.5)) });
+        else if (y >= 0.5 && y < 0.6)
+          for (double z = 0.05; z <= 0.7; z += 0.05)
+            (z < 0.3 ? ground : obstacle).insert((z < 0.3 ? ground : obstacle).end(), { float(x), float(y), float(z) });
+        else if (y >= 0.6 && y < 1.0)
+          obstacle.insert(obstacle.end(), { float(x), float(y), 0.7f });
+        else if (y < 0.5)
+          ground.insert(ground.end(), { float(x), float(y), 0.0f });
+      }
+    TerrainMap map(smallMap());
+    map.moveTo(0.0, -2.0);
+    map.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ obstacle.data(), obstacle.size() / 3, 3 },
+               Eigen::Vector3d(0.0, -2.0, 1.5), 0.0);
+    return map;
+  };
+  Traversability trav;
+  const TerrainMap with_wall = build(true);
+  const Lookup at{ trav.compute(with_wall, 0.0) };
+  for (double x = -0.55; x < 0.6; x += 0.1)
+  {
+    for (double y = -0.35; y < 0.4; y += 0.1)
+      EXPECT_EQ(at.cls(x, y), CellClass::kFree) << x << ", " << y;
+    EXPECT_EQ(at.cls(x, 0.55), CellClass::kStep) << x;
+    EXPECT_TRUE(std::isinf(at.cost(x, 0.75))) << x;  // the top: lethal still (its plane holds the face)
+  }
+  Traversability trav2;
+  const TerrainMap bank = build(false);
+  const Lookup b{ trav2.compute(bank, 0.0) };
+  for (double x = -0.55; x < 0.6; x += 0.1)
+    EXPECT_EQ(b.cls(x, 0.85), CellClass::kSlope) << x;
+}
+
 TEST(Traversability, SlopeBelowTheTipLimitIsPassableAboveIsNotAndIsNoStep)
 {
   for (const double deg : { 15.0, 30.0 })

@@ -162,7 +162,7 @@ public:
 private:
   // Each pass but resetWindowSums runs over a band of rows [begin, end) per thread.
   void unwrap(const TerrainMap& map, int begin, int end);    // map layers -> window-ordered g, top, floor
-  void resetWindowSums(int threads);                         // the plane fits' window sums over g, per thread
+  void resetWindowSums(int threads);                         // the plane fits' window sums over g and floor_in_
   void fitPlanes(int begin, int end, int thread);            // slope, roughness, gradients per cell
   void windowInputs(int begin, int end);                     // the filters' inputs: NaN -> -inf / +inf
   void windowExtremes(int begin, int end);                   // step-window min(g), negative-window max(g)
@@ -170,7 +170,8 @@ private:
   void classify(const TerrainMap& map, double stopping_distance_m, const PriorGrid* prior, int begin, int end);
   float depressionPlane(int row, int col) const;  // height of the depression window's plane at a cell
   bool isNegative(int row, int col) const;
-  void faceReferences(int begin, int end);      // ref_: gnd_ less the face-lifted ground cells beside a wall's face
+  void faceReferences(int begin, int end);      // ref_: gnd_ less the face-lifted ground cells beside a wall's face;
+                                                // floor_in_, face_step_ (and its row pass into tmp_face_)
   void keepFaceBoxes(int begin, int end);       // obstacle_box: kept on the cells whose hazard is their returns
   void markHoleIslands(const TerrainMap& map);  // enclosed unobserved islands -> kNegative (one thread, whole grid)
 
@@ -188,6 +189,11 @@ private:
                                                    // or stand without ground (2); 0 otherwise
   std::vector<WindowSums> plane_sums_, dep_sums_;  // per thread: the plane and depression windows' sums
   std::vector<WindowSums> dep_gnd_sums_;           // per thread: the depression window's, ground returns only
+  std::vector<WindowSums> floor_sums_;             // per thread: the plane window's over floor_in_
+  std::vector<float> floor_in_;                    // g_ of the floor only: NaN on faces and the ground they lifted
+  std::vector<float> face_step_, tmp_face_;        // 1 on a face standing a step above a neighbour's lowest return
+  std::vector<float> near_face_;                   // face_step_'s maximum over the plane window: a floor cell's plane
+                                                   // is fitted on the floor only there (floor_sums_)
   std::vector<float> grad_x_, grad_y_;             // plane gradients dz/dx, dz/dy (0 without a plane)
   std::vector<double> tan_slope_;                  // fitPlanes' row of tan(slope), one row per thread
   static constexpr int kBlock = 2;                 // cells per side of a block sharing a depression plane

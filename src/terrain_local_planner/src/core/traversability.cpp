@@ -182,7 +182,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     n_ = map.size();
     const std::size_t cells = static_cast<std::size_t>(n_) * n_;
     for (auto* v : { &g_, &gnd_, &top_, &floor_, &grad_x_, &grad_y_, &tmp_g_, &tmp_gnd_, &min_g_, &max_g_, &g_in_,
-                     &gnd_in_, &low_, &ref_ })
+                     &gnd_in_, &low_, &ref_, &floor_in_, &face_step_, &tmp_face_, &near_face_ })
       v->assign(cells, 0.0f);
     face_.assign(cells, 0);
     tan_slope_.assign(static_cast<std::size_t>(kMaxThreads) * n_, 0.0);
@@ -215,11 +215,15 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     unwrap(map, begin, end);
     windowInputs(begin, end);
   });
+  forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
+    faceReferences(begin, end);
+    slideRows(face_step_, tmp_face_, n_, plane_r_, true, begin, end);
+  });
   resetWindowSums(threads);
   forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int thread) {
+    slideColumns(tmp_face_, near_face_, n_, plane_r_, true, begin, end);
     fitPlanes(begin, end, thread);
     fitDepressionPlanes(begin, end, thread);
-    faceReferences(begin, end);
     slideRows(g_in_, tmp_g_, n_, step_r_, false, begin, end);
     slideRows(gnd_in_, tmp_gnd_, n_, neg_r_, true, begin, end);
   });
@@ -281,11 +285,13 @@ void Traversability::resetWindowSums(int threads)
   plane_sums_.resize(static_cast<std::size_t>(threads));
   dep_sums_.resize(static_cast<std::size_t>(threads));
   dep_gnd_sums_.resize(static_cast<std::size_t>(threads));
+  floor_sums_.resize(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t)
   {
     plane_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, plane_r_, z_ref);
     dep_sums_[static_cast<std::size_t>(t)].reset(g_.data(), n_, dep_r_, z_ref);
     dep_gnd_sums_[static_cast<std::size_t>(t)].reset(gnd_.data(), n_, dep_r_, z_ref);
+    floor_sums_[static_cast<std::size_t>(t)].reset(floor_in_.data(), n_, plane_r_, z_ref);
   }
 }
 
@@ -294,10 +300,12 @@ void Traversability::fitPlanes(int begin, int end, int thread)
   const double inv_res = 1.0 / out_.resolution_m;
   double* tan_slope = tan_slope_.data() + static_cast<std::size_t>(thread) * n_;  // this thread's row
   WindowSums& sums = plane_sums_[static_cast<std::size_t>(thread)];
+  WindowSums& floor_sums = floor_sums_[static_cast<std::size_t>(thread)];
   double s[kPlaneSums];
   for (int r = begin; r < end; ++r)
   {
     sums.moveTo(r);
+    floor_sums.moveTo(r);
     const std::size_t row0 = static_cast<std::size_t>(r) * n_;
     for (int c = 0; c < n_; ++c)
     {
@@ -307,7 +315,8 @@ void Traversability::fitPlanes(int begin, int end, int thread)
       tan_slope[c] = 0.0;
       if (!(top_[w] == top_[w]))
         continue;  // unobserved: classified as unknown, no plane needed
-      sums.window(c, s);
+      // The floor within a window of a wall: its own plane, not one tilted by the wall's face and top.
+      (face_[w] == 0 && near_face_[w] > 0.0f ? floor_sums : sums).window(c, s);
       const WindowFit f = fitWindow(s, params_.min_plane_cells);
       if (!f.determined)
         continue;                         // too few cells, or (nearly) on one line: no plane, slope 0
@@ -383,13 +392,19 @@ void Traversability::faceReferences(int begin, int end)
   // floor next to it; as a reference that floor would read as a hole round the wall, and a passage between
   // two walls would close by a cell or two each side. A hole's rim has no face standing a step above it beside it
   // (a hole's cells may hold deep ground returns under higher obstacle ones: a "face" below the rim).
+  // The floor's plane near a face standing a step above its neighbours is fitted on the floor alone (floor_in_:
+  // neither faces nor the ground they lifted): a wall's face and top tilted the planes of the floor cells within a
+  // window of it past max_tip_deg, and a passage's floor beside its walls read slope. A bank seen as obstacle
+  // returns, steep but without a step between its cells, keeps the one plane of everything.
   const float step = static_cast<float>(params_.max_step_m);
   for (int r = begin; r < end; ++r)
     for (int c = 0; c < n_; ++c)
     {
       const std::size_t w = static_cast<std::size_t>(r) * n_ + c;
       ref_[w] = gnd_[w];
-      if (!(gnd_[w] == gnd_[w]))
+      floor_in_[w] = face_[w] == 0 ? g_[w] : kNaN;
+      face_step_[w] = 0.0f;
+      if (!(top_[w] == top_[w]))
         continue;
       bool beside_face = false;
       float lowest = kInfF;
@@ -397,11 +412,12 @@ void Traversability::faceReferences(int begin, int end)
         for (int cc = std::max(0, c - 1); cc <= std::min(n_ - 1, c + 1); ++cc)
         {
           const std::size_t v = static_cast<std::size_t>(rr) * n_ + cc;
-          beside_face |= face_[v] != 0 && top_[v] > gnd_[w] + step;  // a wall standing above it, not a hole's wall
+          beside_face |= face_[v] != 0 && top_[v] > g_[w] + step;  // a wall standing above it, not a hole's wall
           lowest = std::min(lowest, low_[v]);
         }
-      if (beside_face && gnd_[w] > lowest + step)
-        ref_[w] = kNaN;
+      face_step_[w] = face_[w] != 0 && top_[w] > lowest + step ? 1.0f : 0.0f;
+      if (gnd_[w] == gnd_[w] && beside_face && gnd_[w] > lowest + step)
+        ref_[w] = floor_in_[w] = kNaN;
     }
 }
 
