@@ -35,6 +35,7 @@
   <test_depend>diagnostic_msgs</test_depend>   <!-- test/ros/reconfigure_check -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-yaml</test_depend>
+  <test_depend>tf2_msgs</test_depend>          <!-- test/test_replay_terrain_map.py: the bag it writes -->
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
