@@ -18,7 +18,8 @@ def write_bag(path: Path, samples: list[tuple[str, str, str]]) -> None:
         for k, (state, reason, limit) in enumerate(samples):
             other = DiagnosticStatus(name="sim: simulator", values=[KeyValue("state", "RUNNING")])
             st = DiagnosticStatus(name="local_planner: local planner", values=[
-                KeyValue("state", state), KeyValue("reason", reason), KeyValue("speed limit (m/s)", limit)])
+                KeyValue("state", state), KeyValue("reason", reason), KeyValue("speed limit (m/s)", limit),
+                KeyValue("lethal cells", str(100 + k))])
             bag.write("/diagnostics", DiagnosticArray(status=[other, st]), rospy.Time(1 + k))
 
 
@@ -47,3 +48,13 @@ def test_a_bag_without_the_status_or_no_bag_exits_2(tmp_path):
     assert r.returncode == 2 and "holds no 'local_planner: local planner' status" in r.stderr
     r = run(str(tmp_path / "absent.bag"))
     assert r.returncode == 2 and "absent.bag" in r.stderr
+
+
+def test_timeline_prints_every_sample_with_its_time_state_and_lethal_cells(tmp_path):
+    write_bag(tmp_path / "t.bag", [("OK", "", "0.9"), ("NO_PATH", "none of the 99 goals is reachable", "0")])
+    r = run(str(tmp_path / "t.bag"), "--timeline")
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in (r.stderr + r.stdout).splitlines() if "lethal cells" in ln]
+    assert [(row[0], row[2], row[5]) for row in map(str.split, lines)] == [("1.00", "OK", "100"),
+                                                                          ("2.00", "NO_PATH", "101")]
+    assert lines[1].endswith("none of the 99 goals is reachable")   # the reason in full

@@ -51,6 +51,31 @@ TerrainMapParams smallMap()
   return p;
 }
 
+// Returns placed by hand (odom, metres), as the segmenter would label them.
+struct Returns
+{
+  std::vector<float> ground, obstacle;
+  void add(bool is_ground, double x, double y, double z)
+  {
+    (is_ground ? ground : obstacle).insert((is_ground ? ground : obstacle).end(), { float(x), float(y), float(z) });
+  }
+  // A wall's face at (x, y): returns every 5 cm from 0.05 m to top, those under 0.3 m taken for ground (its foot).
+  void addFace(double x, double y, double top)
+  {
+    for (double z = 0.05; z <= top; z += 0.05)
+      add(z < 0.3, x, y, z);
+  }
+  // One scan of them from (0, -2, sensor_z) into a smallMap() centred there.
+  TerrainMap map(double sensor_z) const
+  {
+    TerrainMap m(smallMap());
+    m.moveTo(0.0, -2.0);
+    m.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ obstacle.data(), obstacle.size() / 3, 3 },
+             Eigen::Vector3d(0.0, -2.0, sensor_z), 0.0);
+    return m;
+  }
+};
+
 // The vehicle drives along y = 0 from x = 0 to x_end, a scan (16 rings, the scene's ray caster, the sensor
 // kSensorHeight up) every step metres and 0.1 s from stamp on.
 void driveEast(TerrainMap& map, const scene::Terrain& t, double x_end, double step, double& stamp)
@@ -182,24 +207,18 @@ TEST(Traversability, AFacesFootTakenForGroundBesideItMakesNoPitButAHolesRimDoes)
   // of it read as a hole (a passage lost a cell or two each side). A hole's rim at the same height, with no
   // face beside it, still makes the ground below it a hole: the same heights without the wall.
   const auto build = [](bool wall) {
-    std::vector<float> ground, obstacle;
+    Returns returns;
     for (double x = -1.5; x < 1.5; x += 0.025)
       for (double y = -1.0; y < 1.2; y += 0.025)
       {
         if (y >= 0.4 && y < 0.5)
-          for (double z = 0.05; z <= 0.25; z += 0.05)
-            ground.insert(ground.end(), { float(x), float(y), float(z) });  // the foot (or a rim at its height)
+          returns.addFace(x, y, 0.25);  // the foot (or a rim at its height): returns to 0.25 m, all ground
         else if (wall && y >= 0.5 && y < 0.6)
-          for (double z = 0.05; z <= 0.6; z += 0.05)
-            (z < 0.3 ? ground : obstacle).insert((z < 0.3 ? ground : obstacle).end(), { float(x), float(y), float(z) });
+          returns.addFace(x, y, 0.6);
         else if (y < 0.4)
-          ground.insert(ground.end(), { float(x), float(y), -0.12f + (wall ? 0.12f : 0.0f) });
+          returns.add(true, x, y, -0.12 + (wall ? 0.12 : 0.0));
       }
-    TerrainMap map(smallMap());
-    map.moveTo(0.0, -2.0);
-    map.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ obstacle.data(), obstacle.size() / 3, 3 },
-               Eigen::Vector3d(0.0, -2.0, 0.665), 0.0);
-    return map;
+    return returns.map(0.665);
   };
   Traversability trav;
   const TerrainMap with_wall = build(true);
@@ -221,26 +240,21 @@ TEST(Traversability, AWallsTopTiltsNoFloorPlaneButABankSeenAsObstacleReturnsStil
   // read slope (a 0.84 m passage between two such walls lost a cell each side). A bank of 35 deg seen only as
   // obstacle returns (the segmenter's choice on steep ground) is a surface, no step between its cells: slope.
   const auto build = [](bool wall) {
-    std::vector<float> ground, obstacle;
+    Returns returns;
     const double grade = std::tan(35.0 * scene::kPi / 180.0);
     for (double x = -1.5; x < 1.5; x += 0.025)
       for (double y = -1.0; y < 1.2; y += 0.025)
       {
         if (!wall && y >= 0.5)
-          obstacle.insert(obstacle.end(), { float(x), float(y), float(grade * (y - 0.5)) });
+          returns.add(false, x, y, grade * (y - 0.5));
         else if (y >= 0.5 && y < 0.6)
-          for (double z = 0.05; z <= 0.7; z += 0.05)
-            (z < 0.3 ? ground : obstacle).insert((z < 0.3 ? ground : obstacle).end(), { float(x), float(y), float(z) });
+          returns.addFace(x, y, 0.7);
         else if (y >= 0.6 && y < 1.0)
-          obstacle.insert(obstacle.end(), { float(x), float(y), 0.7f });
+          returns.add(false, x, y, 0.7);
         else if (y < 0.5)
-          ground.insert(ground.end(), { float(x), float(y), 0.0f });
+          returns.add(true, x, y, 0.0);
       }
-    TerrainMap map(smallMap());
-    map.moveTo(0.0, -2.0);
-    map.update(PointsView{ ground.data(), ground.size() / 3, 3 }, PointsView{ obstacle.data(), obstacle.size() / 3, 3 },
-               Eigen::Vector3d(0.0, -2.0, 1.5), 0.0);
-    return map;
+    return returns.map(1.5);
   };
   Traversability trav;
   const TerrainMap with_wall = build(true);
