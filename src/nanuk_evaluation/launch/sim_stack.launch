@@ -78,11 +78,13 @@
   <param if="$(eval arg('start_yaw') != '')" name="sim/start_yaw" value="$(arg start_yaw)"/>
   <param if="$(eval arg('goal_x') != '')" name="sim/goal_x" value="$(arg goal_x)"/>
   <param if="$(eval arg('goal_y') != '')" name="sim/goal_y" value="$(arg goal_y)"/>
-  <!-- lock-step: the corrector stamps corrector/state with its cloud, the adjuster adjuster/status with its step -->
+  <!-- lock-step: the corrector stamps corrector/state with its cloud, the adjuster its command (cmd_vel_stamped)
+       with its step: the command and its stamp in one message, never one without the other -->
   <group if="$(arg lockstep)">
-    <rosparam if="$(arg use_corrector)" param="sim/sync/topics">[corrector/state, adjuster/status]</rosparam>
-    <rosparam if="$(arg use_fused)" param="sim/sync/topics">[local_planner/state, adjuster/status]</rosparam>
-    <rosparam unless="$(arg use_segmentation)" param="sim/sync/topics">[adjuster/status]</rosparam>
+    <rosparam if="$(arg use_corrector)" param="sim/sync/topics">[corrector/state, cmd_vel_stamped]</rosparam>
+    <rosparam if="$(arg use_fused)" param="sim/sync/topics">[local_planner/state, cmd_vel_stamped]</rosparam>
+    <rosparam unless="$(arg use_segmentation)" param="sim/sync/topics">[cmd_vel_stamped]</rosparam>
+    <param name="sim/cmd_stamped" value="true"/>
     <param name="sim/sync/margin_s" value="$(arg sync_margin_s)"/>
     <!-- under lock-step the cast is on the critical path either way: in-process is faster (bench_sim:
          full stack 2.51x in-process vs 2.22x with the LiDAR worker) -->

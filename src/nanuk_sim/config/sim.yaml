@@ -104,6 +104,8 @@ localisation:
                                     # the last accepted fix, fraction (1 sigma; the 3-state EKF has no scale state)
   gate_max_rejected_s: 15.0         # gate: after rejecting every fix this long, take the next one, s (sim)
 cmd_timeout_s: 0.2          # hold the last cmd_vel this long, then zero, s (sim time): the base's watchdog
+cmd_stamped: false          # take the command from cmd_vel_stamped (TwistStamped) instead of cmd_vel; listed in
+                            # sync/topics, each command carries its own lock-step stamp (sim_stack.launch)
 stuck_time_s: 5.0           # STUCK after this long without progress while commanded to move, s
 stuck_distance_m: 0.2       # progress = moving more than this, m ...
 stuck_yaw_rad: 0.35         # ... or turning more than this, rad

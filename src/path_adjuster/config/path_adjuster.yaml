@@ -1,5 +1,6 @@
 # path_adjuster_node parameters (private, ~). Defaults of the code; every value with its unit.
 rate: 20.0                 # control loop rate, in ROS time (Hz)
+publish_cmd_stamped: true  # also publish cmd_vel_stamped (TwistStamped, stamped with the step): sim lock-step
 linear_speed: 0.8          # cruise forward speed v (m/s)
 k_p: 0.8                   # cross-track gain of paper eq. 13, omega = k_p atan(e_y) (rad/s per rad)
 omega_max: 0.8             # clamp of paper eq. 14 on the adjuster's angular velocity (rad/s)
