@@ -16,6 +16,6 @@ filled_traversable: true      # false: cells filled over DEM voids are not trave
 path_straightening: true      # any-angle post-pass over the 8-connected A* path (straight segments, each costed
                               # exactly over the cells it crosses, never costlier than the run it replaces);
                               # global_path is densified to poses at most one cell apart (bool)
-observed_topic: local_map     # the fused local planner's grid (100 lethal), merged at each replan; "" = no replan service
+observed_topic: local_map/hazards  # the fused local planner's hazards, uninflated (100 lethal), merged at each replan; "" = no replan service
 overlay_clear_radius_m: 1.0   # observed-obstacle cells this close to the vehicle are cleared before a replan, metres
 same_route_tolerance_m: 1.0   # a replanned route this close to the followed one everywhere is SAME_ROUTE, metres

@@ -1,7 +1,7 @@
 <!-- The fused method's local planner (terrain map + traversability + local A*), as a nodelet in an existing
      manager (the corrector's: zero-copy from GroundSegmentation) or as a standalone node (nodelet:=false).
      Inputs: ground_points, obstacle_points (GroundSegmentation), global_path, TF odom -> base_link -> lidar.
-     Outputs: local_path, local_map (+ local_map/cells), local_planner/state, local_planner/cmd_vel and
+     Outputs: local_path, local_map (+ local_map/hazards, local_map/cells), local_planner/state, local_planner/cmd_vel and
      local_planner/override (stop / back out), /diagnostics.
      roslaunch terrain_local_planner local_planner.launch manager:=corrector_manager -->
 <launch>

@@ -47,12 +47,12 @@ struct GlobalPlannerRosParams
   bool path_straightening = true;         ///< any-angle post-pass over the A* path (path_straightening.h); the
                                           ///< published path is densified to poses at most one cell apart
   // Replanning round what the vehicle saw (service `replan`, std_srvs/Trigger; DESIGN.md section 10).
-  std::string observed_topic = "local_map";  ///< the local planner's OccupancyGrid (100 = lethal), merged into the
-                                             ///< observed-obstacle overlay at each replan
-  double overlay_clear_radius_m = 1.0;       ///< overlay cells this close to the vehicle are cleared before a replan
-                                             ///< (the inflation of a wall beside it reaches under it), metres
-  double same_route_tolerance_m = 1.0;       ///< a replanned route within this of the old one everywhere is the
-                                             ///< same route (the reply says SAME_ROUTE), metres
+  std::string observed_topic = "local_map/hazards";  ///< the local planner's hazards, uninflated (OccupancyGrid,
+                                                     ///< 100 = lethal), merged into the overlay at each replan
+  double overlay_clear_radius_m = 1.0;  ///< overlay cells this close to the vehicle are cleared before a replan
+                                        ///< (the inflation of a wall beside it reaches under it), metres
+  double same_route_tolerance_m = 1.0;  ///< a replanned route within this of the old one everywhere is the
+                                        ///< same route (the reply says SAME_ROUTE), metres
 };
 
 /// Reads the private parameters (see README_node.md); throws std::runtime_error on invalid values.

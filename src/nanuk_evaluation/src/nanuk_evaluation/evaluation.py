@@ -631,7 +631,7 @@ def launch_command(spec: TrialSpec, terrain, tif: Path | None, port: int, rp: Ru
 # (2 Hz) is the live map, which a replay of the throttled clouds does not rebuild exactly.
 BAG_TOPICS = ["/odom", "/tf", "/tf_static", "/global_path", "/local_path", "/cmd_vel", "/corrector/.*",
               "/ground_plane", "/adjuster/status", "/sim/events", "/sim/start", "/sim/goal", "/ground_truth/odom",
-              "/terrain_cloud", "/terrain_hazards", "/diagnostics", "/local_map", "/bag/.*"]
+              "/terrain_cloud", "/terrain_hazards", "/diagnostics", "/local_map", "/local_map/hazards", "/bag/.*"]
 BAG_CLOUDS = ["points", "obstacle_points", "ground_points"]
 
 

@@ -212,6 +212,7 @@ LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("local_planner/cmd_vel", 2);
   override_pub_ = nh_.advertise<std_msgs::Bool>("local_planner/override", 2);
   map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("local_map", 1, true);
+  hazards_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("local_map/hazards", 1, true);
   cells_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("local_map/cells", 1);
   path_sub_ = nh_.subscribe("global_path", 1, &LocalPlannerRos::onGlobalPath, this);
   if (p_.prior_bundle.empty() && !p_.prior_map_topic.empty())
@@ -647,10 +648,9 @@ void LocalPlannerRos::publishState(boost::shared_ptr<StateMsg> state)
   diagnostics_.update();
 }
 
-void LocalPlannerRos::publishMap(const ros::Time& stamp)
+nav_msgs::OccupancyGridPtr LocalPlannerRos::occupancyGrid(const ros::Time& stamp, const std::vector<float>& cost) const
 {
   const TraversabilityGrid& g = trav_->grid();
-  const std::vector<float>& cost = planner_->plannedCost();
   auto og = boost::make_shared<nav_msgs::OccupancyGrid>();
   og->header.stamp = stamp;
   og->header.frame_id = p_.odom_frame;
@@ -663,16 +663,26 @@ void LocalPlannerRos::publishMap(const ros::Time& stamp)
   og->data.resize(g.cost.size());
   for (std::size_t i = 0; i < g.cost.size(); ++i)
   {
-    const float c = cost.size() == g.cost.size() ? cost[i] : g.cost[i];
+    const float c = cost[i];
     const CellClass k = g.cls[i];
     if (k == CellClass::kUnknownFar || k == CellClass::kUnknownNear)
       og->data[i] = -1;  // unobserved (near ones are also not traversable: the planner's cost says so)
     else if (!std::isfinite(c))
-      og->data[i] = 100;  // lethal (or inflated)
+      og->data[i] = 100;  // lethal
     else
       og->data[i] = static_cast<int8_t>(std::min(99.0, std::round(99.0 * c / p_.lethal_cost_scale)));
   }
-  map_pub_.publish(og);
+  return og;
+}
+
+void LocalPlannerRos::publishMap(const ros::Time& stamp)
+{
+  const TraversabilityGrid& g = trav_->grid();
+  const std::vector<float>& cost = planner_->plannedCost();
+  // local_map: the planned cost (hazards inflated); local_map/hazards: the hazards as seen, uninflated, for the
+  // global planner's overlay (inflated ones closed every passage narrower than twice the inflation).
+  map_pub_.publish(occupancyGrid(stamp, cost.size() == g.cost.size() ? cost : g.cost));
+  hazards_pub_.publish(occupancyGrid(stamp, g.cost));
   if (cells_pub_.getNumSubscribers() == 0)
     return;
   // Observed cells as points: x, y, z = height, with cost, class, step, slope, roughness for RViz.

@@ -108,6 +108,8 @@ private:
   void publishStop(const std_msgs::Header& header, uint8_t state, const std::string& reason);
   void publishState(boost::shared_ptr<StateMsg> state);
   void publishMap(const ros::Time& stamp);
+  /// The traversability grid's cells as an OccupancyGrid in odom: -1 unobserved, 100 where cost is not finite.
+  nav_msgs::OccupancyGridPtr occupancyGrid(const ros::Time& stamp, const std::vector<float>& cost) const;
   // Calls the replan (or, with check, the check_route) service and hands the reply to recovery_ (the latest
   // local_map is published first).
   void requestReplan(const ros::Time& stamp, bool check);
@@ -130,7 +132,7 @@ private:
   message_filters::Subscriber<sensor_msgs::PointCloud2> ground_sub_, obstacle_sub_;
   std::unique_ptr<message_filters::TimeSynchronizer<sensor_msgs::PointCloud2, sensor_msgs::PointCloud2>> sync_;
   ros::Subscriber path_sub_, prior_map_sub_;
-  ros::Publisher path_pub_, state_pub_, cmd_pub_, override_pub_, map_pub_, cells_pub_;
+  ros::Publisher path_pub_, state_pub_, cmd_pub_, override_pub_, map_pub_, hazards_pub_, cells_pub_;
 
   nav_msgs::PathConstPtr global_path_;
   std::vector<float> ground_odom_, obstacle_odom_;  // reused cloud buffers (odom, stride 3)
