@@ -119,6 +119,8 @@ resume_ok_s: 3.0             # a no-path run ends only after a path for this lon
 max_same_route: 2            # replies SAME_ROUTE in a row before NO_ROUTE (count, >= 1)
 no_route_after_s: 20.0       # without replan_service: no local path this long (BLOCKED by then) is NO_ROUTE (s)
 no_route_confirm_s: 0.0      # a NO_ROUTE reply is final only after no local path this long; before, asked again (s; 0: at once)
+no_progress_s: 180.0         # new routes but no nearer the goal (by progress_m) for this long: NO_ROUTE (s; 0 = never)
+progress_m: 2.0              # nearer the goal = this much nearer than at the last progress (m)
 check_route_service: check_route  # the global planner's route check (std_srvs/Trigger)
 check_off_route_m: 4.0       # driving farther than this from the route: check it for observed obstacles (m; 0 never)
 check_interval_s: 2.0        # at most this often (s)

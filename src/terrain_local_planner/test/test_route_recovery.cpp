@@ -203,3 +203,58 @@ TEST(RouteRecovery, ANoRouteReplyIsFinalOnlyOnceThereHasBeenNoLocalPathForNoRout
   EXPECT_TRUE(r.noRoute());
   EXPECT_EQ(r.reason(), "NO_ROUTE: 3");
 }
+
+TEST(RouteRecovery, NewRoutesWithoutProgressEndInNoRouteAndProgressResetsTheClock)
+{
+  RouteRecoveryParams p;
+  p.no_progress_s = 60.0;
+  p.progress_m = 2.0;
+  RouteRecovery r(p);
+  // Driving to a wall 20 m from the goal: progress all along.
+  for (double t = 0.0; t < 20.0; t += 0.1)
+    r.update(t, PlannerState::kOk, 0.0, 40.0 - t);
+  // Then new routes, one every 10 s, along the wall: no nearer than 20 m (1.9 m nearer does not count).
+  double t = 20.0;
+  for (; t < 79.0; t += 0.1)
+  {
+    r.update(t, PlannerState::kOk, 0.0, 18.1 + 0.05 * std::fmod(t, 10.0));
+    if (std::fmod(t, 10.0) < 0.1)
+      r.onReply(t, ReplanReply::kReplanned, "REPLANNED: along the wall");
+  }
+  EXPECT_FALSE(r.noRoute()) << "59 s without progress, under no_progress_s";
+  for (; t < 81.0; t += 0.1)
+    r.update(t, PlannerState::kOk, 0.0, 18.5);
+  EXPECT_TRUE(r.noRoute());
+  EXPECT_NE(r.reason().find("no progress"), std::string::npos) << r.reason();
+  EXPECT_EQ(r.update(81.0, PlannerState::kOk, 0.0, 18.5), terrain_local_planner::RouteRequest::kNone);
+
+  // Progress (2 m nearer) restarts the clock; a new goal forgets the best distance.
+  RouteRecovery q(p);
+  q.update(0.0, PlannerState::kOk, 0.0, 20.0);
+  q.onReply(1.0, ReplanReply::kReplanned, "REPLANNED");
+  q.update(50.0, PlannerState::kOk, 0.0, 17.9);  // nearer by 2.1 m
+  q.onReply(51.0, ReplanReply::kReplanned, "REPLANNED");
+  q.update(100.0, PlannerState::kOk, 0.0, 17.9);
+  EXPECT_FALSE(q.noRoute()) << "50 s since the last progress";
+  q.onNewGoal();
+  q.update(105.0, PlannerState::kOk, 0.0, 60.0);  // the new goal is farther: the best distance starts again
+  q.onReply(106.0, ReplanReply::kReplanned, "REPLANNED");
+  q.update(160.0, PlannerState::kOk, 0.0, 57.0);
+  EXPECT_FALSE(q.noRoute()) << "3 m nearer the new goal is progress";
+
+  // Without new routes (waiting for a walker, one long detour) no time without progress is NO_ROUTE.
+  RouteRecovery w(p);
+  for (double s = 0.0; s < 200.0; s += 0.1)
+    w.update(s, PlannerState::kOk, 0.0, 30.0);
+  EXPECT_FALSE(w.noRoute());
+}
+
+TEST(RouteRecovery, RejectsBadProgressParameters)
+{
+  RouteRecoveryParams p;
+  p.no_progress_s = -1.0;
+  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
+  p = RouteRecoveryParams();
+  p.progress_m = 0.0;
+  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
+}

@@ -10,12 +10,16 @@
 //                                             path for no_route_confirm_s; before, asked again every interval
 //   reply ERROR / service unreachable      -> stay stopped, retry every replan_interval_s (diagnostics say why)
 //   no global replanning configured        -> no path (BLOCKED) for no_route_after_s -> NO_ROUTE
+//   new routes (REPLANNED) but no nearer the goal by progress_m for no_progress_s
+//                                          -> NO_ROUTE ("no progress"): routes through gaps the vehicle turns out
+//                                             not to fit are many, and following one after another never ends
 //   driving, farther than check_off_route_m from the route
 //                                          -> check the route every check_interval_s (`check_route`): the planner
 //                                             replans only when an observed obstacle lies on it (REPLANNED); a
 //                                             vehicle working its way along a barrier gets a route round it
 #pragma once
 
+#include <limits>
 #include <string>
 
 #include "terrain_local_planner/local_planner.h"
@@ -39,6 +43,9 @@ struct RouteRecoveryParams
                                     ///< overlay (0.25 m cells) closes passages the local map (0.1 m) resolves
                                     ///< from nearer a few seconds later, seconds (0: the first is final; at 10 s
                                     ///< the blocked_fused rostest wandered 106 m along a closed trench)
+  double no_progress_s = 180.0;     ///< new routes but no nearer the goal by progress_m for this long: NO_ROUTE,
+                                    ///< seconds (0 = never; dead_end detours of 10-40 m took up to 232 s in all)
+  double progress_m = 2.0;          ///< nearer the goal: this much nearer than at the last progress, metres
 };
 
 enum class ReplanReply
@@ -67,13 +74,16 @@ public:
   /// Throws std::invalid_argument naming the bad parameter.
   explicit RouteRecovery(const RouteRecoveryParams& params = RouteRecoveryParams());
 
-  /// One planning cycle at `now` (seconds) with the local planner's state and the robot's distance from the
-  /// global route (metres): what to ask the global planner now.
-  RouteRequest update(double now, PlannerState state, double off_route_m = 0.0);
+  /// One planning cycle at `now` (seconds) with the local planner's state, the robot's distance from the
+  /// global route and from its goal (metres; NaN: unknown, no progress rule): what to ask the global planner now.
+  RouteRequest update(double now, PlannerState state, double off_route_m = 0.0,
+                      double goal_distance_m = std::numeric_limits<double>::quiet_NaN());
   /// The reply to the request update() asked for (`check` for a kCheck: only a new route counts there).
   void onReply(double now, ReplanReply reply, const std::string& message, bool check = false);
   /// A new global path arrived: a replanned route or a new goal; ends NO_ROUTE.
   void onNewRoute();
+  /// The goal moved (a new goal): progress is measured afresh.
+  void onNewGoal();
 
   bool noRoute() const { return no_route_; }
   /// Why NO_ROUTE, or what the last replan said (for the state's reason and diagnostics).
@@ -83,14 +93,20 @@ public:
   const RouteRecoveryParams& params() const { return params_; }
 
 private:
+  /// The no-progress rule at `now`: true (and NO_ROUTE) when it fires.
+  bool noProgress(double now, double goal_distance_m);
+
   RouteRecoveryParams params_;
-  bool no_path_ = false;         // in a cycle run without a local path
-  bool ok_ = false;              // the last cycle had a path
-  double ok_since_ = 0.0;        // since when, seconds
-  double no_path_since_ = 0.0;   // when it began, seconds
-  double last_request_ = -1e18;  // when the last replan was requested, seconds
-  double last_check_ = -1e18;    // when the route was last checked, seconds
-  int same_route_ = 0;           // SAME_ROUTE replies since the last local path
+  bool no_path_ = false;                                              // in a cycle run without a local path
+  bool ok_ = false;                                                   // the last cycle had a path
+  double ok_since_ = 0.0;                                             // since when, seconds
+  double no_path_since_ = 0.0;                                        // when it began, seconds
+  double last_request_ = -1e18;                                       // when the last replan was requested, seconds
+  double last_check_ = -1e18;                                         // when the route was last checked, seconds
+  int same_route_ = 0;                                                // SAME_ROUTE replies since the last local path
+  double best_goal_m_ = std::numeric_limits<double>::infinity();      // distance to the goal at the last progress, m
+  double progress_since_ = std::numeric_limits<double>::quiet_NaN();  // when it last fell by progress_m, seconds
+  int routes_since_progress_ = 0;                                     // REPLANNED replies since then
   bool no_route_ = false;
   bool restart_ = false;
   std::string reason_;

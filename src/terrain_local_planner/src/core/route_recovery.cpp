@@ -41,11 +41,33 @@ RouteRecovery::RouteRecovery(const RouteRecoveryParams& p) : params_(p)
           "no_route_confirm_s must be >= 0 (seconds)");
   require(p.check_off_route_m >= 0.0, "check_off_route_m must be >= 0 (metres, 0 = never)");
   require(std::isfinite(p.check_interval_s) && p.check_interval_s > 0.0, "check_interval_s must be > 0 (seconds)");
+  require(std::isfinite(p.no_progress_s) && p.no_progress_s >= 0.0, "no_progress_s must be >= 0 (seconds, 0 = never)");
+  require(std::isfinite(p.progress_m) && p.progress_m > 0.0, "progress_m must be > 0 (metres)");
 }
 
-RouteRequest RouteRecovery::update(double now, PlannerState state, double off_route_m)
+bool RouteRecovery::noProgress(double now, double goal_distance_m)
 {
-  if (no_route_)
+  if (!std::isfinite(goal_distance_m))
+    return false;
+  if (std::isnan(progress_since_) || goal_distance_m < best_goal_m_ - params_.progress_m)
+  {
+    best_goal_m_ = goal_distance_m;
+    progress_since_ = now;
+    routes_since_progress_ = 0;
+    return false;
+  }
+  if (params_.no_progress_s <= 0.0 || routes_since_progress_ == 0 || now - progress_since_ < params_.no_progress_s)
+    return false;
+  no_route_ = true;
+  reason_ = "no progress: " + std::to_string(routes_since_progress_) + " new routes in " +
+            std::to_string(static_cast<int>(now - progress_since_)) + " s and the vehicle no nearer the goal than " +
+            std::to_string(static_cast<int>(std::round(best_goal_m_))) + " m (no_progress_s)";
+  return true;
+}
+
+RouteRequest RouteRecovery::update(double now, PlannerState state, double off_route_m, double goal_distance_m)
+{
+  if (no_route_ || noProgress(now, goal_distance_m))
     return RouteRequest::kNone;
   if (state == PlannerState::kOk)
   {
@@ -92,7 +114,10 @@ void RouteRecovery::onReply(double now, ReplanReply reply, const std::string& me
   {
     // The local planner has a path: only a new route changes anything (NO_ROUTE is its call, not a check's).
     if (reply == ReplanReply::kReplanned)
+    {
       restart_ = true;
+      ++routes_since_progress_;
+    }
     return;
   }
   reason_ = message;
@@ -101,6 +126,7 @@ void RouteRecovery::onReply(double now, ReplanReply reply, const std::string& me
     case ReplanReply::kReplanned:
       restart_ = true;  // the new path arrives on global_path; meanwhile the old episode is over
       no_path_since_ = now;
+      ++routes_since_progress_;
       break;
     case ReplanReply::kSameRoute:
       if (++same_route_ >= params_.max_same_route)
@@ -134,6 +160,13 @@ void RouteRecovery::onNewRoute()
   }
   no_path_ = ok_ = false;
   restart_ = true;
+}
+
+void RouteRecovery::onNewGoal()
+{
+  best_goal_m_ = std::numeric_limits<double>::infinity();
+  progress_since_ = std::numeric_limits<double>::quiet_NaN();
+  routes_since_progress_ = 0;
 }
 
 bool RouteRecovery::takeRestart()

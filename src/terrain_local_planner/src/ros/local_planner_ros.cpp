@@ -57,6 +57,8 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "no_route_confirm_s", r.no_route_confirm_s);
   param(pnh, "check_off_route_m", r.check_off_route_m);
   param(pnh, "check_interval_s", r.check_interval_s);
+  param(pnh, "no_progress_s", r.no_progress_s);
+  param(pnh, "progress_m", r.progress_m);
   // TerrainMap
   param(pnh, "resolution_m", m.resolution_m);
   param(pnh, "size_cells", m.size_cells);
@@ -286,6 +288,11 @@ void LocalPlannerRos::onReconfigure(terrain_local_planner::LocalPlannerConfig& c
 void LocalPlannerRos::onGlobalPath(const nav_msgs::PathConstPtr& path)
 {
   std::lock_guard<std::mutex> lock(mutex_);
+  // A goal that moved is a new goal (a replanned route ends where the old one did): progress counts afresh.
+  const auto last = [](const nav_msgs::Path& p) { return p.poses.back().pose.position; };
+  if (!global_path_ || global_path_->poses.empty() || path->poses.empty() ||
+      std::hypot(last(*path).x - last(*global_path_).x, last(*path).y - last(*global_path_).y) > 1.0)
+    recovery_->onNewGoal();
   global_path_ = path;
   recovery_->onNewRoute();  // a replanned route or a new goal: a fresh start (and the end of NO_ROUTE)
 }
@@ -505,7 +512,8 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
   if (recovery_->takeRestart())
     planner_->newRoute();
   LocalPlan plan = planner_->plan(grid, robot, stamp, global);
-  const RouteRequest ask = recovery_->update(stamp, plan.state, distanceToPath(global, robot));
+  const RouteRequest ask =
+      recovery_->update(stamp, plan.state, distanceToPath(global, robot), (global.back() - robot).norm());
   if (ask != RouteRequest::kNone)
     requestReplan(header.stamp, ask == RouteRequest::kCheck);
   if (recovery_->noRoute())
