@@ -109,6 +109,8 @@ def test_plan_runs_the_local_planner_on_the_replayed_map_to_the_bags_global_path
     lines = [r.getMessage() for r in caplog.records if r.name == "replay_terrain_map"]
     plans = [line for line in lines if " plan " in line]
     assert len(plans) == 3 and all(expect in line for line in plans), "\n".join(plans)
+    state = "OK" if expect.startswith("plan OK") else plans[0].split(" plan ")[1].split()[0]
+    assert lines[-1] == f"plans at the 3 prints: {state} 3", lines[-1]
     if expect.startswith("plan OK"):
         assert any("*" in line for line in lines), "the picture does not draw the path"
 

@@ -38,6 +38,12 @@ TEST(RouteRecovery, RejectsBadParameters)
   p = RouteRecoveryParams();
   p.replan_after_s = -1.0;
   EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
+  p = RouteRecoveryParams();
+  p.no_progress_s = -1.0;
+  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
+  p = RouteRecoveryParams();
+  p.progress_m = 0.0;
+  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
 }
 
 TEST(RouteRecovery, ParsesTheReplies)
@@ -247,14 +253,4 @@ TEST(RouteRecovery, NewRoutesWithoutProgressEndInNoRouteAndProgressResetsTheCloc
   for (double s = 0.0; s < 200.0; s += 0.1)
     w.update(s, PlannerState::kOk, 0.0, 30.0);
   EXPECT_FALSE(w.noRoute());
-}
-
-TEST(RouteRecovery, RejectsBadProgressParameters)
-{
-  RouteRecoveryParams p;
-  p.no_progress_s = -1.0;
-  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
-  p = RouteRecoveryParams();
-  p.progress_m = 0.0;
-  EXPECT_THROW(RouteRecovery{ p }, std::invalid_argument);
 }
