@@ -29,6 +29,23 @@ prior_map_topic: ""          # without prior_bundle: latched OccupancyGrid whose
 prior_resolution_m: 0.5      # the bundle's cost is resampled into odom at this cell size (m)
 outside_prior_lethal: true   # with a prior: unobserved cells outside its extent are not traversable (bool; false: unknown_cost)
 
+# --- ScanRegistration (scan_registration.h): the map's frame is odom + a shift matched per scan ---
+registration_enabled: true          # match each scan's obstacle returns on the map (bool; false: trust odometry)
+registration_search_m: 0.12         # largest shift tried per scan, per axis (m)
+registration_step_m: 0.01           # finest step of the shifts tried (m)
+registration_radius_m: 10.0         # returns within this of the robot are matched (m)
+registration_min_height_m: 0.15     # only returns this far above the ground round them: structure, not mislabelled ground (m)
+registration_moved_memory_s: 3.0    # cells the map cleared this recently are a moving body's trail ... (s; 0 off)
+registration_moved_apart_m: 0.3     # ... each this far from obstacle returns now ... (m)
+registration_moved_min_rise_m: 0.3  # ... whose cleared returns rose this far above the ground ... (m)
+registration_moved_radius_m: 1.0    # ... and returns this close to them are not matched (m)
+registration_max_points: 1500       # returns matched per scan at most, evenly decimated (count)
+registration_min_points: 40         # fewer returns next to mapped obstacles: no match (count)
+registration_min_improvement: 0.02  # the best shift must beat none by this fraction of the score (fraction)
+registration_min_sectors_apart: 2   # ... improve it in two of 8 azimuth sectors this far apart, worsen it in none (sectors)
+registration_gain: 0.6              # fraction of the best shift applied per scan (fraction, (0, 1])
+registration_max_rate_mps: 0.2      # the shift moves at most this fast per axis (m/s)
+
 # --- TerrainMap ---
 resolution_m: 0.1            # cell side (m)
 size_cells: 300              # cells per side: 30 m x 30 m (count, even)

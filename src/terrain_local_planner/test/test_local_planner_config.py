@@ -9,9 +9,12 @@ import pytest
 import yaml
 
 PKG = Path(__file__).resolve().parents[1]
-HEADERS = {"TerrainMap": "terrain_map.h", "Traversability": "traversability.h", "LocalPlanner": "local_planner.h"}
+HEADERS = {"TerrainMap": "terrain_map.h", "Traversability": "traversability.h", "LocalPlanner": "local_planner.h",
+           "ScanRegistration": "scan_registration.h"}
 STRUCTS = {"TerrainMap": "TerrainMapParams", "Traversability": "TraversabilityParams",
-           "LocalPlanner": "LocalPlannerParams", "RouteRecovery": "RouteRecoveryParams"}
+           "LocalPlanner": "LocalPlannerParams", "RouteRecovery": "RouteRecoveryParams",
+           "ScanRegistration": "ScanRegistrationParams"}
+PREFIX = {"ScanRegistration": "registration_"}   # its parameters are its fields with this prefix
 WRAPPER_ONLY = {"RouteRecovery": "route_recovery.h"}   # cores only the ROS wrapper uses (no binding)
 
 
@@ -28,8 +31,9 @@ def test_yaml_values_are_the_struct_defaults_and_every_field_is_in_the_yaml():
     for core in {**HEADERS, **WRAPPER_ONLY}:
         defaults = struct_defaults(core)
         assert defaults, core
-        for name, value in defaults.items():
-            assert name in cfg, f"{STRUCTS[core]}.{name} is missing from config/local_planner.yaml"
+        for field, value in defaults.items():
+            name = PREFIX.get(core, "") + field
+            assert name in cfg, f"{STRUCTS[core]}.{field} is missing from config/local_planner.yaml (as {name})"
             assert cfg[name] == pytest.approx(value), f"{name}: YAML {cfg[name]} vs {STRUCTS[core]} default {value}"
 
 
@@ -37,7 +41,7 @@ def test_the_binding_accepts_every_core_key_of_the_yaml():
     core = pytest.importorskip("terrain_local_planner.core")
     cfg = yaml.safe_load((PKG / "config" / "local_planner.yaml").read_text())
     for name in HEADERS:
-        keys = {k: cfg[k] for k in struct_defaults(name)}
+        keys = {k: cfg[PREFIX.get(name, "") + k] for k in struct_defaults(name)}
         getattr(core, name)(**keys)   # TypeError on a name the struct does not have
 
 

@@ -194,6 +194,10 @@ public:
   std::size_t clearedNear(double x, double y, double radius_m, double since, double apart_m = 0.0,
                           double min_rise_m = -std::numeric_limits<double>::infinity()) const;
 
+  /// Whether window cell (row, col) is one clearedNear counts: obstacle returns cleared by rays at or after
+  /// `since` (seconds), rising min_rise_m above the clearing ray's end, no obstacle returns now within apart_m.
+  bool movedFrom(int row, int col, double since, double apart_m, double min_rise_m) const;
+
   /// Changes the forgetting thresholds (TerrainMapParams::clear_after_scans, clear_margin_m) of a running map
   /// (dynamic_reconfigure); throws std::invalid_argument naming a bad value, the map keeping its old ones.
   void setClearing(int clear_after_scans, double clear_margin_m);

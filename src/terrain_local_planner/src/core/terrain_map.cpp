@@ -291,11 +291,15 @@ std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double 
     for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
     {
       const double dx = (origin_col_ + c + 0.5) * res - x, dy = (origin_row_ + r + 0.5) * res - y;
-      const std::size_t i = storageIndex(r, c);
-      n += dx * dx + dy * dy <= radius_m * radius_m && cleared_at_[i] >= since && cleared_rise_[i] >= min_rise_m &&
-           !obstacleWithin(r, c, apart_m);
+      n += dx * dx + dy * dy <= radius_m * radius_m && movedFrom(r, c, since, apart_m, min_rise_m);
     }
   return n;
+}
+
+bool TerrainMap::movedFrom(int row, int col, double since, double apart_m, double min_rise_m) const
+{
+  const std::size_t i = storageIndex(row, col);
+  return cleared_at_[i] >= since && cleared_rise_[i] >= min_rise_m && !obstacleWithin(row, col, apart_m);
 }
 
 bool TerrainMap::obstacleWithin(int row, int col, double radius_m) const

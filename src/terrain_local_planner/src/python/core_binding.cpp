@@ -3,6 +3,7 @@
 // fields of the C++ params structs; an unknown name raises TypeError listing the accepted ones. Grids come
 // back as numpy arrays in the map window's order: [row = y, col = x] from the window origin.
 #include "terrain_local_planner/local_planner.h"
+#include "terrain_local_planner/scan_registration.h"
 #include "terrain_local_planner/terrain_map.h"
 #include "terrain_local_planner/traversability.h"
 
@@ -119,6 +120,17 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(approach_speed_mps) };
   return t;
 }
+const FieldTable<ScanRegistrationParams>& registrationFields()
+{
+  static const FieldTable<ScanRegistrationParams> t = {
+    FIELD(enabled),           FIELD(search_m),       FIELD(step_m),        FIELD(radius_m),
+    FIELD(min_height_m),      FIELD(moved_memory_s), FIELD(moved_apart_m), FIELD(moved_min_rise_m),
+    FIELD(moved_radius_m),    FIELD(max_points),     FIELD(min_points),    FIELD(min_improvement),
+    FIELD(min_sectors_apart), FIELD(gain),           FIELD(max_rate_mps)
+  };
+  return t;
+}
+
 #undef FIELD
 
 template <typename Params>
@@ -379,6 +391,46 @@ PYBIND11_MODULE(core, m)
 
   m.attr("CELL_CLASSES") =
       py::make_tuple("FREE", "STEP", "SLOPE", "NEGATIVE", "UNKNOWN_NEAR", "UNKNOWN_FAR", "SUPPORTED");
+
+  py::class_<ScanRegistration>(m, "ScanRegistration",
+                               "Scan-to-map registration of obstacle returns (ScanRegistrationParams as keywords).")
+      .def(py::init(
+          [](const py::kwargs& kw) { return make<ScanRegistration>(registrationFields(), kw, "ScanRegistration"); }))
+      .def(
+          "update",
+          [](ScanRegistration& reg, const TerrainMap& map, const py::object& obstacle, std::array<double, 2> robot,
+             double stamp) {
+            FloatArray ko;
+            const PointsView o = asPoints(obstacle, ko, "obstacle");
+            Eigen::Vector2d applied;
+            {
+              py::gil_scoped_release release;
+              applied = reg.update(map, o, Eigen::Vector2d(robot[0], robot[1]), stamp);
+            }
+            return py::make_tuple(applied.x(), applied.y());
+          },
+          py::arg("terrain_map"), py::arg("obstacle"), py::arg("robot"), py::arg("stamp"),
+          "Match obstacle returns (float [n, 3], corrected odom) against the map before they are added; returns the "
+          "shift (dx, dy) in m added to offset (shift this scan's points by it).")
+      .def_property_readonly("offset",
+                             [](const ScanRegistration& r) { return py::make_tuple(r.offset().x(), r.offset().y()); })
+      .def_property_readonly("stats",
+                             [](const ScanRegistration& r) {
+                               const RegistrationStats& s = r.stats();
+                               py::dict d;
+                               d["points"] = s.points;
+                               d["supported"] = s.supported;
+                               d["score_zero"] = s.score_zero;
+                               d["score_best"] = s.score_best;
+                               d["best"] = py::make_tuple(s.best.x(), s.best.y());
+                               d["applied"] = py::make_tuple(s.applied.x(), s.applied.y());
+                               d["matched"] = s.matched;
+                               d["sectors_better"] = s.sectors_better;
+                               d["sectors_worse"] = s.sectors_worse;
+                               d["sectors_apart"] = s.sectors_apart;
+                               return d;
+                             })
+      .def("reset", &ScanRegistration::reset);
 
   py::class_<LocalPlanner>(m, "LocalPlanner",
                            "A* local planner with the no-path state machine (LocalPlannerParams as keywords).")

@@ -26,8 +26,24 @@ void param(const ros::NodeHandle& pnh, const std::string& name, T& value)
 }
 
 void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMapParams& m, TraversabilityParams& t,
-                LocalPlannerParams& l, RouteRecoveryParams& r)
+                LocalPlannerParams& l, RouteRecoveryParams& r, ScanRegistrationParams& g)
 {
+  // ScanRegistration: its fields with the prefix registration_
+  param(pnh, "registration_enabled", g.enabled);
+  param(pnh, "registration_search_m", g.search_m);
+  param(pnh, "registration_step_m", g.step_m);
+  param(pnh, "registration_radius_m", g.radius_m);
+  param(pnh, "registration_min_height_m", g.min_height_m);
+  param(pnh, "registration_moved_memory_s", g.moved_memory_s);
+  param(pnh, "registration_moved_apart_m", g.moved_apart_m);
+  param(pnh, "registration_moved_min_rise_m", g.moved_min_rise_m);
+  param(pnh, "registration_moved_radius_m", g.moved_radius_m);
+  param(pnh, "registration_max_points", g.max_points);
+  param(pnh, "registration_min_points", g.min_points);
+  param(pnh, "registration_min_improvement", g.min_improvement);
+  param(pnh, "registration_min_sectors_apart", g.min_sectors_apart);
+  param(pnh, "registration_gain", g.gain);
+  param(pnh, "registration_max_rate_mps", g.max_rate_mps);
   param(pnh, "odom_frame", w.odom_frame);
   param(pnh, "robot_frame", w.robot_frame);
   param(pnh, "sensor_frame", w.sensor_frame);
@@ -193,7 +209,7 @@ double wrapAngle(double a)
 LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
     : nh_(nh), pnh_(pnh), tf_listener_(tf_buffer_), diagnostics_(nh, pnh, pnh.getNamespace())
 {
-  readParams(pnh_, p_, map_params_, trav_params_, planner_params_, recovery_params_);
+  readParams(pnh_, p_, map_params_, trav_params_, planner_params_, recovery_params_, registration_params_);
   recovery_ = std::make_unique<RouteRecovery>(recovery_params_);
   if (recovery_params_.replanning)
   {
@@ -203,6 +219,7 @@ LocalPlannerRos::LocalPlannerRos(ros::NodeHandle nh, ros::NodeHandle pnh)
   map_ = std::make_unique<TerrainMap>(map_params_);
   trav_ = std::make_unique<Traversability>(trav_params_);
   planner_ = std::make_unique<LocalPlanner>(planner_params_);
+  registration_ = std::make_unique<ScanRegistration>(registration_params_);
   if (!p_.prior_bundle.empty())
   {
     bundle_ = dem_global_planner::loadCostmapBundle(p_.prior_bundle);  // throws naming the problem
@@ -397,7 +414,7 @@ std::vector<Eigen::Vector2d> LocalPlannerRos::globalPathInOdom()
   for (const auto& ps : global_path_->poses)
   {
     const Eigen::Vector3d q = *T * Eigen::Vector3d(ps.pose.position.x, ps.pose.position.y, 0.0);
-    out.emplace_back(q.x(), q.y());
+    out.emplace_back(q.head<2>() + offset_);
   }
   return out;
 }
@@ -420,8 +437,8 @@ const PriorGrid* LocalPlannerRos::prior(const Eigen::Vector2d& robot)
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
     {
-      const Eigen::Vector3d odom_pt(prior_grid_.origin_x + (c + 0.5) * p_.prior_resolution_m,
-                                    prior_grid_.origin_y + (r + 0.5) * p_.prior_resolution_m, 0.0);
+      const Eigen::Vector3d odom_pt(prior_grid_.origin_x + (c + 0.5) * p_.prior_resolution_m - offset_.x(),
+                                    prior_grid_.origin_y + (r + 0.5) * p_.prior_resolution_m - offset_.y(), 0.0);
       const Eigen::Vector3d m = map_T_odom * odom_pt;
       const auto cell = bundle_->cellAt(m.x(), m.y());
       float v = outside;
@@ -445,6 +462,7 @@ double LocalPlannerRos::speedEstimate(const Eigen::Vector2d& robot, double stamp
   else if (last_robot_ && stamp < last_stamp_)  // time went back (bag loop, simulator reset)
   {
     map_->clear();
+    registration_->reset();
     planner_->reset();
     ground_assumed_ = false;
     speed_ = 0.0;
@@ -475,13 +493,15 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
   }
   if (!toOdom(*ground, *odom_T_cloud, ground_odom_) || !toOdom(*obstacle, *odom_T_cloud, obstacle_odom_))
     return;
-  const Eigen::Vector2d robot = odom_T_robot->translation().head<2>();
+  const Eigen::Vector2d robot_odom = odom_T_robot->translation().head<2>();
   const double stamp = header.stamp.toSec();
-  const double speed = speedEstimate(robot, stamp);
+  const double speed = speedEstimate(robot_odom, stamp);  // odometry's: the registration's steps are no motion
+  registerScan(robot_odom, stamp);
+  const Eigen::Vector2d robot = robot_odom + offset_;  // from here on, the map's frame
   map_->moveTo(robot.x(), robot.y());
   const PointsView g{ ground_odom_.data(), ground_odom_.size() / 3, 3 };
   const PointsView o{ obstacle_odom_.data(), obstacle_odom_.size() / 3, 3 };
-  map_->update(g, o, odom_T_sensor->translation(), stamp);
+  map_->update(g, o, odom_T_sensor->translation() + Eigen::Vector3d(offset_.x(), offset_.y(), 0.0), stamp);
   if (!ground_assumed_ && p_.assume_ground_radius_m > 0)
   {
     // The blind zone's ground: the plane of the ground seen round it (the vehicle may still be settling
@@ -493,9 +513,9 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
       const Eigen::Vector3d up = odom_T_robot->rotation().col(2);
       const Eigen::Vector3d contact = odom_T_robot->translation() - p_.base_height_m * up;
       const double nz = std::max(up.z(), 0.5);  // at most 60 deg: beyond that the TF is not a vehicle on ground
-      plane =
-          Eigen::Vector3d(contact.z() + (up.x() * (contact.x() - robot.x()) + up.y() * (contact.y() - robot.y())) / nz,
-                          -up.x() / nz, -up.y() / nz);
+      plane = Eigen::Vector3d(
+          contact.z() + (up.x() * (contact.x() - robot_odom.x()) + up.y() * (contact.y() - robot_odom.y())) / nz,
+          -up.x() / nz, -up.y() / nz);
     }
     map_->assumeGround(robot.x(), robot.y(), plane->x(), r, stamp, plane->y(), plane->z());
     ground_assumed_ = true;
@@ -534,6 +554,25 @@ void LocalPlannerRos::onClouds(const sensor_msgs::PointCloud2ConstPtr& ground,
     publishMap(header.stamp);
     last_map_pub_ = header.stamp;
   }
+}
+
+void LocalPlannerRos::registerScan(const Eigen::Vector2d& robot_odom, double stamp)
+{
+  auto shift = [](std::vector<float>& xyz, const Eigen::Vector2d& d) {
+    const float dx = static_cast<float>(d.x()), dy = static_cast<float>(d.y());
+    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
+    {
+      xyz[i] += dx;
+      xyz[i + 1] += dy;
+    }
+  };
+  const Eigen::Vector2d before = registration_->offset();
+  shift(obstacle_odom_, before);
+  const PointsView o{ obstacle_odom_.data(), obstacle_odom_.size() / 3, 3 };
+  const Eigen::Vector2d step = registration_->update(*map_, o, robot_odom + before, stamp);
+  shift(obstacle_odom_, step);
+  offset_ = registration_->offset();
+  shift(ground_odom_, offset_);
 }
 
 void LocalPlannerRos::moverSpeedLimit(LocalPlan& plan, const Eigen::Vector2d& robot, double stamp) const
@@ -604,8 +643,8 @@ void LocalPlannerRos::publishPlan(const std_msgs::Header& header, const LocalPla
     {
       auto& ps = path->poses[i];
       ps.header = path->header;
-      ps.pose.position.x = plan.path[i].x();
-      ps.pose.position.y = plan.path[i].y();
+      ps.pose.position.x = plan.path[i].x() - offset_.x();  // back to odom
+      ps.pose.position.y = plan.path[i].y() - offset_.y();
       const std::size_t a = i + 1 < plan.path.size() ? i : (i > 0 ? i - 1 : 0);  // segment leaving (or ending at) i
       const Eigen::Vector2d d = plan.path[std::min(a + 1, plan.path.size() - 1)] - plan.path[a];
       const double yaw = d.norm() > 0 ? std::atan2(d.y(), d.x()) : 0.0;
@@ -622,7 +661,7 @@ void LocalPlannerRos::publishPlan(const std_msgs::Header& header, const LocalPla
   {
     // Reverse towards the next track point: the rear leads, so steer by the rear's heading error.
     const Eigen::Vector2d target = plan.path.size() > 1 ? plan.path[1] : plan.path[0];
-    const Eigen::Vector2d d = target - robot.translation().head<2>();
+    const Eigen::Vector2d d = target - offset_ - robot.translation().head<2>();  // robot: odom
     const double err = wrapAngle(std::atan2(d.y(), d.x()) - yawOf(robot) - M_PI);
     cmd.linear.x = -planner_params_.backout_speed_mps;
     cmd.angular.z = std::max(-1.0, std::min(1.0, p_.reverse_gain * err));
@@ -665,8 +704,8 @@ nav_msgs::OccupancyGridPtr LocalPlannerRos::occupancyGrid(const ros::Time& stamp
   og->info.map_load_time = stamp;
   og->info.resolution = static_cast<float>(g.resolution_m);
   og->info.width = og->info.height = static_cast<uint32_t>(g.size);
-  og->info.origin.position.x = g.origin_x;
-  og->info.origin.position.y = g.origin_y;
+  og->info.origin.position.x = g.origin_x - offset_.x();  // back to odom
+  og->info.origin.position.y = g.origin_y - offset_.y();
   og->info.origin.orientation.w = 1.0;
   og->data.resize(g.cost.size());
   for (std::size_t i = 0; i < g.cost.size(); ++i)
@@ -713,8 +752,8 @@ void LocalPlannerRos::publishMap(const ros::Time& stamp)
       const std::size_t i = g.index(r, c);
       if (!std::isfinite(g.height_m[i]))
         continue;
-      it[0] = static_cast<float>(g.origin_x + (c + 0.5) * g.resolution_m);
-      it[1] = static_cast<float>(g.origin_y + (r + 0.5) * g.resolution_m);
+      it[0] = static_cast<float>(g.origin_x - offset_.x() + (c + 0.5) * g.resolution_m);
+      it[1] = static_cast<float>(g.origin_y - offset_.y() + (r + 0.5) * g.resolution_m);
       it[2] = g.height_m[i];
       it[3] = std::isfinite(g.cost[i]) ? g.cost[i] : -1.0f;
       it[4] = static_cast<float>(g.cls[i]);
@@ -748,6 +787,8 @@ void LocalPlannerRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat
   status.add("map update (ms)", s.map_update_ms);
   status.add("traversability (ms)", s.traversability_ms);
   status.add("plan (ms)", s.plan_ms);
+  status.add("registration offset x (m)", offset_.x());  // the map's frame is odom + this
+  status.add("registration offset y (m)", offset_.y());
   status.add("lethal cells", s.lethal_cells);
   status.add("unknown cells", s.unknown_cells);
 }

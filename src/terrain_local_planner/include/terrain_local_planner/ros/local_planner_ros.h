@@ -8,6 +8,7 @@
 #include "terrain_local_planner/LocalPlannerState.h"
 #include "terrain_local_planner/local_planner.h"
 #include "terrain_local_planner/route_recovery.h"
+#include "terrain_local_planner/scan_registration.h"
 #include "terrain_local_planner/terrain_map.h"
 #include "terrain_local_planner/traversability.h"
 
@@ -99,7 +100,11 @@ private:
   std::optional<Eigen::Isometry3d> lookup(const std::string& frame, const ros::Time& stamp);
   // x, y, z of a PointCloud2 moved into odom, into `out` (stride 3; reused, grows only).
   bool toOdom(const sensor_msgs::PointCloud2& cloud, const Eigen::Isometry3d& odom_T_cloud, std::vector<float>& out);
+  // The global path in the map's frame (odom + offset_).
   std::vector<Eigen::Vector2d> globalPathInOdom();
+  // Registers this scan's obstacle returns (in ground_odom_ / obstacle_odom_) on the map and shifts both
+  // clouds into the map's frame; sets offset_.
+  void registerScan(const Eigen::Vector2d& robot_odom, double stamp);
   const PriorGrid* prior(const Eigen::Vector2d& robot);
   double speedEstimate(const Eigen::Vector2d& robot, double stamp);
   void publishPlan(const std_msgs::Header& header, const LocalPlan& plan, const Eigen::Isometry3d& odom_T_robot);
@@ -124,6 +129,11 @@ private:
   std::unique_ptr<LocalPlanner> planner_;
   RouteRecoveryParams recovery_params_;
   std::unique_ptr<RouteRecovery> recovery_;
+  ScanRegistrationParams registration_params_;
+  std::unique_ptr<ScanRegistration> registration_;
+  // The map's frame is odom + offset_ (scan-to-map registration): what comes in from odom is shifted by it,
+  // what goes out (local_path, local_map, its cells) is shifted back, so everyone else sees plain odom.
+  Eigen::Vector2d offset_ = Eigen::Vector2d::Zero();
   ros::ServiceClient replan_client_, check_client_;
   std::mutex mutex_;
 
