@@ -232,6 +232,45 @@ TEST(Traversability, AFacesFootTakenForGroundBesideItMakesNoPitButAHolesRimDoes)
   EXPECT_EQ(hole.cls(0.05, 0.35), CellClass::kNegative);
 }
 
+TEST(Traversability, AWallsTopTakenForGroundMakesNoPitInAPassageButAHolesRimStillDoes)
+{
+  // A passage 0.8 m wide (x in [-0.4, 0.4)) between two walls 0.2 m thick along y over flat ground. Their cells
+  // hold the top, which the segmenter takes for ground, over their face's obstacle returns
+  // (narrow 760: ground 0.42-0.46 m, obstacle returns 0.05-0.50 m: less than a step above that ground); the
+  // floor within 0.3 m of them read as a hole and closed the 0.77 m passage. A hole's rim at the same heights
+  // (ground at 0.44 m over obstacle returns of the hole's wall below it, 0.05-0.42 m) still makes the floor
+  // beside it negative.
+  const auto build = [](bool rim) {
+    Returns returns;
+    for (double x = -1.5; x < 1.5; x += 0.025)
+      for (double y = -1.0; y < 1.2; y += 0.025)
+      {
+        const bool edge = (x >= -0.6 && x < -0.4) || (x >= 0.4 && x < 0.6);
+        if (edge)
+        {
+          returns.add(true, x, y, 0.44);  // the top edge, taken for ground
+          for (double z = 0.05; z < (rim ? 0.42 : 0.5); z += 0.05)
+            returns.add(false, x, y, z);
+        }
+        else if (x < -0.4 || x >= 0.4)
+          returns.add(true, x, y, rim ? 0.44 : 0.0);  // behind the walls (round the hole: the ground)
+        else
+          returns.add(true, x, y, 0.0);
+      }
+    return returns.map(0.665);
+  };
+  Traversability trav;
+  const TerrainMap passage = build(false);
+  const Lookup at{ trav.compute(passage, 0.0) };
+  for (double x = -0.35; x < 0.4; x += 0.1)
+    for (double y = -0.25; y < 0.4; y += 0.1)
+      EXPECT_NE(at.cls(x, y), CellClass::kNegative) << x << ", " << y;
+  Traversability trav2;
+  const TerrainMap hole = build(true);
+  const Lookup rim{ trav2.compute(hole, 0.0) };
+  EXPECT_EQ(rim.cls(-0.35, 0.05), CellClass::kNegative) << "the floor beside a hole's rim";
+}
+
 TEST(Traversability, AWallsTopTiltsNoFloorPlaneButABankSeenAsObstacleReturnsStillReadsSlope)
 {
   // A wall 0.5 m thick along y = 0.5 over flat ground: its face cells (y in [0.5, 0.6)) hold the foot the

@@ -14,6 +14,8 @@ namespace
 {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr std::uint8_t kFaceOverGround = 1;  // face_: obstacle returns rise a step above the cell's own ground
+                                             // (or span a step and rise above it by kFaceAboveGround)
+constexpr float kFaceAboveGround = 0.02f;    // metres: above range noise of returns at the ground's height
 constexpr std::uint8_t kFaceAlone = 2;       // face_: obstacle returns and no ground return
 constexpr float kInfF = std::numeric_limits<float>::infinity();
 constexpr double kPi = 3.14159265358979323846;
@@ -257,8 +259,13 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
       const bool has_ground = gc[s] > 0, has_obstacle = count[s] > gc[s];
       g_[w] = has_ground ? ground[s] : (has_obstacle ? min_z[s] : kNaN);
       // A cell whose obstacle returns rise a step above its ground holds a wall or a box: its "ground" is the
-      // foot of that face (the segmenter takes it for ground), no reference a negative obstacle is below.
-      const bool obstacle_cell = has_obstacle && has_ground && max_z[s] > ground[s] + step_max;
+      // foot of that face (the segmenter takes it for ground), no reference a negative obstacle is below. So
+      // does one whose obstacle returns span a step and rise above its ground at all: its ground is the face's
+      // top (narrow 760: a 0.55 m wall's cells with ground 0.42-0.46 m from its top, returns up to 0.49-0.50 m,
+      // made the 0.77 m passage beside them a hole). A hole's rim holds returns of its wall only below its ground.
+      const bool obstacle_cell = has_obstacle && has_ground &&
+                                 (max_z[s] > ground[s] + step_max ||
+                                  (max_z[s] > ground[s] + kFaceAboveGround && max_z[s] - min_z[s] > step_max));
       gnd_[w] = has_ground && !obstacle_cell ? ground[s] : kNaN;
       top_[w] = has_ground || has_obstacle ? std::max(has_ground ? ground[s] : -kInfF, has_obstacle ? max_z[s] : -kInfF)
                                            : kNaN;
