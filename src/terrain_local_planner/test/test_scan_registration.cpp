@@ -172,6 +172,41 @@ TEST(ScanRegistration, ABodyMovingAloneInOneSectorDoesNotDragTheMap)
   EXPECT_LT(drive.reg.offset().norm(), 0.02);
 }
 
+namespace
+{
+// Two walkers 0.5 m across, ahead-left and ahead-right (sectors three apart), walking the same way as the
+// vehicle at 1 m/s on flat ground: every sector with structure agrees on their motion, so the sector rule lets
+// it through; what tells them apart from drift is the trail the map cleared behind them.
+double dragByTwoWalkers(const ScanRegistrationParams& p)
+{
+  double walked = 0.0;
+  Drive drive(scene::Terrain{ [](double, double) { return 0.0; } }, p);
+  const auto walkers = [&](scene::Cloud& c) {
+    const double x = 1.0 + walked;
+    drive.terrain = boxes([x](double px, double py) {
+      return scene::inBox(px, py, x, x + 0.5, 4.0, 4.5) || scene::inBox(px, py, x, x + 0.5, -4.5, -4.0);
+    });
+    c = scene::scan(drive.terrain, Eigen::Vector3d(0.05 * drive.k, 0.0, kSensorHeight), beams());
+  };
+  for (int i = 0; i < 40; ++i, walked += 0.1)
+    drive.step(Eigen::Vector2d::Zero(), walkers);
+  return drive.reg.offset().norm();
+}
+}  // namespace
+
+TEST(ScanRegistration, TheTrailTheMapClearedBehindWalkersHalvesTheirDrag)
+{
+  ScanRegistrationParams p;
+  p.min_points = 8;  // the sparse beams see few returns of a walker with known ground round them
+  const double with_mask = dragByTwoWalkers(p);
+  ScanRegistrationParams off = p;
+  off.moved_memory_s = 0.0;
+  const double without_mask = dragByTwoWalkers(off);
+  EXPECT_GT(without_mask, 0.25) << "the scene must drag an unmasked registration (else it tests nothing)";
+  // What is left (0.12 m of 0.32 m when written) comes before the first cells behind them are seen free.
+  EXPECT_LT(with_mask, 0.5 * without_mask);
+}
+
 TEST(ScanRegistration, TheShiftMovesNoFasterThanItsRateCap)
 {
   ScanRegistrationParams p;
