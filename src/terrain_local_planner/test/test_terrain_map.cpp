@@ -857,3 +857,45 @@ TEST(TerrainMap, AnObstacleCellHoldsWhereInItItsReturnsLieAndForgetsItWithThem)
   map.moveTo(0.0, 0.0);
   EXPECT_TRUE(at(map, 2.537, 0.21).obstacle_box.empty());
 }
+
+TEST(TerrainMap, WithBoxEpochsAFacesBoxHoldsOnlyItsLastTwoEpochsOfReturns)
+{
+  // A face seen at x = 2.537 m, then (odometry drifted 3 cm, or a range-noise extreme) at 2.567 m: the box of
+  // all returns spans both; with epochs of 1 s, once two epochs with returns have passed since the first
+  // sighting only the later face is in it.
+  const auto faceAt = [](float x) {
+    std::vector<float> face;
+    for (double y = 0.21; y <= 0.29; y += 0.01)
+      for (double z = 0.05; z <= 0.5; z += 0.05)
+        face.insert(face.end(), { x, static_cast<float>(y), static_cast<float>(z) });
+    return face;
+  };
+  const auto boxAfter = [&](double epoch_s) {
+    TerrainMapParams p;
+    p.box_epoch_s = epoch_s;
+    TerrainMap map(p);
+    map.moveTo(0.0, 0.0);
+    const Eigen::Vector3d sensor(0.0, 0.0, kSensorHeight);
+    const std::vector<float> none, early = faceAt(2.537f), late = faceAt(2.567f);
+    const auto scan = [&](const std::vector<float>& f, double stamp) {
+      map.update(PointsView{ none.data(), 0, 3 }, PointsView{ f.data(), f.size() / 3, 3 }, sensor, stamp);
+    };
+    scan(early, 0.0);
+    scan(late, 1.2);  // epoch 1: the box is epochs 0 and 1
+    EXPECT_FALSE(at(map, 2.54, 0.25).obstacle_box.empty());
+    scan(late, 2.3);  // epoch 2: epochs 1 and 2
+    return at(map, 2.54, 0.25).obstacle_box;
+  };
+  const double k = TerrainMapParams().resolution_m / 256.0;  // metres per box unit
+  const ObstacleBox all = boxAfter(0.0), recent = boxAfter(1.0);
+  EXPECT_NEAR((all.x_hi - all.x_lo) * k, 0.03, 0.002) << "every return since the cell was first seen";
+  EXPECT_LE(recent.x_hi - recent.x_lo, 1) << "the early face is two epochs old";
+  EXPECT_EQ(recent.x_hi, all.x_hi);
+  EXPECT_THROW(
+      [] {
+        TerrainMapParams p;
+        p.box_epoch_s = -1.0;
+        TerrainMap m(p);
+      }(),
+      std::invalid_argument);
+}

@@ -102,6 +102,11 @@ struct TerrainMapParams
                                ///< it elsewhere); 2 m covers every return the map keeps (max_point_above_sensor_m),
                                ///< so an overhang lower than that is forgotten once rays pass under it in
                                ///< clear_after_scans scans without hitting it (the simulated world has none)
+  double box_epoch_s = 0.0;    ///< a cell's ObstacleBox holds its obstacle returns of its last two epochs of this
+                               ///< length with returns (the current one and the one before), not of all time: the
+                               ///< face a passage is measured from then carries only seconds' worth of residual
+                               ///< drift and of the range noise's extremes, seconds (0: every return since the
+                               ///< cell was last cleared; >= 0)
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -340,6 +345,9 @@ private:
   Eigen::Vector2d robot_ = Eigen::Vector2d::Zero();
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
   std::vector<ObstacleBox> obstacle_box_;                    // where in the cell its obstacle returns lie
+  std::vector<ObstacleBox> box_now_;                         // of them, those of the current box epoch
+  std::vector<std::int64_t> box_epoch_;                      // that epoch (box_epoch_s; INT64_MIN: none yet)
+  std::int64_t epoch_now_ = 0;                               // the epoch of the update running
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
   std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns

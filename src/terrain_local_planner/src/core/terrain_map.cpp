@@ -58,6 +58,7 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
           "clear_after_scans must be in [0, 255] (updates; 0 = never clear by rays)");
   require(std::isfinite(p.clear_margin_m) && p.clear_margin_m >= 0.0, "clear_margin_m must be >= 0 (metres)");
   require(std::isfinite(p.clear_stand_m) && p.clear_stand_m >= 0.0, "clear_stand_m must be >= 0 (metres)");
+  require(std::isfinite(p.box_epoch_s) && p.box_epoch_s >= 0.0, "box_epoch_s must be >= 0 (seconds; 0 = off)");
   require(
       p.num_threads >= 1 && p.num_threads <= kMaxThreads,
       "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one update, the caller's included)");
@@ -68,6 +69,8 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   min_z_.resize(cells);
   max_z_.resize(cells);
   obstacle_box_.resize(cells);
+  box_now_.resize(cells);
+  box_epoch_.resize(cells);
   upper_bound_.resize(cells);
   ground_count_.resize(cells);
   count_.resize(cells);
@@ -102,7 +105,8 @@ void TerrainMap::clearStorage(std::size_t i)
   ground_[i] = 0.0f;
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
-  obstacle_box_[i] = ObstacleBox();
+  obstacle_box_[i] = box_now_[i] = ObstacleBox();
+  box_epoch_[i] = std::numeric_limits<std::int64_t>::min();
   upper_bound_[i] = kInfF;
   ground_count_[i] = 0;
   count_[i] = 0;
@@ -220,6 +224,13 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
   {
     min_z_[i] = std::min(min_z_[i], z);
     max_z_[i] = std::max(max_z_[i], z);
+    if (params_.box_epoch_s > 0.0 && box_epoch_[i] != epoch_now_)
+    {
+      obstacle_box_[i] = box_now_[i];  // the last epoch with returns; older ones are forgotten
+      box_now_[i] = ObstacleBox();
+      box_epoch_[i] = epoch_now_;
+    }
+    box_now_[i].add(fx, fy);
     obstacle_box_[i].add(fx, fy);
     contradictions_[i] = 0;  // seen again: whatever contradicted it before is outdated
     hit_seq_[i] = update_seq_;
@@ -271,7 +282,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   }
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
-  obstacle_box_[i] = ObstacleBox();
+  obstacle_box_[i] = box_now_[i] = ObstacleBox();
   contradictions_[i] = 0;
   cleared_at_[i] = stamp;
   cleared_rise_[i] = top - end_z;
@@ -644,6 +655,8 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
   ++update_seq_;
   if (update_seq_ == ~0u)
     update_seq_ = 0;  // ~0u marks "never" in hit_seq_ / miss_seq_
+  if (params_.box_epoch_s > 0.0)
+    epoch_now_ = static_cast<std::int64_t>(std::floor(stamp / params_.box_epoch_s));
   planRays(ground, obstacle, sensor_origin);
   // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
   // rows, so no cell is written by two threads and the result does not depend on num_threads.

@@ -50,7 +50,8 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(num_threads),
                                                   FIELD(clear_after_scans),
                                                   FIELD(clear_margin_m),
-                                                  FIELD(clear_stand_m) };
+                                                  FIELD(clear_stand_m),
+                                                  FIELD(box_epoch_s) };
   return t;
 }
 
