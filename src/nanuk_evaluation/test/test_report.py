@@ -10,6 +10,7 @@ import pytest
 from scipy import stats
 
 from nanuk_evaluation.report import (ENDINGS, aggregate, censored_median, compare_markdown, ending, endings,
+                                     rerun_markdown,
                                      endings_markdown, main, mean_ci, per_family_tables_markdown, pooled_ratio_ci,
                                      table_markdown, wilson, write_report)
 
@@ -176,6 +177,25 @@ def test_before_after(tmp_path, capsys):
     assert capsys.readouterr().out.strip() == md
     assert main(["table", str(tmp_path / "before.jsonl")]) == 2          # old scores: asks for --rescore
     assert "--rescore" in capsys.readouterr().err
+
+
+def test_rerun_counts_the_trials_that_ended_the_same_way(tmp_path, capsys):
+    # Run 1: holes 0-3 all goal; run 2: holes 1 entered a hole on its way (a goal, but not the same ending),
+    # holes 2 no route, holes 3 not run; steps 0 in both alike.
+    first = [row("fused", "holes", s, 3, 0) for s in range(4)] + [row("fused", "steps", 0, 1, 0)]
+    second = [row("fused", "holes", 0, 3, 0), row("fused", "holes", 1, 3, 1),
+              row("fused", "holes", 2, 3, 0, reached=False, end="no_route"), row("fused", "steps", 0, 1, 0)]
+    md = rerun_markdown(first, second)
+    assert "| holes | fused | 3 | 1 | 2 |" in md and "| steps | fused | 1 | 1 | 0 |" in md
+    assert "Same ending in 2 of 4 trials; only in one run: 1." in md
+    assert "- holes__s1__fused: goal (0 entered) then hazard_entered (1 entered)" in md
+    assert "- holes__s2__fused: goal (0 entered) then no_route (0 entered)" in md
+    with pytest.raises(ValueError, match="no scored trial in common"):
+        rerun_markdown(first, [row("fused", "pits", 9, 1, 0)])
+    for name, rs in (("a.jsonl", first), ("b.jsonl", second)):
+        (tmp_path / name).write_text("".join(json.dumps(r) + "\n" for r in rs))
+    assert main(["rerun", str(tmp_path / "a.jsonl"), str(tmp_path / "b.jsonl")]) == 0
+    assert capsys.readouterr().out.strip() == md
 
 
 def test_write_report_files(tmp_path):

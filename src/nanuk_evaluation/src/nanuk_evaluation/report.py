@@ -1,7 +1,7 @@
 """The evaluation report: Table II of the paper from many trials, with 95 % intervals, CSV, JSON, plots;
 Table II again for each terrain (kind, family, file), the endings of the trials per terrain and method
-(goal, hazard entered, tipped, stuck, time limit, no route); and a before/after table of two scorings of
-the same trials.
+(goal, hazard entered, tipped, stuck, time limit, no route); a before/after table of two scorings of
+the same trials; and how many trials two runs of the same trials ended the same way (issue 19's rerun target).
 
 Intervals (every one seeded, so a report is repeatable):
 - rates over trials (success, reached, stuck, tipped): Wilson (trials are independent);
@@ -16,6 +16,7 @@ Intervals (every one seeded, so a report is repeatable):
     python3 -m nanuk_evaluation.report table OUT/trials.jsonl
     python3 -m nanuk_evaluation.report rescore OUT            # OUT/trials_rescored.jsonl + the before/after table
     python3 -m nanuk_evaluation.report compare OLD/trials.jsonl NEW/trials.jsonl   # before / after a rescoring
+    python3 -m nanuk_evaluation.report rerun RUN1/trials.jsonl RUN2/trials.jsonl   # same endings, trial by trial
 """
 from __future__ import annotations
 
@@ -506,6 +507,35 @@ def compare_markdown(before_rows: list[dict], after_rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def rerun_markdown(first_rows: list[dict], second_rows: list[dict]) -> str:
+    """Two runs of the same trials (same keys: terrain, seed, method): per terrain and method, how many of the
+    trials both ran (status ok) ended the same way (`ending`, so a goal after entering a hazard is not a goal),
+    and the trials that did not, with both endings and hazards entered. Raises ValueError when no trial is in both."""
+    first = {r["key"]: r for r in first_rows if r.get("status") == "ok"}
+    second = {r["key"]: r for r in second_rows if r.get("status") == "ok"}
+    both = sorted(first.keys() & second.keys(), key=lambda k: (str(first[k].get("seed")).zfill(9), k))
+    if not both:
+        raise ValueError("the two runs have no scored trial in common: pass two trials.jsonl of the same "
+                         "terrains, seeds and methods")
+    cells: dict[tuple[str, str], list[str]] = {}
+    for k in both:
+        cells.setdefault((terrain_name(first[k]), first[k]["method"]), []).append(k)
+    lines = ["| Terrain | Method | Trials in both | Same ending | Different |", "|---|---|---|---|---|"]
+    changed = []
+    for (name, method), keys in sorted(cells.items(), key=lambda kv: (terrain_order(kv[0][0]), kv[0][1])):
+        diff = [k for k in keys if ending(first[k]) != ending(second[k])]
+        lines.append(f"| {name} | {method} | {len(keys)} | {len(keys) - len(diff)} | {len(diff)} |")
+        changed += diff
+    same = len(both) - len(changed)
+    lines += ["", f"Same ending in {same} of {len(both)} trials; only in one run: "
+              f"{len(first.keys() ^ second.keys())}."]
+    for k in changed:
+        a, b = first[k], second[k]
+        lines.append(f"- {k}: {ending(a)} ({a.get('hazards_entered', 0)} entered) then {ending(b)} "
+                     f"({b.get('hazards_entered', 0)} entered)")
+    return "\n".join(lines)
+
+
 CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_reason", "end", "reached_goal", "success",
               "stuck", "tipped", "time_to_goal_s", "time_limit_s", "hazards_met", "hazards_entered", "hazards_on_route",
               "hazards_beyond_reach", "hazards_on_route_entered", "hazards_entered_off_route", "hazards_entered_events",
@@ -651,6 +681,10 @@ def main(argv: list[str]) -> int:
     r.add_argument("--to", type=Path, help="rescored rows (default OUT/trials_rescored.jsonl)")
     r.add_argument("--time-limit", type=float, default=RunParams.time_limit_s,
                    help="the run's --time-limit (sim s): arrivals later than this are not reached")
+    e = sub.add_parser("rerun", help="two runs of the same trials (e.g. the same seeds and commit): how many "
+                       "ended the same way, and which did not")
+    e.add_argument("first", type=Path, help="trials.jsonl of the first run")
+    e.add_argument("second", type=Path, help="trials.jsonl of the second run")
     a = ap.parse_args(argv)
     try:
         if a.command == "table":
@@ -665,6 +699,8 @@ def main(argv: list[str]) -> int:
             to.write_text("".join(json.dumps(x, default=float) + "\n" for x in after))
             print(compare_markdown(before, after))
             print(f"\nrescored rows: {to}")
+        elif a.command == "rerun":
+            print(rerun_markdown(trial_rows(a.first), trial_rows(a.second)))
         else:
             print(compare_markdown(trial_rows(a.before), trial_rows(a.after)))
     except (FileNotFoundError, ValueError) as exc:
