@@ -213,3 +213,37 @@ def test_a_trial_the_stack_ended_with_no_route_ends_no_route_not_time_limit():
     # The goal reached first wins (NO_ROUTE can only come after it if the recorder saw both).
     assert evaluate_trial(t, straight(0, 40, 0.0), REFERENCE, goal_at(40.0), time_limit_s=100.0,
                           end_reason="NO_ROUTE").end == "goal"
+
+
+def test_side_swings_counts_the_hazards_whose_side_changed_on_the_approach():
+    # Pits on the line at 10, 20, 30 m: left of the first from 5 m on, then at 17 m a swing to the right,
+    # 3 m before the second, and right of the third all the way.
+    t = flat_terrain()
+    for cx in (10.0, 20.0, 30.0):
+        add_square_hazard(t, cx, 0.0, 0.5)
+    xs = np.arange(0.0, 40.01, 0.1)
+    ys = np.select([xs < 5.0, xs < 17.0, xs < 35.0], [0.0, 1.5, -1.5], 0.0)
+    traj = Trajectory(t=np.arange(len(xs)) * 0.1, x=xs, y=ys, yaw=np.zeros(len(xs)))
+    m = evaluate_trial(t, traj, REFERENCE, goal_at(40.0), time_limit_s=100.0)
+    assert m.hazards_entered == 0 and m.hazards_met == 3
+    assert m.side_swings == 1
+    # One pit at 25 m (near edge 24.5 m): a swing 10.5 m before its edge is beyond swing_range_m, 9 m before
+    # it counts, past its centre it does not.
+    one = flat_terrain()
+    add_square_hazard(one, 25.0, 0.0, 0.5)
+    for swing_x, expected in ((14.0, 0), (15.5, 1), (26.0, 0)):
+        ys = np.select([xs < 5.0, xs < swing_x, xs < 35.0], [0.0, 1.5, -1.5], 0.0)
+        traj = Trajectory(t=np.arange(len(xs)) * 0.1, x=xs, y=ys, yaw=np.zeros(len(xs)))
+        assert evaluate_trial(one, traj, REFERENCE, goal_at(40.0), time_limit_s=100.0).side_swings == expected
+
+
+def test_a_wobble_within_the_margin_takes_no_side():
+    # Through a pit wobbling 0.4 m either side of its centre: entered, but never on a side of it.
+    t = flat_terrain()
+    add_square_hazard(t, 20.0, 0.0, 0.5)
+    xs = np.arange(0.0, 40.01, 0.1)
+    traj = Trajectory(t=np.arange(len(xs)) * 0.1, x=xs, y=0.4 * np.sin(xs), yaw=np.zeros(len(xs)))
+    m = evaluate_trial(t, traj, REFERENCE, goal_at(40.0), time_limit_s=100.0)
+    assert m.hazards_entered == 1 and m.side_swings == 0
+    wide = Trajectory(t=traj.t, x=xs, y=1.0 * np.sin(xs), yaw=np.zeros(len(xs)))
+    assert evaluate_trial(t, wide, REFERENCE, goal_at(40.0), time_limit_s=100.0).side_swings == 1

@@ -10,7 +10,7 @@ import pytest
 from scipy import stats
 
 from nanuk_evaluation.report import (ENDINGS, aggregate, censored_median, compare_markdown, ending, endings,
-                                     rerun_markdown,
+                                     TALLIES, rerun_markdown,
                                      endings_markdown, main, mean_ci, per_family_tables_markdown, pooled_ratio_ci,
                                      table_markdown, wilson, write_report)
 
@@ -253,8 +253,8 @@ def ended(method: str, terrain: str, seed: int, end: str, entered: int = 0) -> d
 
 
 def test_endings_per_family_and_method():
-    rows = [ended("fused", "pits", 0, "goal"), ended("fused", "pits", 1, "goal", entered=1),
-            ended("fused", "pits", 2, "tipped", entered=1), ended("fused", "pits", 3, "time_limit"),
+    rows = [ended("fused", "pits", 0, "goal"), ended("fused", "pits", 1, "goal", entered=1) | {"side_swings": 2},
+            ended("fused", "pits", 2, "tipped", entered=1) | {"side_swings": 0}, ended("fused", "pits", 3, "time_limit"),
             ended("fused", "dead_end", 0, "no_route"), ended("fused", "dead_end", 1, "goal"),
             ended("fused", "dead_end", 2, "time_limit", entered=2), ended("baseline", "dead_end", 0, "stuck", entered=1),
             ended("paper", "trench", 0, "blocked"),                 # an end value the table does not know yet
@@ -271,20 +271,21 @@ def test_endings_per_family_and_method():
     assert e["dead_end"]["baseline"]["stuck"] == 1
     for vs in e.values():                                      # one ending per trial
         for c in vs.values():
-            assert sum(v for k, v in c.items() if k not in ("trials", "any_hazard_entered")) == c["trials"]
+            assert sum(v for k, v in c.items() if k not in TALLIES) == c["trials"]
+    assert (pits["swing_scored"], pits["any_side_swing"]) == (2, 1)   # rows without the metric are not counted
     md = endings_markdown(e)
     header = md.splitlines()[0]
     assert header == ("| Terrain | Method | Trials | Goal | Hazard entered | Tipped | Stuck | Time limit | No route | "
-                      "Blocked | Entered a hazard (any ending) |")
-    assert "| pits | Fused | 4 | 1 | 1 | 1 | 0 | 1 | 0 | 0 | 2 |" in md
-    assert "| dead_end | Fused | 3 | 1 | 0 | 0 | 0 | 1 | 1 | 0 | 1 |" in md
-    assert "| trench | Our approach | 1 | 0 | 0 | 0 | 0 | 0 | 0 | 1 | 0 |" in md
+                      "Blocked | Entered a hazard (any ending) | Changed sides of a hazard |")
+    assert "| pits | Fused | 4 | 1 | 1 | 1 | 0 | 1 | 0 | 0 | 2 | 1 |" in md
+    assert "| dead_end | Fused | 3 | 1 | 0 | 0 | 0 | 1 | 1 | 0 | 1 | * |" in md
+    assert "| trench | Our approach | 1 | 0 | 0 | 0 | 0 | 0 | 0 | 1 | 0 | * |" in md
 
 
 def test_endings_table_has_a_no_route_column_without_such_trials():
     md = endings_markdown(endings([ended("fused", "flat", 0, "goal")]))
     assert md.splitlines()[0].split(" | ")[8] == "No route"
-    assert md.splitlines()[2] == "| flat | Fused | 1 | 1 | 0 | 0 | 0 | 0 | 0 | 0 |"
+    assert md.splitlines()[2] == "| flat | Fused | 1 | 1 | 0 | 0 | 0 | 0 | 0 | 0 | * |"
     # rows scored before `end` existed: the ending from the flags
     old = ended("paper", "pits", 0, "stuck")
     del old["end"]

@@ -14,6 +14,7 @@ import numpy as np
 from nanuk_description.dimensions import vehicle_footprint_m
 from nav_geometry.polyline import Polyline
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from nanuk_sim.outcomes import densify_poses, hazards_touched, outcome_from_events
 from nanuk_sim.terrain import Terrain
@@ -48,6 +49,9 @@ class MetricParams:
     lidar_mount_m: tuple[float, float] = (0.2, 0.665)  # LiDAR ahead of the body centre, above the ground (m)
     lost_radius_m: float = 8.0            # standing still with a moving body this close counts as time lost (m)
     standing_mps: float = 0.1             # "standing": ground-truth speed below this (m/s)
+    swing_range_m: float = 10.0           # a side swing counts within this of a hazard's nearest cell (m; issue 19)
+    swing_margin_m: float = 0.5           # a side is taken this far left or right of the hazard's centre (m): the
+                                          # vehicle's half width and the smallest hole's radius
 
 
 @dataclass
@@ -107,6 +111,7 @@ class TrialMetrics:
                                      # before (None: no movers or no local_map recorded)
     time_lost_s: float | None = None  # sim s standing (< standing_mps) after the first motion, before the end, with
                                       # a moving body within lost_radius_m (None: no movers)
+    side_swings: int | None = None   # hazards met the vehicle changed sides of while approaching them (side_swings)
     metrics_version: int = METRICS_VERSION
     slope_profile: list[tuple[float, float]] = field(default_factory=list)  # (distance m, slope deg)
 
@@ -142,15 +147,21 @@ def footprint_points(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, p: MetricPar
     return np.stack([wx, wy], axis=2)
 
 
+def _hazard_cells(terrain: Terrain, labels: np.ndarray, line: np.ndarray, dist_m: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Rows, columns of the hazard cells: all of them, or in a tiled world (nanuk_sim.tiles) those of the
+    tiles within dist_m of the polyline `line` [n, 2] (m)."""
+    if getattr(terrain, "tiled", False):
+        return terrain.hazard_cells_near(terrain.tiles_near(line, dist_m))
+    return np.nonzero(labels)
+
+
 def hazards_on_route(terrain: Terrain, labels: np.ndarray, path: Polyline, half_width_m: float
                      ) -> dict[int, float]:
     """Hazard regions with a cell within half_width_m of the path (the route's corridor), each with the
     arc length (m along the path) where the corridor first meets it. A tiled world (nanuk_sim.tiles): the
     same per tile, over the tiles the corridor touches."""
-    if getattr(terrain, "tiled", False):
-        r, c = terrain.hazard_cells_near(terrain.tiles_near(path.points, half_width_m + terrain.resolution))
-    else:
-        r, c = np.nonzero(labels)
+    r, c = _hazard_cells(terrain, labels, path.points, half_width_m + terrain.resolution)
     if len(r) == 0:
         return {}
     xs, ys = terrain.cell_centres()
@@ -170,6 +181,34 @@ def hazards_entered(terrain: Terrain, labels: np.ndarray, traj: Trajectory, p: M
     reach = math.hypot(p.vehicle_length_m, p.vehicle_width_m) / 2
     x, y, yaw = densify_poses(traj.x, traj.y, traj.yaw, p.sweep_step_m, reach)
     return hazards_touched(terrain, labels, x, y, yaw, p.vehicle_length_m, p.vehicle_width_m)
+
+
+def side_swings(terrain: Terrain, labels: np.ndarray, route: Polyline, traj: Trajectory, hazards: set[int],
+                p: MetricParams) -> int:
+    """Hazards of `hazards` the vehicle changed sides of while approaching them (issue 19: "the local plan
+    keeps its side"). Side: the body centre's offset left or right of the hazard's centre across the route's
+    direction there; taken when at least swing_margin_m, over the poses within swing_range_m of the hazard's
+    nearest cell and not yet past its centre along the route. A swing is a taken side followed by the other."""
+    pts = np.stack([traj.x, traj.y], axis=1)
+    r, c = _hazard_cells(terrain, labels, pts, p.swing_range_m)
+    if not hazards or len(r) == 0:
+        return 0
+    xs, ys = terrain.cell_centres()
+    cells, lab = np.stack([xs[c], ys[r]], axis=1), np.asarray(labels[r, c])
+    swung = 0
+    for h in sorted(hazards):
+        mine = cells[lab == h]
+        if not len(mine):
+            continue
+        centre = mine.mean(axis=0)
+        tx, ty = route.project(*centre).tangent
+        rel = pts - centre
+        dist = cKDTree(mine).query(pts, distance_upper_bound=p.swing_range_m)[0]
+        approach = (dist <= p.swing_range_m) & (rel @ np.array([tx, ty]) <= 0.0)
+        side = tx * rel[approach, 1] - ty * rel[approach, 0]     # > 0: the vehicle is left of the hazard
+        taken = np.sign(side[np.abs(side) >= p.swing_margin_m])
+        swung += int(np.any(taken[1:] != taken[:-1]))
+    return swung
 
 
 def footprint_slope_deg(terrain: Terrain, fp: np.ndarray) -> np.ndarray:
@@ -404,6 +443,7 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
                      else None),
         time_lost_s=(time_lost_s(traj, movers, float(traj.t[0]) + (o.goal_time_s if reached else math.inf), p)
                      if movers is not None and len(movers) else None),
+        side_swings=side_swings(terrain, labels, route_line, traj, met, p),
     )
 
 

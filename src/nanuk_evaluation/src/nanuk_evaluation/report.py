@@ -426,6 +426,7 @@ def per_family_tables_markdown(agg: dict) -> str:
 # the others are metrics' `end` of a trial that did not arrive (tipped also when it tipped and arrived).
 ENDINGS = [("goal", "Goal"), ("hazard_entered", "Hazard entered"), ("tipped", "Tipped"), ("stuck", "Stuck"),
            ("time_limit", "Time limit"), ("no_route", "No route")]
+TALLIES = ("trials", "any_hazard_entered", "any_side_swing", "swing_scored")   # endings' counts that are not endings
 
 
 def ending(row: dict) -> str:
@@ -442,7 +443,8 @@ def ending(row: dict) -> str:
 
 def endings(rows: list[dict]) -> dict[str, dict[str, dict[str, int]]]:
     """{terrain: {variant: {ending: count, ..., "trials": n, "any_hazard_entered": n}}} over the scored
-    (status ok) trials; every ENDINGS name is present (0 when no trial ended so), other `end` values too."""
+    (status ok) trials; every ENDINGS name is present (0 when no trial ended so), other `end` values too;
+    "any_side_swing" (trials with a side swing) and "swing_scored" (trials with the metric) where rows have it."""
     ok = [r for r in rows if r.get("status") == "ok"]
     by_odo = split_by_odometry(ok)
     out: dict[str, dict[str, dict[str, int]]] = {}
@@ -452,6 +454,9 @@ def endings(rows: list[dict]) -> dict[str, dict[str, dict[str, int]]]:
         c[e] = c.get(e, 0) + 1
         c["trials"] = c.get("trials", 0) + 1
         c["any_hazard_entered"] = c.get("any_hazard_entered", 0) + int(r.get("hazards_entered", 0) > 0)
+        if r.get("side_swings") is not None:   # rows scored before the metric have none
+            c["swing_scored"] = c.get("swing_scored", 0) + 1
+            c["any_side_swing"] = c.get("any_side_swing", 0) + int(r["side_swings"] > 0)
     return {t: dict(sorted(vs.items(), key=lambda kv: group_key(kv[0])))
             for t, vs in sorted(out.items(), key=lambda kv: terrain_order(kv[0]))}
 
@@ -459,22 +464,25 @@ def endings(rows: list[dict]) -> dict[str, dict[str, dict[str, int]]]:
 def endings_markdown(ends: dict[str, dict[str, dict[str, int]]]) -> str:
     """The endings table: one row per terrain and method, a column per ending (counts of trials)."""
     known = [k for k, _ in ENDINGS]
-    others = sorted({k for vs in ends.values() for c in vs.values() for k in c}
-                    - set(known) - {"trials", "any_hazard_entered"})
+    others = sorted({k for vs in ends.values() for c in vs.values() for k in c} - set(known) - set(TALLIES))
     titles = [t for _, t in ENDINGS] + [o.replace("_", " ").capitalize() for o in others]
-    lines = ["| Terrain | Method | Trials | " + " | ".join(titles) + " | Entered a hazard (any ending) |",
-             "|" + "---|" * (len(titles) + 4)]
+    lines = ["| Terrain | Method | Trials | " + " | ".join(titles)
+             + " | Entered a hazard (any ending) | Changed sides of a hazard |",
+             "|" + "---|" * (len(titles) + 5)]
     for name, vs in ends.items():
         for v, c in vs.items():
+            swung = c.get("any_side_swing", 0) if c.get("swing_scored") else "*"
             lines.append(f"| {name} | {variant_title(v)} | {c['trials']} | "
-                         + " | ".join(str(c.get(k, 0)) for k in known + others) + f" | {c['any_hazard_entered']} |")
+                         + " | ".join(str(c.get(k, 0)) for k in known + others)
+                         + f" | {c['any_hazard_entered']} | {swung} |")
     return "\n".join(lines)
 
 
 ENDINGS_NOTE = ("One ending per trial: Goal = reached the goal without entering a hazard (a success); Hazard "
                 "entered = reached it after entering one; Tipped; Stuck (the simulator's stuck rule); Time limit "
-                "(not arrived by the limit); No route (the stack declared NO_ROUTE). The last column counts the "
-                "trials that entered a hazard whatever their ending.")
+                "(not arrived by the limit); No route (the stack declared NO_ROUTE). Entered a hazard counts the "
+                "trials that entered one whatever their ending; Changed sides, the trials that changed sides of a "
+                "hazard while approaching it (metrics.side_swings; * when the rows predate it).")
 
 
 COMPARE_ROWS = [  # (label, key, format, scale): figures both scorings have
@@ -542,7 +550,7 @@ CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_rea
               "avoidance_rate", "average_slope_deg", "max_slope_deg", "deviation_mean_m", "deviation_max_m",
               "path_length_m", "reference_length_m", "route_covered_m", "route_covered_share", "min_clearance_m",
               "max_tilt_deg", "override_share", "metrics_version", "wall_time_s", "error",
-              "collisions", "ghost_cells", "time_lost_s",
+              "collisions", "ghost_cells", "time_lost_s", "side_swings",
               "gnss_preset", "loc_error_m_median", "loc_error_m_p95", "loc_error_m_max", "loc_error_samples"]
 
 

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 
 from nanuk_evaluation.evaluation import terrain_label  # noqa: E402
 from nanuk_evaluation.metrics import MetricParams, Trajectory, evaluate_trial  # noqa: E402
-from nanuk_evaluation.report import (ENDINGS, METHOD_TITLES, Figure, group_key, terrain_order,  # noqa: E402
+from nanuk_evaluation.report import (ENDINGS, METHOD_TITLES, TALLIES, Figure, group_key, terrain_order,  # noqa: E402
                                      variant_title)
 from nanuk_sim.geotiff import read_terrain_tif  # noqa: E402
 
@@ -200,7 +200,7 @@ def plot_endings(agg: dict, out: Path) -> None:
     if not bars:
         return
     names = [k for k, _ in ENDINGS] + sorted({k for _, _, c in bars for k in c}
-                                            - {k for k, _ in ENDINGS} - {"trials", "any_hazard_entered"})
+                                            - {k for k, _ in ENDINGS} - set(TALLIES))
     fig, ax = plt.subplots(figsize=(9, 0.9 + 0.32 * len(bars)))
     left = np.zeros(len(bars))
     for k in names:
