@@ -111,7 +111,7 @@ class TrialMetrics:
                                      # before (None: no movers or no local_map recorded)
     time_lost_s: float | None = None  # sim s standing (< standing_mps) after the first motion, before the end, with
                                       # a moving body within lost_radius_m (None: no movers)
-    side_swings: int | None = None   # hazards met the vehicle changed sides of while approaching them (side_swings)
+    side_swings: int | None = None   # hazards met the vehicle changed sides of within swing_range_m before them
     metrics_version: int = METRICS_VERSION
     slope_profile: list[tuple[float, float]] = field(default_factory=list)  # (distance m, slope deg)
 
@@ -189,10 +189,10 @@ def side_swings(terrain: Terrain, labels: np.ndarray, route: Polyline, traj: Tra
     keeps its side"). Side: the body centre's offset left or right of the hazard's centre across the route's
     direction there; taken when at least swing_margin_m, over the poses within swing_range_m of the hazard's
     nearest cell and not yet past its centre along the route. A swing is a taken side followed by the other."""
+    if not hazards:
+        return 0
     pts = np.stack([traj.x, traj.y], axis=1)
     r, c = _hazard_cells(terrain, labels, pts, p.swing_range_m)
-    if not hazards or len(r) == 0:
-        return 0
     xs, ys = terrain.cell_centres()
     cells, lab = np.stack([xs[c], ys[r]], axis=1), np.asarray(labels[r, c])
     swung = 0
