@@ -253,8 +253,8 @@ def ended(method: str, terrain: str, seed: int, end: str, entered: int = 0) -> d
 
 
 def test_endings_per_family_and_method():
-    rows = [ended("fused", "pits", 0, "goal"), ended("fused", "pits", 1, "goal", entered=1) | {"side_swings": 2},
-            ended("fused", "pits", 2, "tipped", entered=1) | {"side_swings": 0}, ended("fused", "pits", 3, "time_limit"),
+    rows = [ended("fused", "pits", 0, "goal"), {**ended("fused", "pits", 1, "goal", entered=1), "side_swings": 2},
+            {**ended("fused", "pits", 2, "tipped", entered=1), "side_swings": 0}, ended("fused", "pits", 3, "time_limit"),
             ended("fused", "dead_end", 0, "no_route"), ended("fused", "dead_end", 1, "goal"),
             ended("fused", "dead_end", 2, "time_limit", entered=2), ended("baseline", "dead_end", 0, "stuck", entered=1),
             ended("paper", "trench", 0, "blocked"),                 # an end value the table does not know yet
