@@ -10,7 +10,7 @@ import pytest
 from scipy import stats
 
 from nanuk_evaluation.report import (ENDINGS, aggregate, censored_median, compare_markdown, ending, endings,
-                                     TALLIES, rerun_markdown,
+                                     TALLIES, entered_markdown, rerun_markdown,
                                      endings_markdown, main, mean_ci, per_family_tables_markdown, pooled_ratio_ci,
                                      table_markdown, wilson, write_report)
 
@@ -195,6 +195,34 @@ def test_rerun_counts_the_trials_that_ended_the_same_way(tmp_path, capsys):
     for name, rs in (("a.jsonl", first), ("b.jsonl", second)):
         (tmp_path / name).write_text("".join(json.dumps(r) + "\n" for r in rs))
     assert main(["rerun", str(tmp_path / "a.jsonl"), str(tmp_path / "b.jsonl")]) == 0
+    assert capsys.readouterr().out.strip() == md
+
+
+def test_entered_lists_each_hazard_the_simulator_saw_entered_with_its_size(tmp_path, capsys):
+    from nanuk_sim.geotiff import write_terrain_tif
+    from nanuk_sim.terrain import Terrain
+
+    t = Terrain(height=np.zeros((100, 500), np.float32), hazard=np.zeros((100, 500), bool), resolution=0.1,
+                x_west=-5.0, y_north=5.0, start=(0.0, 0.0, 0.0), goal=(40.0, 0.0))
+    t.hazard[45:49, 245:250] = True                  # hazard 1: x 19.5 .. 20.0, y 0.1 .. 0.5, 0.4 m deep
+    t.height[45:49, 245:250] = -0.4
+    t.hazard[50:52, 100:130] = True                  # hazard 2, never entered
+    d = tmp_path / "trials" / "holes__s3__fused"
+    d.mkdir(parents=True)
+    write_terrain_tif(t, d / "terrain.tif")
+    events = [{"t": 0.0, "type": "RESET", "detail": ""},
+              {"t": 20.5, "type": "HAZARD_ENTERED", "detail": "hazard 1", "x": 19.2, "y": 0.3},
+              {"t": 21.0, "type": "HAZARD_EXITED", "detail": "hazard 1", "x": 20.4, "y": 0.3},
+              {"t": 21.5, "type": "HAZARD_ENTERED", "detail": "hazard 1", "x": 20.5, "y": 0.3}]
+    np.savez_compressed(d / "recording.npz", events=np.array(json.dumps(events)))
+    rows = [row("fused", "holes", 3, 2, 1), row("fused", "holes", 4, 2, 0)]
+    md = entered_markdown(tmp_path, rows)
+    assert md.splitlines()[2:] == ["| holes__s3__fused | 20.5 | (19.20, 0.30) | 1 | 20 | 0.5 × 0.4 | -0.40 / -0.40 |"]
+    assert entered_markdown(tmp_path, [row("fused", "holes", 4, 2, 0)]) == ""
+    missing = entered_markdown(tmp_path, [row("fused", "holes", 5, 2, 1)])
+    assert "holes__s5__fused | * | * | (no recording.npz and terrain.tif" in missing
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["entered", str(tmp_path)]) == 0
     assert capsys.readouterr().out.strip() == md
 
 

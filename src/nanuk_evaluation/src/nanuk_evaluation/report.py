@@ -17,6 +17,7 @@ Intervals (every one seeded, so a report is repeatable):
     python3 -m nanuk_evaluation.report rescore OUT            # OUT/trials_rescored.jsonl + the before/after table
     python3 -m nanuk_evaluation.report compare OLD/trials.jsonl NEW/trials.jsonl   # before / after a rescoring
     python3 -m nanuk_evaluation.report rerun RUN1/trials.jsonl RUN2/trials.jsonl   # same endings, trial by trial
+    python3 -m nanuk_evaluation.report entered OUT            # each hazard the simulator saw entered, and its size
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import csv
 import json
 import logging
 import math
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -544,6 +546,42 @@ def rerun_markdown(first_rows: list[dict], second_rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def entered_markdown(out: Path, rows: list[dict]) -> str:
+    """Each hazard the simulator saw entered (its first HAZARD_ENTERED event per trial), from the trials' own
+    recording.npz and terrain.tif: when, where the body centre was, and the hazard (its label in the terrain's
+    8-connected hazard regions, cells, extent in x and y, lowest and highest ground under it). '' when none."""
+    lines = ["| Trial | t (s) | Vehicle at (m) | Hazard | Cells | Extent x × y (m) | Ground, lowest / highest (m) |",
+             "|---|---|---|---|---|---|---|"]
+    for r in sorted((r for r in rows if r.get("status") == "ok" and r.get("hazards_entered", 0) > 0),
+                    key=lambda r: (terrain_order(terrain_name(r)), str(r.get("seed")).zfill(9), r["key"])):
+        d = out / "trials" / r["key"]
+        if not (d / "recording.npz").is_file() or not (d / "terrain.tif").is_file():
+            lines.append(f"| {r['key']} | * | * | (no recording.npz and terrain.tif in {d}) | | | |")
+            continue
+        events = json.loads(str(np.load(d / "recording.npz", allow_pickle=False)["events"]))
+        terrain = read_terrain_tif(d / "terrain.tif")
+        labels, _ = terrain.hazard_labels()
+        xs, ys = terrain.cell_centres()
+        seen: set[int] = set()
+        for e in events:
+            m = re.search(r"hazard (\d+)", str(e.get("detail", ""))) if e.get("type") == "HAZARD_ENTERED" else None
+            if m is None or int(m.group(1)) in seen:
+                continue
+            h = int(m.group(1))
+            seen.add(h)
+            rr, cc = np.nonzero(labels == h)
+            if not len(rr):
+                lines.append(f"| {r['key']} | {e['t']:.1f} | ({e['x']:.2f}, {e['y']:.2f}) | {h} (not in the terrain's "
+                             "hazards) | | | |")
+                continue
+            ex = xs[cc].max() - xs[cc].min() + terrain.resolution
+            ey = ys[rr].max() - ys[rr].min() + terrain.resolution
+            z = terrain.height[rr, cc]
+            lines.append(f"| {r['key']} | {e['t']:.1f} | ({e['x']:.2f}, {e['y']:.2f}) | {h} | {len(rr)} | "
+                         f"{ex:.1f} × {ey:.1f} | {z.min():.2f} / {z.max():.2f} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_reason", "end", "reached_goal", "success",
               "stuck", "tipped", "time_to_goal_s", "time_limit_s", "hazards_met", "hazards_entered", "hazards_on_route",
               "hazards_beyond_reach", "hazards_on_route_entered", "hazards_entered_off_route", "hazards_entered_events",
@@ -693,6 +731,9 @@ def main(argv: list[str]) -> int:
                        "ended the same way, and which did not")
     e.add_argument("first", type=Path, help="trials.jsonl of the first run")
     e.add_argument("second", type=Path, help="trials.jsonl of the second run")
+    h = sub.add_parser("entered", help="each hazard the simulator saw entered: trial, sim time (s), where, the "
+                       "hazard's cells, extent (m) and ground heights (m)")
+    h.add_argument("out", type=Path, help="the evaluation's output folder (trials.jsonl, trials/KEY/)")
     a = ap.parse_args(argv)
     try:
         if a.command == "table":
@@ -709,6 +750,8 @@ def main(argv: list[str]) -> int:
             print(f"\nrescored rows: {to}")
         elif a.command == "rerun":
             print(rerun_markdown(trial_rows(a.first), trial_rows(a.second)))
+        elif a.command == "entered":
+            print(entered_markdown(a.out, trial_rows(a.out / "trials.jsonl")) or "no hazard was entered")
         else:
             print(compare_markdown(trial_rows(a.before), trial_rows(a.after)))
     except (FileNotFoundError, ValueError) as exc:
