@@ -26,7 +26,6 @@ import csv
 import json
 import logging
 import math
-import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +35,7 @@ from scipy import stats
 
 from nanuk_evaluation.evaluation import RunParams, load_rows, score_recording, terrain_label
 from nanuk_sim.geotiff import read_terrain_tif
+from nanuk_sim.outcomes import entered_hazard_id
 from nanuk_sim.procedural import KINDS
 
 LOG = logging.getLogger(__name__)
@@ -517,13 +517,18 @@ def compare_markdown(before_rows: list[dict], after_rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def seed_order(row: dict) -> str:
+    """Sort key of a row's seed: numeric order for the integer seeds of a run (2 before 10)."""
+    return str(row.get("seed")).zfill(9)
+
+
 def rerun_markdown(first_rows: list[dict], second_rows: list[dict]) -> str:
     """Two runs of the same trials (same keys: terrain, seed, method): per terrain and method, how many of the
     trials both ran (status ok) ended the same way (`ending`, so a goal after entering a hazard is not a goal),
     and the trials that did not, with both endings and hazards entered. Raises ValueError when no trial is in both."""
     first = {r["key"]: r for r in first_rows if r.get("status") == "ok"}
     second = {r["key"]: r for r in second_rows if r.get("status") == "ok"}
-    both = sorted(first.keys() & second.keys(), key=lambda k: (str(first[k].get("seed")).zfill(9), k))
+    both = sorted(first.keys() & second.keys(), key=lambda k: (seed_order(first[k]), k))
     if not both:
         raise ValueError("the two runs have no scored trial in common: pass two trials.jsonl of the same "
                          "terrains, seeds and methods")
@@ -553,7 +558,7 @@ def entered_markdown(out: Path, rows: list[dict]) -> str:
     lines = ["| Trial | t (s) | Vehicle at (m) | Hazard | Cells | Extent x × y (m) | Ground, lowest / highest (m) |",
              "|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r.get("status") == "ok" and r.get("hazards_entered", 0) > 0),
-                    key=lambda r: (terrain_order(terrain_name(r)), str(r.get("seed")).zfill(9), r["key"])):
+                    key=lambda r: (terrain_order(terrain_name(r)), seed_order(r), r["key"])):
         d = out / "trials" / r["key"]
         if not (d / "recording.npz").is_file() or not (d / "terrain.tif").is_file():
             lines.append(f"| {r['key']} | * | * | (no recording.npz and terrain.tif in {d}) | | | |")
@@ -564,10 +569,9 @@ def entered_markdown(out: Path, rows: list[dict]) -> str:
         xs, ys = terrain.cell_centres()
         seen: set[int] = set()
         for e in events:
-            m = re.search(r"hazard (\d+)", str(e.get("detail", ""))) if e.get("type") == "HAZARD_ENTERED" else None
-            if m is None or int(m.group(1)) in seen:
+            h = entered_hazard_id(e)
+            if h is None or h in seen:
                 continue
-            h = int(m.group(1))
             seen.add(h)
             rr, cc = np.nonzero(labels == h)
             if not len(rr):

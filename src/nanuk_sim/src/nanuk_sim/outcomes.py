@@ -127,6 +127,12 @@ class Outcome:
     movers_hit: set[int] = field(default_factory=set)         # indices of the movers of those events
 
 
+def entered_hazard_id(event: dict) -> int | None:
+    """The hazard id a HAZARD_ENTERED event names (detail "hazard 3"), None for any other event."""
+    m = _HAZARD_DETAIL.search(str(event.get("detail", ""))) if event.get("type") == HAZARD_ENTERED else None
+    return int(m.group(1)) if m else None
+
+
 def outcome_from_events(events: list[dict], t0: float) -> Outcome:
     """First goal / stuck / tipped time and the entered hazard ids of a recording's events
     ({"t": s, "type": ..., "detail": "hazard 3", ...}); t0 = the trial's start (s)."""
@@ -137,9 +143,9 @@ def outcome_from_events(events: list[dict], t0: float) -> Outcome:
         if name is not None and getattr(o, name) is None:
             setattr(o, name, float(e["t"]) - t0)
         elif e["type"] == HAZARD_ENTERED:
-            m = _HAZARD_DETAIL.search(str(e.get("detail", "")))
-            if m:
-                o.hazards_entered.add(int(m.group(1)))
+            h = entered_hazard_id(e)
+            if h is not None:
+                o.hazards_entered.add(h)
         elif e["type"] == COLLISION:
             o.collisions += 1
             m = _MOVER_DETAIL.search(str(e.get("detail", "")))
