@@ -12,6 +12,7 @@
   <exec_depend>python3-tqdm</exec_depend>       <!-- scripts/gnss_outage_study: progress over the seeds -->
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>rosgraph</exec_depend>        <!-- sim_node: the master's system state (the start waits for connections) -->
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -33,6 +33,7 @@
   <test_depend>rostest</test_depend>
   <test_depend>rospy</test_depend>             <!-- test/ros/reconfigure_check -->
   <test_depend>diagnostic_msgs</test_depend>   <!-- test/ros/reconfigure_check -->
+  <test_depend>rosgraph_msgs</test_depend>     <!-- test/ros/frozen_clock_check: the /clock it holds still -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-yaml</test_depend>
   <test_depend>tf2_msgs</test_depend>          <!-- test/test_replay_terrain_map.py: the bag it writes -->

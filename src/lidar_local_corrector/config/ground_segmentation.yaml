@@ -9,7 +9,7 @@
 
 # --- Wrapper (start-up only) ---
 target_frame: base_link      # frame the cloud is transformed into and the outputs are in (frame id, REP-105)
-tf_timeout_s: 0.05           # longest wait for the sensor -> target_frame transform per cloud (s)
+tf_timeout_s: 0.05           # longest wait for the sensor -> target_frame transform per cloud (s, wall clock: ROS time stands still under a lock-stepped simulator)
 warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
 queue_size: 1                # input queue (clouds); 1 keeps only the newest cloud (count)
 num_threads: 1               # threads segmenting one cloud, the callback's own included (count); 1 = no

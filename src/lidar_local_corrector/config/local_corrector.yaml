@@ -16,7 +16,7 @@ warn_period_s: 5.0           # throttle period of the bad-input warnings (s)
 stale_timeout_s: 0.3         # no input pair for this long (ROS time): BLIND (s); a 10 Hz LiDAR misses 3 scans
 stop_when_blind: true        # BLIND overrides with v = omega = 0 (true) or only reports, no correction (false) (bool)
 memory_frame: odom           # fixed frame of the obstacle memory (TF memory_frame -> frame_id); "" = no memory (frame id)
-memory_tf_timeout_s: 0.0     # longest wait for the TF at the cloud's stamp, else the latest is used; none at all: memory cleared (s)
+memory_tf_timeout_s: 0.0     # longest wait for the TF at the cloud's stamp, else the latest is used; none at all: memory cleared (s, wall clock)
 memory_resolution_m: 0.1     # cell size of the obstacle memory grid, one remembered point per cell (m)
 
 # --- Slope monitor (section III.B.2, Algorithm 1) ---

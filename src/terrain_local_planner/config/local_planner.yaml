@@ -6,7 +6,7 @@ odom_frame: odom             # fixed frame of the map and of local_path (frame i
 robot_frame: base_link       # the vehicle (frame id)
 sensor_frame: lidar          # the LiDAR: every ray starts at its origin (frame id)
 map_frame: map               # frame of global_path and of the DEM prior (frame id)
-tf_timeout_s: 0.05           # longest wait for TF odom <- cloud frame at the cloud's stamp, else the latest (s)
+tf_timeout_s: 0.05           # longest wait for TF odom <- cloud frame at the cloud's stamp, else the latest (s, wall clock)
 base_height_m: 0.165         # base_link above the ground under the wheels (m; the wheel radius)
 assume_ground_radius_m: 2.5  # at start, unobserved cells within this are the ground the vehicle stands on (m):
                              # the sensor cannot see them (a VLP-16 0.5 m up meets the ground ~1.9 m away)

@@ -1,6 +1,7 @@
 #include "lidar_local_corrector/ros/ground_segmentation_ros.h"
 
 #include "lidar_local_corrector/GroundPlaneStamped.h"
+#include "lidar_local_corrector/ros/wall_clock_tf.h"
 
 #include <boost/make_shared.hpp>
 #include <tf2_eigen/tf2_eigen.h>
@@ -235,8 +236,9 @@ bool GroundSegmentationRos::lookupTransform(const std_msgs::Header& header, Eige
   }
   try
   {
-    const auto stamped = tf_buffer_.lookupTransform(ros_params_.target_frame, header.frame_id, header.stamp,
-                                                    ros::Duration(ros_params_.tf_timeout_s));
+    // at most tf_timeout_s of wall time; the lookup then names what is missing
+    canTransformWithin(tf_buffer_, ros_params_.target_frame, header.frame_id, header.stamp, ros_params_.tf_timeout_s);
+    const auto stamped = tf_buffer_.lookupTransform(ros_params_.target_frame, header.frame_id, header.stamp);
     transform = tf2::transformToEigen(stamped).cast<float>();
     return true;
   }

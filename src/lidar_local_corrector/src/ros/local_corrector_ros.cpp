@@ -1,6 +1,7 @@
 #include "lidar_local_corrector/ros/local_corrector_ros.h"
 
 #include "lidar_local_corrector/ros/corrector_markers.h"
+#include "lidar_local_corrector/ros/wall_clock_tf.h"
 
 #include <boost/bind/bind.hpp>
 #include <boost/make_shared.hpp>
@@ -251,8 +252,8 @@ Pose2D LocalCorrectorRos::memoryPose(const std_msgs::Header& header)
     // The pose at the cloud's stamp when it is there (waiting at most memory_tf_timeout_s), else the latest
     // one: odometry a few ms older than the cloud moves the memory by millimetres, while waiting for it
     // would add that delay to every command.
-    const ros::Duration wait(ros_params_.memory_tf_timeout_s);
-    const bool exact = tf_buffer_->canTransform(ros_params_.memory_frame, header.frame_id, header.stamp, wait);
+    const bool exact = canTransformWithin(*tf_buffer_, ros_params_.memory_frame, header.frame_id, header.stamp,
+                                          ros_params_.memory_tf_timeout_s);
     const geometry_msgs::TransformStamped t =
         tf_buffer_->lookupTransform(ros_params_.memory_frame, header.frame_id, exact ? header.stamp : ros::Time(0));
     const auto& q = t.transform.rotation;

@@ -19,6 +19,22 @@ namespace terrain_local_planner
 {
 namespace
 {
+// Whether target <- source at stamp is in the buffer, waiting at most wall_timeout_s of wall time. Not tf2's
+// canTransform(..., timeout), which sleeps in ROS time: under a lock-stepped simulator ROS time stands still
+// while this node works on a cloud, so that wait would end only when the simulator gives up on the node.
+bool canTransformWithin(const tf2_ros::Buffer& buffer, const std::string& target, const std::string& source,
+                        const ros::Time& stamp, double wall_timeout_s)
+{
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(std::max(0.0, wall_timeout_s));
+  while (!buffer.canTransform(target, source, stamp))
+  {
+    if (ros::WallTime::now() >= end || !ros::ok())
+      return false;
+    ros::WallDuration(0.001).sleep();
+  }
+  return true;
+}
+
 template <class T>
 void param(const ros::NodeHandle& pnh, const std::string& name, T& value)
 {
@@ -365,7 +381,7 @@ std::optional<Eigen::Isometry3d> LocalPlannerRos::lookup(const std::string& fram
 {
   try
   {
-    if (tf_buffer_.canTransform(p_.odom_frame, frame, stamp, ros::Duration(p_.tf_timeout_s)))
+    if (canTransformWithin(tf_buffer_, p_.odom_frame, frame, stamp, p_.tf_timeout_s))
       return tf2::transformToEigen(tf_buffer_.lookupTransform(p_.odom_frame, frame, stamp));
     return tf2::transformToEigen(tf_buffer_.lookupTransform(p_.odom_frame, frame, ros::Time(0)));
   }

@@ -27,7 +27,7 @@ namespace lidar_local_corrector
 struct GroundSegmentationRosParams
 {
   std::string target_frame = "base_link";  // frame of the outputs; the cloud is transformed into it
-  double tf_timeout_s = 0.05;              // longest wait for the sensor -> target transform (s)
+  double tf_timeout_s = 0.05;              // longest wait for the sensor -> target transform (s, wall clock)
   double warn_period_s = 5.0;              // throttle period of the bad-input warnings (s)
   int queue_size = 1;                      // input queue (clouds); 1 = always the newest cloud
   int cpu_dma_latency_us = -1;             // PM QoS bound on CPU wake-up latency while running (us); -1 off

@@ -39,7 +39,7 @@ struct LocalCorrectorRosParams
                                        // (reconfigurable)
   std::string memory_frame = "odom";   // fixed frame of the obstacle memory (TF memory_frame -> frame_id
                                        // at the cloud stamp); "" disables the memory (frame id)
-  double memory_tf_timeout_s = 0.0;    // longest wait for the transform at the cloud's stamp, else the latest (s)
+  double memory_tf_timeout_s = 0.0;    // longest wait for the TF at the cloud's stamp, else the latest (wall s)
 };
 
 class LocalCorrectorRos

@@ -40,7 +40,7 @@ struct LocalPlannerRosParams
   std::string odom_frame = "odom";        // fixed frame of the map and of local_path (frame id)
   std::string robot_frame = "base_link";  // the vehicle (frame id)
   std::string sensor_frame = "lidar";     // the LiDAR: its origin is where every ray starts (frame id)
-  double tf_timeout_s = 0.05;             // longest wait for TF odom <- cloud frame at the cloud's stamp (s)
+  double tf_timeout_s = 0.05;             // longest wait for TF odom <- cloud frame at its stamp (wall s)
   double base_height_m = 0.165;           // base_link above the ground it stands on (m; wheel radius)
   double assume_ground_radius_m = 2.5;    // at the first cloud, unobserved cells this close are taken as the
                                           // ground the vehicle stands on (the sensor's blind zone), m; 0 = off
@@ -96,7 +96,7 @@ private:
   // set is logged and the running cores stay.
   void onReconfigure(terrain_local_planner::LocalPlannerConfig& config, uint32_t level);
 
-  // TF odom <- frame at stamp (waiting tf_timeout_s), else the latest; nullopt without any.
+  // TF odom <- frame at stamp (waiting tf_timeout_s of wall time), else the latest; nullopt without any.
   std::optional<Eigen::Isometry3d> lookup(const std::string& frame, const ros::Time& stamp);
   // x, y, z of a PointCloud2 moved into odom, into `out` (stride 3; reused, grows only).
   bool toOdom(const sensor_msgs::PointCloud2& cloud, const Eigen::Isometry3d& odom_T_cloud, std::vector<float>& out);
