@@ -127,3 +127,30 @@ def test_plan_without_a_global_path_in_the_bag_is_refused(tmp_path, capsys):
                 dst.write(topic, m, t)
     assert _replay_module()["main"]([str(stripped), "--plan"]) == 2
     assert "no /global_path" in capsys.readouterr().err
+
+
+def test_heights_prints_each_cells_ground_lowest_obstacle_return_bound_and_count(tmp_path, caplog, capsys):
+    """--heights: round the wall 4 m east, the ground cells west of it read 0 cm (the picture's median ground) and
+    hold whole scans' worth of returns (ten scans of the same points), the wall's cells their lowest return 6.5 cm
+    up (base_link -0.1 m) and no ground return; without --picture it is refused."""
+    pytest.importorskip("rosbag", reason="source devel/setup.bash (rosbag)")
+    bag = tmp_path / "trial.bag"
+    _write_bag(bag, True, 0.0)
+    mod = _replay_module()
+    with caplog.at_level("INFO", logger="replay_terrain_map"):
+        assert mod["main"]([str(bag), "--every-s", "5", "--picture", "3.85,0.05,0.2", "--heights"]) == 0
+    text = [r.getMessage() for r in caplog.records if r.name == "replay_terrain_map"][-1]
+    block = text.split("ground (cm from ")[1].splitlines()
+    assert block[0].startswith("0.000 m)") and "lowest obstacle return (cm)" in block[0] and "ground returns" in block[0]
+    n = 5   # cells per row: 0.4 m at 0.1 m; four blocks of 4 characters a cell, 3 spaces apart
+    rows = [[line[k * (4 * n + 3) + 4 * j:k * (4 * n + 3) + 4 * j + 4].strip() for j in range(n)] for line in block[1:]
+            for k in range(4)]
+    rows = [rows[i:i + 4] for i in range(0, len(rows), 4)]
+    assert len(rows) == 5 and all(len(line) == 4 * (4 * n + 3) - 3 for line in block[1:]), block
+    for ground, lowest, _bound, count in rows:   # columns x 3.65 .. 4.05: ground up to 3.95, the wall at 4.0
+        assert set(ground[:-1]) <= {"0", "."} and ground[-1] == ".", ground
+        assert set(lowest[:-1]) == {"."} and lowest[-1] in ("6", "7"), lowest
+        assert all(int(n) % 10 == 0 for n in count) and count[-1] == "0", count
+    assert sum(int(n) for _g, _l, _b, count in rows for n in count) >= 10 and "0" in sum((r[0] for r in rows), [])
+    assert mod["main"]([str(bag), "--heights"]) == 2
+    assert "--heights draws the cells of --picture" in capsys.readouterr().err
