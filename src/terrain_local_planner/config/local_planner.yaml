@@ -59,8 +59,8 @@ clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays e
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
 clear_stand_m: 2.0           # returns starting within this above the ray's ground stood on it: skimming rays clear them
                              # (m; 2: every kept return, a walker's upper body too; a lower overhang seen under is forgotten)
-box_epoch_s: 0.0             # a face's box (where its returns lie in the cell, what passages are measured from) holds the
-                             # returns of its last two epochs of this length, not of all time (s; 0: all of them)
+box_epoch_s: 0.0             # a face's hull (where its returns lie in the cell, what passages are measured from) is that of
+                             # the returns of its last two epochs of this length, not of all time (s; 0: all of them)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)

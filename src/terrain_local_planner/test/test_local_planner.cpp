@@ -11,7 +11,7 @@ using terrain_local_planner::CellClass;
 using terrain_local_planner::LocalPlan;
 using terrain_local_planner::LocalPlanner;
 using terrain_local_planner::LocalPlannerParams;
-using terrain_local_planner::ObstacleBox;
+using terrain_local_planner::ObstacleHull;
 using terrain_local_planner::PlannerState;
 using terrain_local_planner::TraversabilityGrid;
 
@@ -453,7 +453,7 @@ namespace
 TraversabilityGrid wallWithFaces(double lo, double hi)
 {
   TraversabilityGrid g = openGrid();
-  g.obstacle_box.assign(g.cls.size(), ObstacleBox());
+  g.obstacle_hull.assign(g.cls.size(), ObstacleHull());
   const auto sub = [&](double y, int r) { return static_cast<std::uint8_t>((y - g.origin_y - r * 0.1) / 0.1 * 256.0); };
   for (int r = 0; r < g.size; ++r)
     for (int c = 0; c < g.size; ++c)
@@ -466,7 +466,7 @@ TraversabilityGrid wallWithFaces(double lo, double hi)
       g.cost[i] = kInf;
       for (const double face : { lo, hi })
         if (y0 < face && face < y1)
-          g.obstacle_box[i].add(0, sub(face, r)), g.obstacle_box[i].add(255, sub(face, r));
+          g.obstacle_hull[i].add(0, sub(face, r)), g.obstacle_hull[i].add(255, sub(face, r));
     }
   return g;
 }
@@ -479,6 +479,88 @@ double wallClearance(double lo, double hi, const Eigen::Vector2d& p)
   return std::hypot(dx, dy);
 }
 }  // namespace
+
+namespace
+{
+// A wall turned phi from square to the route (x = 3.1 at y = 0; thickness t) with one passage of width w
+// across it, centred on the route: every cell the wall's outline crosses is a step cell whose hull holds that
+// outline's part in the cell (returns every 2 mm along it), the cells wholly inside it step cells without.
+// `boxes`: each such cell's hull holds its returns' bounding box instead (what the map kept before the hulls).
+struct TurnedWall
+{
+  double phi, w, t;
+  Eigen::Vector2d centre{ 3.1, 0.0 };
+  Eigen::Vector2d along() const { return { -std::sin(phi), std::cos(phi) }; }  // the wall's long axis
+  Eigen::Vector2d across() const { return { std::cos(phi), std::sin(phi) }; }  // the passage's axis
+  // Distance from p to the wall (the oracle: the outline drawn, not the cells).
+  double clearance(const Eigen::Vector2d& p) const
+  {
+    const double u = along().dot(p - centre), v = across().dot(p - centre);
+    const double dv = std::max(0.0, std::abs(v) - t / 2), du = std::max(0.0, w / 2 - std::abs(u));
+    return std::hypot(du, dv);
+  }
+  bool inside(const Eigen::Vector2d& p) const { return clearance(p) == 0.0; }
+  TraversabilityGrid grid(bool boxes) const
+  {
+    TraversabilityGrid g = openGrid();
+    g.obstacle_hull.assign(g.cls.size(), ObstacleHull());
+    const auto mark = [&](const Eigen::Vector2d& p) {
+      const double fc = (p.x() - g.origin_x) / 0.1, fr = (p.y() - g.origin_y) / 0.1;
+      const int c = static_cast<int>(std::floor(fc)), r = static_cast<int>(std::floor(fr));
+      if (r < 0 || c < 0 || r >= g.size || c >= g.size)
+        return;
+      const std::size_t i = g.index(r, c);
+      g.cls[i] = CellClass::kStep;
+      g.cost[i] = kInf;
+      g.obstacle_hull[i].add(static_cast<std::uint8_t>((fc - c) * 256.0), static_cast<std::uint8_t>((fr - r) * 256.0));
+    };
+    for (double s = -12.0; s <= 12.0; s += 0.002)  // the long faces, beyond the passage
+      if (std::abs(s) >= w / 2)
+        for (const double v : { -t / 2, t / 2 })
+          mark(centre + s * along() + v * across());
+    for (double v = -t / 2; v <= t / 2; v += 0.002)  // the passage's sides
+      for (const double u : { -w / 2, w / 2 })
+        mark(centre + u * along() + v * across());
+    for (int r = 0; r < g.size; ++r)
+      for (int c = 0; c < g.size; ++c)
+      {
+        const std::size_t i = g.index(r, c);
+        if (g.obstacle_hull[i].empty() && inside({ g.origin_x + (c + 0.5) * 0.1, g.origin_y + (r + 0.5) * 0.1 }))
+          g.cls[i] = CellClass::kStep, g.cost[i] = kInf;
+        ObstacleHull& h = g.obstacle_hull[i];
+        if (boxes && !h.empty())
+        {
+          const std::uint8_t x0 = h.x_lo(), x1 = h.x_hi(), y0 = h.y_lo(), y1 = h.y_hi();
+          h.add(x0, y0), h.add(x1, y0), h.add(x0, y1), h.add(x1, y1);
+        }
+      }
+    return g;
+  }
+};
+}  // namespace
+
+TEST(LocalPlanner, APassageInATurnedWallIsMeasuredFromItsFacesNotTheirCellsBoundingBoxes)
+{
+  // A 0.77 m passage in a wall turned 20 deg: 1.5 cm more than the narrow inflation needs. Its sides cross their
+  // cells diagonally; each cell's bounding box reaches about 3.5 cm into the passage (l sin phi cos phi), which
+  // closes it, where the hull of the returns is the face itself.
+  const TurnedWall wall{ 20.0 * M_PI / 180.0, 0.77, 0.4 };
+  LocalPlanner planner(noApproach());
+  const double need = planner.params().narrow_inflation_radius_m;
+  const LocalPlan plan = planner.plan(wall.grid(false), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_NE(plan.reason.find("narrow"), std::string::npos) << plan.reason;
+  bool through = false;
+  for (const auto& p : plan.path)
+  {
+    EXPECT_GE(wall.clearance(p), need - 0.002) << "at " << p.transpose();
+    through = through || std::abs(wall.across().dot(p - wall.centre)) < wall.t / 2;
+  }
+  EXPECT_TRUE(through);
+  LocalPlanner by_boxes(noApproach());
+  const LocalPlan boxed = by_boxes.plan(wall.grid(true), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
+  EXPECT_EQ(boxed.state, PlannerState::kNoPath) << boxed.reason;
+}
 
 TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesReturns)
 {
@@ -503,7 +585,7 @@ TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesRetur
   EXPECT_TRUE(through);
   // Without the returns' boxes the cell centres close it.
   TraversabilityGrid centres = g;
-  centres.obstacle_box.clear();
+  centres.obstacle_hull.clear();
   LocalPlanner by_centres(noApproach());
   EXPECT_EQ(by_centres.plan(centres, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
   // Faces 0.71 m apart in cells whose centres are 0.80 m apart: the centres would open it, the faces close it.

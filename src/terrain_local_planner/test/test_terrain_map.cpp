@@ -12,7 +12,7 @@
 #include "terrain_local_planner/terrain_map.h"
 
 using terrain_local_planner::CellState;
-using terrain_local_planner::ObstacleBox;
+using terrain_local_planner::ObstacleHull;
 using terrain_local_planner::PointsView;
 using terrain_local_planner::TerrainMap;
 using terrain_local_planner::TerrainMapParams;
@@ -840,22 +840,64 @@ TEST(TerrainMap, AnObstacleCellHoldsWhereInItItsReturnsLieAndForgetsItWithThem)
   const auto check = [&](const char* when) {
     int row = 0, col = 0;
     ASSERT_TRUE(map.cellOf(2.537, 0.21, row, col));
-    const ObstacleBox b = map.cell(row, col).obstacle_box;
+    const ObstacleHull b = map.cell(row, col).obstacle_hull;
     ASSERT_FALSE(b.empty()) << when;
     const double res = map.resolution(), x0 = map.originX() + col * res;
-    EXPECT_LE(x0 + b.x_lo * res / 256.0, 2.537 + 1e-6) << when;
-    EXPECT_GE(x0 + (b.x_hi + 1) * res / 256.0, 2.537 - 1e-6) << when;
-    EXPECT_LE(b.x_hi - b.x_lo, 1) << when;
-    EXPECT_LT(b.y_lo, 40) << when;  // returns every 1.3 cm along y: the box spans the cell's y
-    EXPECT_GT(b.y_hi, 215) << when;
-    EXPECT_TRUE(at(map, 1.55, 0.0).obstacle_box.empty()) << when;
+    EXPECT_LE(x0 + b.x_lo() * res / 256.0, 2.537 + 1e-6) << when;
+    EXPECT_GE(x0 + (b.x_hi() + 1) * res / 256.0, 2.537 - 1e-6) << when;
+    EXPECT_LE(b.x_hi() - b.x_lo(), 1) << when;
+    EXPECT_LT(b.y_lo(), 40) << when;  // returns every 1.3 cm along y: the box spans the cell's y
+    EXPECT_GT(b.y_hi(), 215) << when;
+    EXPECT_TRUE(at(map, 1.55, 0.0).obstacle_hull.empty()) << when;
   };
   check("after the update");
   map.moveTo(1.03, 0.47);
   check("after the window moved");
   map.moveTo(60.0, 0.0);  // the cell leaves the window, its returns and their box with it
   map.moveTo(0.0, 0.0);
-  EXPECT_TRUE(at(map, 2.537, 0.21).obstacle_box.empty());
+  EXPECT_TRUE(at(map, 2.537, 0.21).obstacle_hull.empty());
+}
+
+TEST(TerrainMap, AFaceAcrossACellAtAnAngleIsHeldAlongTheFaceNotByItsBoundingBox)
+{
+  // A face turned 25 deg from the y axis: the support points of a cell's hull are returns on it (within a 256th
+  // of the cell), and reach its ends; the bounding box of the same returns has a corner 3-4 cm off the face.
+  const double phi = 25.0 * M_PI / 180.0;
+  const Eigen::Vector2d p0(2.5, 0.0), dir(std::sin(phi), std::cos(phi)), normal(std::cos(phi), -std::sin(phi));
+  std::vector<float> face;
+  for (double s = -0.5; s <= 0.5; s += 0.004)
+    for (double z = 0.05; z <= 0.5; z += 0.05)
+    {
+      const Eigen::Vector2d q = p0 + s * dir;
+      face.insert(face.end(), { static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(z) });
+    }
+  const std::vector<float> none;
+  TerrainMap map;
+  map.moveTo(0.0, 0.0);
+  map.update(PointsView{ none.data(), 0, 3 }, PointsView{ face.data(), face.size() / 3, 3 },
+             Eigen::Vector3d(0.0, 0.0, kSensorHeight), 0.0);
+  const Eigen::Vector2d mid = p0 + 0.21 * dir;
+  int row = 0, col = 0;
+  ASSERT_TRUE(map.cellOf(mid.x(), mid.y(), row, col));
+  const ObstacleHull h = map.cell(row, col).obstacle_hull;
+  ASSERT_FALSE(h.empty());
+  const double res = map.resolution(), k = res / 256.0, x0 = map.originX() + col * res, y0 = map.originY() + row * res;
+  const auto metres = [&](std::uint8_t fx, std::uint8_t fy) {
+    return Eigen::Vector2d(x0 + (fx + 0.5) * k, y0 + (fy + 0.5) * k);
+  };
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t j = 0; j < 8; ++j)
+  {
+    const Eigen::Vector2d v = metres(h.x[j], h.y[j]);
+    EXPECT_LT(std::abs(normal.dot(v - p0)), 0.001) << "support point " << j;
+    lo = std::min(lo, dir.dot(v - p0)), hi = std::max(hi, dir.dot(v - p0));
+  }
+  EXPECT_GT(hi - lo, res / std::cos(phi) - 0.01) << "the hull spans the face's part in the cell";
+  double box_off = 0.0;
+  for (const auto& corner : { metres(h.x_lo(), h.y_lo()), metres(h.x_hi(), h.y_hi()), metres(h.x_lo(), h.y_hi()),
+                              metres(h.x_hi(), h.y_lo()) })
+    box_off = std::max(box_off, std::abs(normal.dot(corner - p0)));
+  EXPECT_GT(box_off, 0.03) << "the bounding box stands off the face";
 }
 
 TEST(TerrainMap, WithBoxEpochsAFacesBoxHoldsOnlyItsLastTwoEpochsOfReturns)
@@ -882,15 +924,15 @@ TEST(TerrainMap, WithBoxEpochsAFacesBoxHoldsOnlyItsLastTwoEpochsOfReturns)
     };
     scan(early, 0.0);
     scan(late, 1.2);  // epoch 1: the box is epochs 0 and 1
-    EXPECT_FALSE(at(map, 2.54, 0.25).obstacle_box.empty());
+    EXPECT_FALSE(at(map, 2.54, 0.25).obstacle_hull.empty());
     scan(late, 2.3);  // epoch 2: epochs 1 and 2
-    return at(map, 2.54, 0.25).obstacle_box;
+    return at(map, 2.54, 0.25).obstacle_hull;
   };
   const double k = TerrainMapParams().resolution_m / 256.0;  // metres per box unit
-  const ObstacleBox all = boxAfter(0.0), recent = boxAfter(1.0);
-  EXPECT_NEAR((all.x_hi - all.x_lo) * k, 0.03, 0.002) << "every return since the cell was first seen";
-  EXPECT_LE(recent.x_hi - recent.x_lo, 1) << "the early face is two epochs old";
-  EXPECT_EQ(recent.x_hi, all.x_hi);
+  const ObstacleHull all = boxAfter(0.0), recent = boxAfter(1.0);
+  EXPECT_NEAR((all.x_hi() - all.x_lo()) * k, 0.03, 0.002) << "every return since the cell was first seen";
+  EXPECT_LE(recent.x_hi() - recent.x_lo(), 1) << "the early face is two epochs old";
+  EXPECT_EQ(recent.x_hi(), all.x_hi());
   EXPECT_THROW(
       [] {
         TerrainMapParams p;

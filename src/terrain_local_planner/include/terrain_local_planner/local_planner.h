@@ -186,7 +186,7 @@ private:
   std::vector<Eigen::Vector2d> previous_;  // the previous cycle's plan (odom), empty after a cycle without one
   // Offsets from a hazard cell, by the distance d of their centre from its centre: disc_ within the inflation
   // less half a cell's diagonal (lethal wherever in the hazard cell its returns lie), ring_ within half a
-  // diagonal of the inflation (lethal when within it of the hazard: its centre, or its obstacle box), soft_disc_
+  // diagonal of the inflation (lethal when within it of the hazard: its centre, or its obstacle hull), soft_disc_
   // beyond the ring, out to the clearance radius.
   std::vector<std::pair<int, int>> disc_;
   struct RingCell

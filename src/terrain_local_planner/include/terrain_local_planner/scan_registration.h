@@ -6,7 +6,7 @@
 // The map is kept in a corrected odom frame: corrected = odom + offset(). Each scan's obstacle returns (already
 // corrected by offset()) are matched against the map's obstacle cells before the scan is added: the score of a
 // shift is the sum over the returns of the occupancy at the shifted point, bilinear on a grid of half cells (1
-// where a cell's obstacle returns lie, from its ObstacleBox, then blurred by [1 2 1] / 4 each way), searched
+// where a cell's obstacle returns lie, from its ObstacleHull, then blurred by [1 2 1] / 4 each way), searched
 // coarse to fine. Ties (a lone straight wall is free along itself)
 // go to the smallest shift. A fraction `gain` of the best shift is applied per scan, its rate capped at
 // max_rate_mps (what odometry drifts at: a body moving alone in view drags the map by at most that).
@@ -106,7 +106,7 @@ private:
   float groundAround(int r, int c) const;
 
   // Marks the fine cells of patch cell (r, c) its obstacle returns cover; then the blur of the fine grid.
-  void markFine(int r, int c, const ObstacleBox& box);
+  void markFine(int r, int c, const ObstacleHull& box);
   void blurFine();
 
   std::vector<float> fine_;  // fine_n_ x fine_n_ (half cells), row-major: obstacle returns rising min_height_m,

@@ -102,7 +102,7 @@ struct TerrainMapParams
                                ///< it elsewhere); 2 m covers every return the map keeps (max_point_above_sensor_m),
                                ///< so an overhang lower than that is forgotten once rays pass under it in
                                ///< clear_after_scans scans without hitting it (the simulated world has none)
-  double box_epoch_s = 0.0;    ///< a cell's ObstacleBox holds its obstacle returns of its last two epochs of this
+  double box_epoch_s = 0.0;    ///< a cell's ObstacleHull is that of its obstacle returns of its last two epochs of this
                                ///< length with returns (the current one and the one before), not of all time: the
                                ///< face a passage is measured from then carries only seconds' worth of residual
                                ///< drift and of the range noise's extremes, seconds (0: every return since the
@@ -121,21 +121,38 @@ struct UpdateStats
   std::size_t cells_cleared = 0;   ///< cells whose obstacle returns were cleared by rays through them
 };
 
-/// Where in its cell a cell's obstacle returns lie: their bounding box in 256ths of the cell side from the
-/// cell's lower-left corner, both ends inclusive (x_lo > x_hi: no obstacle return). A wall face's cell holds its
-/// face to a few millimetres, where the cell centre says it only to half a cell (what a passage a few
-/// centimetres wider than the vehicle needs).
-struct ObstacleBox
+/// Where in its cell a cell's obstacle returns lie: for each of the 8 directions k * 45 deg (k = 0: +x,
+/// counter-clockwise) the return farthest along it (its support point), in 256ths of the cell side from the
+/// cell's lower-left corner. In the order of k these run counter-clockwise round the returns' convex hull, and
+/// the polygon through them is that hull to within a few millimetres (every vertex is a return): a wall's face
+/// across the cell at any angle is a thin sliver along the face. The axis-aligned bounding box this replaced
+/// stood l sin(phi) cos(phi) off a face at phi to the axes (4 cm across a 0.1 m cell at 25 deg: narrow 13 lost
+/// 8 cm of a 0.82 m passage in a wall turned 20 deg), what a passage a few centimetres wider than the vehicle
+/// cannot spare.
+struct ObstacleHull
 {
-  std::uint8_t x_lo = 255, x_hi = 0, y_lo = 255, y_hi = 0;
-  bool empty() const { return x_lo > x_hi; }
+  std::array<std::uint8_t, 8> x{}, y{};  ///< support point of direction k (valid unless empty())
+  bool any = false;                      ///< a return was added
+  bool empty() const { return !any; }
   void add(std::uint8_t fx, std::uint8_t fy)
   {
-    x_lo = std::min(x_lo, fx);
-    x_hi = std::max(x_hi, fx);
-    y_lo = std::min(y_lo, fy);
-    y_hi = std::max(y_hi, fy);
+    if (!any)
+    {
+      x.fill(fx), y.fill(fy), any = true;
+      return;
+    }
+    for (std::size_t k = 0; k < 8; ++k)
+      if (along(k, fx, fy) > along(k, x[k], y[k]))
+        x[k] = fx, y[k] = fy;
   }
+  /// Direction k as (dx, dy) in {-1, 0, 1}: (1, 0), (1, 1), (0, 1), (-1, 1), ... (not normalised: only compared)
+  static constexpr std::array<int, 8> kDx{ 1, 1, 0, -1, -1, -1, 0, 1 }, kDy{ 0, 1, 1, 1, 0, -1, -1, -1 };
+  static int along(std::size_t k, std::uint8_t fx, std::uint8_t fy) { return kDx[k] * fx + kDy[k] * fy; }
+  // The axis-aligned extremes (what a bounding box held), in 256ths of the cell.
+  std::uint8_t x_lo() const { return x[4]; }
+  std::uint8_t x_hi() const { return x[0]; }
+  std::uint8_t y_lo() const { return y[6]; }
+  std::uint8_t y_hi() const { return y[2]; }
 };
 
 /// One cell's state (a copy), as the tests and the binding read it.
@@ -149,7 +166,7 @@ struct CellState
   std::uint32_t count = 0;          ///< all returns (ground + obstacle)
   double last_seen = 0.0;           ///< stamp of the last return or ray, seconds (-inf: never)
   std::uint8_t contradictions = 0;  ///< updates whose rays passed through its obstacle returns since its last one
-  ObstacleBox obstacle_box;         ///< where in the cell its obstacle returns lie
+  ObstacleHull obstacle_hull;       ///< where in the cell its obstacle returns lie
 };
 
 class TerrainMap
@@ -251,7 +268,7 @@ public:
   const std::vector<std::uint32_t>& groundCountLayer() const { return ground_count_; }
   const std::vector<std::uint32_t>& countLayer() const { return count_; }
   const std::vector<double>& lastSeenLayer() const { return last_seen_; }
-  const std::vector<ObstacleBox>& obstacleBoxLayer() const { return obstacle_box_; }
+  const std::vector<ObstacleHull>& obstacleHullLayer() const { return obstacle_hull_; }
 
 private:
   int wrap(long long global) const
@@ -344,8 +361,8 @@ private:
   bool placed_ = false;                        // moveTo called at least once
   Eigen::Vector2d robot_ = Eigen::Vector2d::Zero();
   std::vector<float> ground_, min_z_, max_z_, upper_bound_;  // ground mean, obstacle min / max, ray bound
-  std::vector<ObstacleBox> obstacle_box_;                    // where in the cell its obstacle returns lie
-  std::vector<ObstacleBox> box_now_;                         // of them, those of the current box epoch
+  std::vector<ObstacleHull> obstacle_hull_;                  // where in the cell its obstacle returns lie
+  std::vector<ObstacleHull> hull_now_;                       // of them, those of the current epoch (box_epoch_s)
   std::vector<std::int64_t> box_epoch_;                      // that epoch (box_epoch_s; INT64_MIN: none yet)
   std::int64_t epoch_now_ = 0;                               // the epoch of the update running
   std::vector<std::uint32_t> ground_count_, count_;

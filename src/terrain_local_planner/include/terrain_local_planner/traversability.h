@@ -127,16 +127,16 @@ struct TraversabilityGrid
   double resolution_m = 0.1;  ///< cell side, metres
   double origin_x = 0.0;      ///< lower-left corner of cell (0, 0), metres (odom)
   double origin_y = 0.0;
-  std::vector<float> cost;                ///< dimensionless, >= 0; +inf = not traversable
-  std::vector<CellClass> cls;             ///< why
-  std::vector<float> step_m;              ///< step height, metres (0 where unobserved)
-  std::vector<float> slope_deg;           ///< plane slope, degrees (0 where no plane)
-  std::vector<float> roughness_m;         ///< RMS plane residual, metres
-  std::vector<float> height_m;            ///< g (ground or lowest obstacle return), NaN where unobserved
-  std::vector<ObstacleBox> obstacle_box;  ///< where in the cell its obstacle returns lie, on step cells whose
-                                          ///< returns are a face (over its ground or alone) and on negative cells
-                                          ///< holding a face over their ground (a wall's foot): the planner's
-                                          ///< inflation measures from them; empty elsewhere
+  std::vector<float> cost;                  ///< dimensionless, >= 0; +inf = not traversable
+  std::vector<CellClass> cls;               ///< why
+  std::vector<float> step_m;                ///< step height, metres (0 where unobserved)
+  std::vector<float> slope_deg;             ///< plane slope, degrees (0 where no plane)
+  std::vector<float> roughness_m;           ///< RMS plane residual, metres
+  std::vector<float> height_m;              ///< g (ground or lowest obstacle return), NaN where unobserved
+  std::vector<ObstacleHull> obstacle_hull;  ///< where in the cell its obstacle returns lie, on step cells whose
+                                            ///< returns are a face (over its ground or alone) and on negative cells
+                                            ///< holding a face over their ground (a wall's foot): the planner's
+                                            ///< inflation measures from them; empty elsewhere
 
   std::size_t index(int row, int col) const { return static_cast<std::size_t>(row) * size + col; }
   /// Cell holding odom (x, y); false outside.
@@ -172,7 +172,7 @@ private:
   bool isNegative(int row, int col) const;
   void faceReferences(int begin, int end);      // ref_: gnd_ less the face-lifted ground cells beside a wall's face;
                                                 // floor_in_, face_step_ (and its row pass into tmp_face_)
-  void keepFaceBoxes(int begin, int end);       // obstacle_box: kept on the cells whose hazard is their returns
+  void keepFaceHulls(int begin, int end);       // obstacle_hull: kept on the cells whose hazard is their returns
   void markHoleIslands(const TerrainMap& map);  // enclosed unobserved islands -> kNegative (one thread, whole grid)
 
   TraversabilityParams params_;

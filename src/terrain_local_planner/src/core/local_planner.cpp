@@ -1,6 +1,7 @@
 #include "terrain_local_planner/local_planner.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -35,33 +36,68 @@ void takePath(const TraversabilityGrid& grid, const dem_global_planner::AStarRes
     out.path.push_back(cellCentre(grid, c.row, c.col));
 }
 
-// An observed hazard as inflate and centreInPassage measure it: a face cell's obstacle returns (their box),
-// any other hazard cell's centre; metres, in the frame of the cell's lower-left corner given to extentOf.
-struct HazardBox
+// An observed hazard as inflate and centreInPassage measure it: a face cell's obstacle returns (the polygon of
+// their hull's support points), any other hazard cell's centre; metres, in the frame of the cell's lower-left
+// corner given to shapeOf.
+struct HazardShape
 {
-  double x_lo, x_hi, y_lo, y_hi;
-  double distance2(const Eigen::Vector2d& p) const
+  std::array<Eigen::Vector2d, 8> v;  // counter-clockwise, repeats allowed (all equal: a point)
+  double x_lo, x_hi, y_lo, y_hi;     // their bounding box: its distance never exceeds the polygon's
+  bool point = false;
+
+  double boxDistance2(const Eigen::Vector2d& p) const
   {
     const double dx = std::max({ x_lo - p.x(), 0.0, p.x() - x_hi }), dy = std::max({ y_lo - p.y(), 0.0, p.y() - y_hi });
     return dx * dx + dy * dy;
   }
+  double distance2(const Eigen::Vector2d& p) const
+  {
+    if (point)
+      return (p - v[0]).squaredNorm();
+    double best = std::numeric_limits<double>::infinity(), area = 0.0;
+    bool inside = true;
+    for (std::size_t k = 0; k < v.size(); ++k)
+    {
+      const Eigen::Vector2d& a = v[k];
+      const Eigen::Vector2d e = v[(k + 1) % v.size()] - a, q = p - a;
+      const double len2 = e.squaredNorm();
+      const double t = len2 > 0.0 ? std::clamp(q.dot(e) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, (q - t * e).squaredNorm());
+      inside = inside && e.x() * q.y() - e.y() * q.x() >= 0.0;
+      area += a.x() * v[(k + 1) % v.size()].y() - a.y() * v[(k + 1) % v.size()].x();
+    }
+    return inside && area > 1e-12 ? 0.0 : best;  // a sliver of no area (a line of returns): its edges' distance
+  }
   double distance(const Eigen::Vector2d& p) const { return std::sqrt(distance2(p)); }
+  // Whether p lies within sqrt(limit2): the box first (most ring cells are decided by it).
+  bool within2(const Eigen::Vector2d& p, double limit2) const
+  {
+    return boxDistance2(p) <= limit2 && distance2(p) <= limit2;
+  }
 };
 
-// Hazard cell i's extent, its lower-left corner at (x0, y0).
-HazardBox extentOf(const TraversabilityGrid& g, std::size_t i, double x0, double y0)
+// Hazard cell i's shape, its lower-left corner at (x0, y0).
+HazardShape shapeOf(const TraversabilityGrid& g, std::size_t i, double x0, double y0)
 {
   const double res = g.resolution_m, k = res / 256.0;
-  if (g.obstacle_box.size() == g.cls.size() && !g.obstacle_box[i].empty())
+  HazardShape h;
+  if (g.obstacle_hull.size() == g.cls.size() && !g.obstacle_hull[i].empty())
   {
-    const ObstacleBox& b = g.obstacle_box[i];  // 256ths of the cell, both ends inclusive
-    return { x0 + b.x_lo * k, x0 + (b.x_hi + 1) * k, y0 + b.y_lo * k, y0 + (b.y_hi + 1) * k };
+    const ObstacleHull& o = g.obstacle_hull[i];  // 256ths of the cell: each return's bin, its middle here
+    for (std::size_t j = 0; j < h.v.size(); ++j)
+      h.v[j] = Eigen::Vector2d(x0 + (o.x[j] + 0.5) * k, y0 + (o.y[j] + 0.5) * k);
+    h.x_lo = x0 + (o.x_lo() + 0.5) * k, h.x_hi = x0 + (o.x_hi() + 0.5) * k;
+    h.y_lo = y0 + (o.y_lo() + 0.5) * k, h.y_hi = y0 + (o.y_hi() + 0.5) * k;
+    return h;
   }
-  return { x0 + 0.5 * res, x0 + 0.5 * res, y0 + 0.5 * res, y0 + 0.5 * res };
+  h.v.fill(Eigen::Vector2d(x0 + 0.5 * res, y0 + 0.5 * res));
+  h.x_lo = h.x_hi = h.v[0].x(), h.y_lo = h.y_hi = h.v[0].y();
+  h.point = true;
+  return h;
 }
 
 // The hazards within `reach` cells of odom point p, into `out` (cleared first).
-void hazardsNear(const TraversabilityGrid& g, const Eigen::Vector2d& p, int reach, std::vector<HazardBox>& out)
+void hazardsNear(const TraversabilityGrid& g, const Eigen::Vector2d& p, int reach, std::vector<HazardShape>& out)
 {
   out.clear();
   const double res = g.resolution_m;
@@ -70,15 +106,16 @@ void hazardsNear(const TraversabilityGrid& g, const Eigen::Vector2d& p, int reac
   for (int r = std::max(0, r0 - reach); r <= std::min(g.size - 1, r0 + reach); ++r)
     for (int c = std::max(0, c0 - reach); c <= std::min(g.size - 1, c0 + reach); ++c)
       if (isObservedHazard(g.cls[g.index(r, c)]))
-        out.push_back(extentOf(g, g.index(r, c), g.origin_x + c * res, g.origin_y + r * res));
+        out.push_back(shapeOf(g, g.index(r, c), g.origin_x + c * res, g.origin_y + r * res));
 }
 
-double clearanceAmong(const std::vector<HazardBox>& hazards, const Eigen::Vector2d& p)
+double clearanceAmong(const std::vector<HazardShape>& hazards, const Eigen::Vector2d& p)
 {
-  double best = std::numeric_limits<double>::infinity();
-  for (const HazardBox& h : hazards)
-    best = std::min(best, h.distance(p));
-  return best;
+  double best2 = std::numeric_limits<double>::infinity();
+  for (const HazardShape& h : hazards)
+    if (h.boxDistance2(p) < best2)
+      best2 = std::min(best2, h.distance2(p));
+  return std::sqrt(best2);
 }
 
 // Two-pass chamfer distance transform in place (Borgefors 1986, weights 1 and sqrt 2): each cell's
@@ -303,20 +340,20 @@ void LocalPlanner::narrowCost(const TraversabilityGrid& grid, double hard)
 
 void LocalPlanner::inflateRing(const TraversabilityGrid& grid, int r, int c, double hard, bool clearance)
 {
-  // A cell with an obstacle box (a wall's face, Traversability says which) is as far as its returns, to
+  // A cell with an obstacle hull (a wall's face, Traversability says which) is as far as its returns, to
   // millimetres; other hazards (a pit, a wall's top seen as ground) are as far as their centre.
   const int n = grid.size;
   const double res = grid.resolution_m, half = 0.5 * res, hard2 = (hard + 1e-9) * (hard + 1e-9);
   const std::size_t i = grid.index(r, c);
-  const bool boxed = grid.obstacle_box.size() == grid.cls.size() && !grid.obstacle_box[i].empty();
-  const HazardBox box = extentOf(grid, i, -half, -half);  // from the hazard cell's centre
+  const bool faced = grid.obstacle_hull.size() == grid.cls.size() && !grid.obstacle_hull[i].empty();
+  const HazardShape shape = shapeOf(grid, i, -half, -half);  // from the hazard cell's centre
   for (const RingCell& ring : ring_)
   {
     const int rr = r + ring.dr, cc = c + ring.dc;
     if (rr < 0 || rr >= n || cc < 0 || cc >= n)
       continue;
     const bool lethal =
-        boxed ? box.distance2(Eigen::Vector2d(ring.dc * res, ring.dr * res)) <= hard2 : ring.d <= hard + 1e-9;
+        faced ? shape.within2(Eigen::Vector2d(ring.dc * res, ring.dr * res), hard2) : ring.d <= hard + 1e-9;
     const std::size_t j = grid.index(rr, cc);
     if (lethal)
       cost_[j] = kInfF;
@@ -379,7 +416,7 @@ bool LocalPlanner::centreInPassage(const TraversabilityGrid& grid, std::vector<E
   const int reach = static_cast<int>(std::ceil((need + shift + slide) / grid.resolution_m)) + 1;
   const std::size_t n = path.size();
   const double stand = 2.0 * params_.footprint_front_m;
-  std::vector<HazardBox> near;
+  std::vector<HazardShape> near;
   std::vector<Eigen::Vector2d> offset(n, Eigen::Vector2d::Zero());
   std::vector<bool> moved(n, false);
   std::vector<std::size_t> moved_at;

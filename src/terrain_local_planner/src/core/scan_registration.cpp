@@ -19,7 +19,7 @@ void require(bool ok, const std::string& what)
 
 constexpr double kMaxDtS = 0.5;  // a longer gap between scans (a pause, a dropped scan) moves no faster
 constexpr int kSectors = 8;      // azimuth sectors of sectorsAgree
-constexpr int kSub = 2;          // fine cells per map cell side: where in its cell a face lies (ObstacleBox)
+constexpr int kSub = 2;          // fine cells per map cell side: where in its cell a face lies (ObstacleHull)
 }  // namespace
 
 ScanRegistration::ScanRegistration(const ScanRegistrationParams& p) : params_(p)
@@ -125,7 +125,7 @@ void ScanRegistration::readOccupancy(const TerrainMap& map, const Eigen::Vector2
       const std::size_t i = map.storageIndex(row0 + r, col0 + c);
       if (count[i] > ground_count[i] && !moved_[static_cast<std::size_t>(r) * patch_ + c] &&
           map.obstacleMaxZLayer()[i] >= groundAround(r, c) + params_.min_height_m)
-        markFine(r, c, map.obstacleBoxLayer()[i]);
+        markFine(r, c, map.obstacleHullLayer()[i]);
     }
   blurFine();
 }
@@ -155,9 +155,9 @@ std::array<float, kSub + 2> axisWeights(int lo, int hi)
 }
 }  // namespace
 
-void ScanRegistration::markFine(int r, int c, const ObstacleBox& box)
+void ScanRegistration::markFine(int r, int c, const ObstacleHull& box)
 {
-  const auto wx = axisWeights(box.x_lo, box.x_hi), wy = axisWeights(box.y_lo, box.y_hi);
+  const auto wx = axisWeights(box.x_lo(), box.x_hi()), wy = axisWeights(box.y_lo(), box.y_hi());
   for (int j = 0; j < kSub + 2; ++j)
     for (int i = 0; i < kSub + 2; ++i)
     {

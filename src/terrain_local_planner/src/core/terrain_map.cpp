@@ -68,8 +68,8 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   ground_.resize(cells);
   min_z_.resize(cells);
   max_z_.resize(cells);
-  obstacle_box_.resize(cells);
-  box_now_.resize(cells);
+  obstacle_hull_.resize(cells);
+  hull_now_.resize(cells);
   box_epoch_.resize(cells);
   upper_bound_.resize(cells);
   ground_count_.resize(cells);
@@ -105,7 +105,7 @@ void TerrainMap::clearStorage(std::size_t i)
   ground_[i] = 0.0f;
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
-  obstacle_box_[i] = box_now_[i] = ObstacleBox();
+  obstacle_hull_[i] = hull_now_[i] = ObstacleHull();
   box_epoch_[i] = std::numeric_limits<std::int64_t>::min();
   upper_bound_[i] = kInfF;
   ground_count_[i] = 0;
@@ -195,7 +195,7 @@ CellState TerrainMap::cell(int row, int col) const
   s.count = count_[i];
   s.last_seen = last_seen_[i];
   s.contradictions = contradictions_[i];
-  s.obstacle_box = obstacle_box_[i];
+  s.obstacle_hull = obstacle_hull_[i];
   return s;
 }
 
@@ -226,12 +226,12 @@ inline void TerrainMap::addReturn(std::size_t i, float z, bool ground, double st
     max_z_[i] = std::max(max_z_[i], z);
     if (params_.box_epoch_s > 0.0 && box_epoch_[i] != epoch_now_)
     {
-      obstacle_box_[i] = box_now_[i];  // the last epoch with returns; older ones are forgotten
-      box_now_[i] = ObstacleBox();
+      obstacle_hull_[i] = hull_now_[i];  // the last epoch with returns; older ones are forgotten
+      hull_now_[i] = ObstacleHull();
       box_epoch_[i] = epoch_now_;
     }
-    box_now_[i].add(fx, fy);
-    obstacle_box_[i].add(fx, fy);
+    hull_now_[i].add(fx, fy);
+    obstacle_hull_[i].add(fx, fy);
     contradictions_[i] = 0;  // seen again: whatever contradicted it before is outdated
     hit_seq_[i] = update_seq_;
   }
@@ -282,7 +282,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   }
   min_z_[i] = kInfF;
   max_z_[i] = -kInfF;
-  obstacle_box_[i] = box_now_[i] = ObstacleBox();
+  obstacle_hull_[i] = hull_now_[i] = ObstacleHull();
   contradictions_[i] = 0;
   cleared_at_[i] = stamp;
   cleared_rise_[i] = top - end_z;

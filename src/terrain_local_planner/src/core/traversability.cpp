@@ -195,7 +195,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
     for (auto* v : { &out_.cost, &out_.step_m, &out_.slope_deg, &out_.roughness_m, &out_.height_m })
       v->assign(cells, 0.0f);
     out_.cls.assign(cells, CellClass::kFree);
-    out_.obstacle_box.assign(cells, ObstacleBox());
+    out_.obstacle_hull.assign(cells, ObstacleHull());
     plane_r_ = std::max(1, cellsOf(params_.plane_window_radius_m, res));
     step_r_ = std::max(1, cellsOf(params_.step_window_radius_m, res));
     neg_r_ = std::max(1, cellsOf(params_.negative_window_radius_m, res));
@@ -232,7 +232,7 @@ const TraversabilityGrid& Traversability::compute(const TerrainMap& map, double 
   forRowBands(n_, threads, kChunksPerThread, [&](int begin, int end, int) {
     windowExtremes(begin, end);
     classify(map, stopping_distance_m, prior, begin, end);
-    keepFaceBoxes(begin, end);
+    keepFaceHulls(begin, end);
   });
   markHoleIslands(map);
   return out_;
@@ -246,7 +246,7 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
   const auto& ub = map.upperBoundLayer();
   const auto& gc = map.groundCountLayer();
   const auto& count = map.countLayer();
-  const auto& box = map.obstacleBoxLayer();
+  const auto& hull = map.obstacleHullLayer();
   const int sr0 = map.storageRowOffset(), sc0 = map.storageColOffset();
   const float step_max = static_cast<float>(params_.max_step_m);
   for (int r = begin; r < end; ++r)
@@ -273,7 +273,7 @@ void Traversability::unwrap(const TerrainMap& map, int begin, int end)
       low_[w] = std::min(has_ground ? ground[s] : kInfF, has_obstacle ? min_z[s] : kInfF);
       face_[w] = obstacle_cell ? kFaceOverGround : (has_obstacle && !has_ground ? kFaceAlone : 0);
       out_.height_m[w] = g_[w];
-      out_.obstacle_box[w] = box[s];
+      out_.obstacle_hull[w] = hull[s];
     }
   }
 }
@@ -428,16 +428,16 @@ void Traversability::faceReferences(int begin, int end)
     }
 }
 
-void Traversability::keepFaceBoxes(int begin, int end)
+void Traversability::keepFaceHulls(int begin, int end)
 {
   for (std::size_t w = static_cast<std::size_t>(begin) * n_; w < static_cast<std::size_t>(end) * n_; ++w)
   {
     // A step cell whose returns are a face (over its ground or alone), a negative one holding a face over its
     // ground (a wall's foot); elsewhere the returns need not lie where the hazard is (a pit floor's, a ledge
-    // edge's stray return): the cell's centre, as before the boxes.
+    // edge's stray return): the cell's centre, as before the hulls.
     const CellClass cls = out_.cls[w];
     if (!((cls == CellClass::kStep && face_[w] != 0) || (cls == CellClass::kNegative && face_[w] == kFaceOverGround)))
-      out_.obstacle_box[w] = ObstacleBox();
+      out_.obstacle_hull[w] = ObstacleHull();
   }
 }
 
