@@ -10,7 +10,8 @@ import pytest
 from scipy import stats
 
 from nanuk_evaluation.report import (ENDINGS, aggregate, censored_median, compare_markdown, ending, endings,
-                                     TALLIES, entered_markdown, rerun_markdown,
+                                     TALLIES, entered_markdown, passages_markdown, required_passage_m,
+                                     rerun_markdown,
                                      endings_markdown, main, mean_ci, per_family_tables_markdown, pooled_ratio_ci,
                                      table_markdown, wilson, write_report)
 
@@ -224,6 +225,35 @@ def test_entered_lists_each_hazard_the_simulator_saw_entered_with_its_size(tmp_p
     (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     assert main(["entered", str(tmp_path)]) == 0
     assert capsys.readouterr().out.strip() == md
+
+
+def test_the_required_passage_is_the_narrowest_spanning_walls_widest_passage():
+    walls = [dict(type="wall", full_span=True, passages=[dict(width=0.80), dict(width=0.95)]),
+             dict(type="wall", full_span=True, passages=[dict(width=0.85)]),
+             dict(type="wall", full_span=False, passages=[dict(width=0.70)]),   # a way round its end
+             dict(type="pit")]
+    assert required_passage_m(walls) == pytest.approx(0.85)
+    assert math.isinf(required_passage_m(walls[2:]))
+
+
+def test_passages_lists_each_trials_walls_and_tallies_endings_by_the_collision_width(tmp_path, capsys):
+    from nanuk_description.dimensions import vehicle_dimensions
+    from nanuk_sim.procedural import generate
+
+    rows = [row("fused", "narrow", 3, 1, 0), row("fused", "narrow", 5, 1, 0, reached=False, end="no_route"),
+            row("fused", "pits", 3, 2, 0)]                       # no wall: not listed
+    md = passages_markdown([("run", rows)])
+    need = {s: required_passage_m(generate("narrow", s).info["hazards"]) for s in (3, 5)}
+    width = vehicle_dimensions().width_m
+    assert "| run | narrow__s3__fused | " in md and f"| {need[3]:.3f} | {need[3] / width:.2f} | goal |" in md
+    assert f"| {need[5]:.3f} | {need[5] / width:.2f} | no_route |" in md
+    assert "pits__s3" not in md
+    assert all(need[s] < vehicle_dimensions().collision_width_m for s in (3, 5))   # 0.841 and 0.743 m here
+    assert "| run | narrower than the collision width | 2 | goal 1, no_route 1 |" in md
+    assert passages_markdown([("run", [row("fused", "pits", 3, 2, 0)])]) == ""
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["passages", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.strip() == passages_markdown([(str(tmp_path), rows)])
 
 
 def test_write_report_files(tmp_path):

@@ -18,6 +18,7 @@ Intervals (every one seeded, so a report is repeatable):
     python3 -m nanuk_evaluation.report compare OLD/trials.jsonl NEW/trials.jsonl   # before / after a rescoring
     python3 -m nanuk_evaluation.report rerun RUN1/trials.jsonl RUN2/trials.jsonl   # same endings, trial by trial
     python3 -m nanuk_evaluation.report entered OUT            # each hazard the simulator saw entered, and its size
+    python3 -m nanuk_evaluation.report passages OUT...        # the passages each trial had to take, and its ending
 """
 from __future__ import annotations
 
@@ -36,7 +37,8 @@ from scipy import stats
 from nanuk_evaluation.evaluation import RunParams, load_rows, score_recording, terrain_label
 from nanuk_sim.geotiff import read_terrain_tif
 from nanuk_sim.outcomes import entered_hazard_id
-from nanuk_sim.procedural import KINDS
+from nanuk_description.dimensions import vehicle_dimensions
+from nanuk_sim.procedural import KINDS, CourseParams, generate
 
 LOG = logging.getLogger(__name__)
 
@@ -586,6 +588,48 @@ def entered_markdown(out: Path, rows: list[dict]) -> str:
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
+def required_passage_m(hazards: list[dict]) -> float:
+    """The widest passage of the narrowest wall a route must pass: over the walls that span the whole terrain
+    (`full_span`: no way round), the least of each one's widest passage (m); inf when no wall spans it."""
+    widths = [max(q["width"] for q in h["passages"]) for h in hazards
+              if h.get("type") == "wall" and h.get("full_span") and h.get("passages")]
+    return min(widths) if widths else math.inf
+
+
+def passages_markdown(runs: list[tuple[str, list[dict]]]) -> str:
+    """The passages of the walls each procedural trial of the runs had to pass, as this commit's generator draws
+    its terrain with the default course (`generate(kind, seed)`), against how it ended; then the endings by
+    whether that passage is narrower than the vehicle's collision width (the wheels' contact spheres, wider
+    than its footprint: such a passage can only be squeezed through). '' when no trial had a wall spanning it."""
+    dims = vehicle_dimensions()
+    course = CourseParams()
+    lines = ["| Run | Trial | Walls spanning the terrain: passages (m) | Required (m) | Vehicle widths | Ending |",
+             "|---|---|---|---|---|---|"]
+    tally: dict[tuple[str, bool], dict[str, int]] = {}
+    for name, rows in runs:
+        for r in sorted((r for r in rows if r.get("status") == "ok" and r["terrain"] in KINDS),
+                        key=lambda r: (terrain_order(terrain_name(r)), seed_order(r), r["key"])):
+            hazards = generate(r["terrain"], int(r["seed"]), course).info.get("hazards", [])
+            need = required_passage_m(hazards)
+            if not math.isfinite(need):
+                continue
+            walls = "; ".join(f"x {h['x']:.1f}: " + ", ".join(f"{q['width']:.3f}" for q in h["passages"])
+                              for h in hazards if h.get("type") == "wall" and h.get("full_span"))
+            end = ending(r)
+            lines.append(f"| {name} | {r['key']} | {walls} | {need:.3f} | {need / dims.width_m:.2f} | {end} |")
+            cell = tally.setdefault((name, need < dims.collision_width_m), {})
+            cell[end] = cell.get(end, 0) + 1
+    if len(lines) == 2:
+        return ""
+    lines += ["", f"Endings by the required passage against the collision width ({dims.collision_width_m:.3f} m; "
+              f"footprint {dims.width_m:.3f} m):", "", "| Run | Required passage | Trials | Endings |", "|---|---|---|---|"]
+    for (name, narrower), cell in sorted(tally.items(), key=lambda kv: (kv[0][0], not kv[0][1])):
+        side = "narrower than the collision width" if narrower else "at least the collision width"
+        ends = ", ".join(f"{k} {v}" for k, v in sorted(cell.items(), key=lambda kv: -kv[1]))
+        lines.append(f"| {name} | {side} | {sum(cell.values())} | {ends} |")
+    return "\n".join(lines)
+
+
 CSV_FIELDS = ["key", "terrain", "seed", "method", "odometry", "status", "end_reason", "end", "reached_goal", "success",
               "stuck", "tipped", "time_to_goal_s", "time_limit_s", "hazards_met", "hazards_entered", "hazards_on_route",
               "hazards_beyond_reach", "hazards_on_route_entered", "hazards_entered_off_route", "hazards_entered_events",
@@ -738,6 +782,10 @@ def main(argv: list[str]) -> int:
     h = sub.add_parser("entered", help="each hazard the simulator saw entered: trial, sim time (s), where, the "
                        "hazard's cells, extent (m) and ground heights (m)")
     h.add_argument("out", type=Path, help="the evaluation's output folder (trials.jsonl, trials/KEY/)")
+    g = sub.add_parser("passages", help="the passages (m) of the walls each trial had to pass (walls spanning its "
+                       "terrain), the one it needed, and its ending; endings by that passage against the vehicle's "
+                       "collision width")
+    g.add_argument("outs", type=Path, nargs="+", help="evaluation output folders (each with trials.jsonl)")
     a = ap.parse_args(argv)
     try:
         if a.command == "table":
@@ -754,6 +802,9 @@ def main(argv: list[str]) -> int:
             print(f"\nrescored rows: {to}")
         elif a.command == "rerun":
             print(rerun_markdown(trial_rows(a.first), trial_rows(a.second)))
+        elif a.command == "passages":
+            runs = [(str(o), trial_rows(o / "trials.jsonl")) for o in a.outs]
+            print(passages_markdown(runs) or "no trial had a wall spanning its terrain")
         elif a.command == "entered":
             print(entered_markdown(a.out, trial_rows(a.out / "trials.jsonl")) or "no hazard was entered")
         else:
