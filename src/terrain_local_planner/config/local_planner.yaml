@@ -59,7 +59,7 @@ clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays e
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
 clear_stand_m: 2.0           # returns starting within this above the ray's ground stood on it: skimming rays clear them
                              # (m; 2: every kept return, a walker's upper body too; a lower overhang seen under is forgotten)
-box_epoch_s: 0.0             # a face's hull (where its returns lie in the cell, what passages are measured from) is that of
+box_epoch_s: 1.0             # a face's hull (where its returns lie in the cell, what passages are measured from) is that of
                              # the returns of its last two epochs of this length, not of all time (s; 0: all of them)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
@@ -96,8 +96,9 @@ prior_weight: 1.0            # multiplies the DEM prior's cost (dimensionless)
 
 # --- LocalPlanner ---
 inflation_radius_m: 0.45     # observed hazards grown by half the vehicle width + the front corners' sweep at 15 deg (m)
-narrow_inflation_radius_m: 0.37  # no path with inflation_radius_m: plan again with this (half width + 3.5 cm) (m; 0 off)
+narrow_inflation_radius_m: 0.345 # no path with inflation_radius_m: plan again with this (half width + 1 cm) (m; 0 off)
 narrow_speed_mps: 0.3        # speed limit on such a narrow-passage path (m/s)
+narrow_measure_distance_m: 3.0  # a passage measured too narrow farther than this is approached and measured again (m; 0 off)
 narrow_centre_shift_m: 0.1   # a narrow path's points move up to this far sideways to the passage's middle (m; 0 off)
 clearance_radius_m: 1.0     # beyond it, cells this close to an observed hazard cost extra, falling to 0 here (m)
 clearance_cost: 2.0          # the extra cost at the inflation edge (dimensionless; 0 off)

@@ -68,6 +68,7 @@ LocalPlannerParams noApproach()
 {
   LocalPlannerParams p;
   p.approach_standoff_m = 0.0;
+  p.narrow_measure_distance_m = 0.0;  // nor drives nearer a passage to measure it again
   return p;
 }
 }  // namespace
@@ -408,8 +409,8 @@ TEST(LocalPlanner, KeepsItsSideOfAnObstacleWhenTheOtherBecomesSlightlyCheaper)
 TEST(LocalPlanner, APassageALittleWiderThanTheVehicleIsTakenSlowlyOnlyWhenThereIsNoOtherWay)
 {
   // A wall across the map at x = 3 with one 0.85 m gap at y = 0 (1.27 vehicle widths): with the full
-  // inflation (0.45 m) there is no way; the narrow fallback (0.37 m) goes through it at narrow_speed_mps,
-  // never nearer a lethal cell than its radius. With it off, NO_PATH. A 0.6 m gap stays closed.
+  // inflation (0.45 m) there is no way; the narrow fallback (0.345 m) goes through it at narrow_speed_mps,
+  // never nearer a lethal cell than its radius. With it off, NO_PATH. A 0.5 m gap stays closed.
   const auto wall = [](double gap) {
     TraversabilityGrid g = openGrid();
     for (double y = -9.95; y < 10.0; y += 0.1)
@@ -438,7 +439,7 @@ TEST(LocalPlanner, APassageALittleWiderThanTheVehicleIsTakenSlowlyOnlyWhenThereI
   LocalPlanner strict(off);
   EXPECT_EQ(strict.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
   LocalPlanner planner2(noApproach());
-  EXPECT_EQ(planner2.plan(wall(0.6), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
+  EXPECT_EQ(planner2.plan(wall(0.5), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
   // Open ground: the full inflation's plan, at full speed.
   LocalPlanner open;
   const LocalPlan free_plan = open.plan(openGrid(), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
@@ -539,14 +540,45 @@ struct TurnedWall
 };
 }  // namespace
 
+TEST(LocalPlanner, APassageTooNarrowFromAfarIsApproachedAndMeasuredAgainFromNearer)
+{
+  // Faces 0.67 m apart, off the cells' middle: the narrow search admits the cells at y = +-0.05 (half a cell
+  // nearer), the middle keeps 0.335 m of the 0.345 m needed. From 5 m that is not final: the path stops
+  // narrow_measure_distance_m short of it.
+  LocalPlannerParams p = noApproach();
+  p.narrow_measure_distance_m = 3.0;
+  LocalPlanner planner(p);
+  const TraversabilityGrid g = wallWithFaces(-0.30, 0.37);
+  const LocalPlan far = planner.plan(g, Eigen::Vector2d(-2.0, 0.0), 0.0, kStraightEast);
+  ASSERT_EQ(far.state, PlannerState::kOk) << far.reason;
+  EXPECT_NE(far.reason.find("approaching to measure it from nearer"), std::string::npos) << far.reason;
+  EXPECT_LE(far.speed_limit_mps, p.narrow_speed_mps);
+  ASSERT_GE(far.path.size(), 2u);
+  EXPECT_LT(far.path.back().x(), 2.9 - p.narrow_measure_distance_m + 0.15) << "ends short of the wall";
+  EXPECT_GT(far.path.back().x(), -1.0) << "and leads towards it";
+  // Measured from nearer, still too narrow: refused, and remembered.
+  const LocalPlan near = planner.plan(g, Eigen::Vector2d(0.5, 0.0), 1.0, kStraightEast);
+  EXPECT_EQ(near.state, PlannerState::kNoPath);
+  EXPECT_NE(near.reason.find("narrow passage: at"), std::string::npos) << near.reason;
+  const LocalPlan again = planner.plan(g, Eigen::Vector2d(-2.0, 0.0), 2.0, kStraightEast);
+  EXPECT_EQ(again.state, PlannerState::kNoPath) << "refused from nearer: no second approach: " << again.reason;
+  planner.reset();
+  EXPECT_EQ(planner.plan(g, Eigen::Vector2d(-2.0, 0.0), 3.0, kStraightEast).state, PlannerState::kOk);
+  // Off: refused from anywhere.
+  LocalPlanner at_once(noApproach());
+  EXPECT_EQ(at_once.plan(g, Eigen::Vector2d(-2.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
+  p.narrow_measure_distance_m = -1.0;
+  EXPECT_THROW(LocalPlanner{ p }, std::invalid_argument);
+}
+
 TEST(LocalPlanner, APassageInATurnedWallIsMeasuredFromItsFacesNotTheirCellsBoundingBoxes)
 {
-  // A 0.77 m passage in a wall turned 20 deg: 1.5 cm more than the narrow inflation needs. Its sides cross their
+  // A passage in a wall turned 20 deg 1.5 cm wider each side than the narrow inflation needs. Its sides cross their
   // cells diagonally; each cell's bounding box reaches about 3.5 cm into the passage (l sin phi cos phi), which
   // closes it, where the hull of the returns is the face itself.
-  const TurnedWall wall{ 20.0 * M_PI / 180.0, 0.77, 0.4 };
   LocalPlanner planner(noApproach());
   const double need = planner.params().narrow_inflation_radius_m;
+  const TurnedWall wall{ 20.0 * M_PI / 180.0, 2.0 * (need + 0.015), 0.4 };
   const LocalPlan plan = planner.plan(wall.grid(false), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
   EXPECT_NE(plan.reason.find("narrow"), std::string::npos) << plan.reason;
@@ -566,7 +598,9 @@ TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesRetur
 {
   // Faces 0.79 m apart at +-0.395: their cells' centres (+-0.35) say 0.70 m, closed at 0.37 m; the returns
   // say 0.79 m, and the path's points move to the middle, 0.395 m from each face.
-  LocalPlanner planner(noApproach());
+  LocalPlannerParams at37 = noApproach();  // the faces and centres below are placed for 0.37 m
+  at37.narrow_inflation_radius_m = 0.37;
+  LocalPlanner planner(at37);
   const double need = planner.params().narrow_inflation_radius_m;
   const TraversabilityGrid g = wallWithFaces(-0.395, 0.395);
   const LocalPlan plan = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
@@ -586,14 +620,14 @@ TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesRetur
   // Without the returns' boxes the cell centres close it.
   TraversabilityGrid centres = g;
   centres.obstacle_hull.clear();
-  LocalPlanner by_centres(noApproach());
+  LocalPlanner by_centres(at37);
   EXPECT_EQ(by_centres.plan(centres, Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state, PlannerState::kNoPath);
   // Faces 0.71 m apart in cells whose centres are 0.80 m apart: the centres would open it, the faces close it.
-  LocalPlanner strict(noApproach());
+  LocalPlanner strict(at37);
   EXPECT_EQ(strict.plan(wallWithFaces(-0.305, 0.405), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast).state,
             PlannerState::kNoPath);
   // An off-centre passage, 0.80 m: through its middle at y = 0.027.
-  LocalPlanner off(noApproach());
+  LocalPlanner off(at37);
   const LocalPlan shifted = off.plan(wallWithFaces(-0.373, 0.427), Eigen::Vector2d(0.0, 0.0), 0.0, kStraightEast);
   ASSERT_EQ(shifted.state, PlannerState::kOk) << shifted.reason;
   for (const auto& p : shifted.path)

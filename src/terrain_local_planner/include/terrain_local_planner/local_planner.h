@@ -24,24 +24,30 @@ namespace terrain_local_planner
 struct LocalPlannerParams
 {
   // Vehicle (src/nanuk_description/urdf/nanuk.urdf: chassis 0.98 x 0.44 m, wheels 0.669 m apart outside).
-  double inflation_radius_m = 0.45;         ///< observed hazards grown by this, metres: half the vehicle width
-                                            ///< (0.335) plus the sweep of its front corners 15 deg off the path
-                                            ///< heading (0.49 sin 15 + 0.335 cos 15 = 0.45); at 0.335 a vehicle
-                                            ///< passing a mound on the tuning seeds grazed its hazard contour
-  double narrow_inflation_radius_m = 0.37;  ///< when there is no path with inflation_radius_m, plan again with this
-                                            ///< (half the 0.669 m width + 3.5 cm): a passage little wider than the
-                                            ///< vehicle, taken straight and slowly, metres (0 = off)
-  double narrow_speed_mps = 0.3;            ///< speed limit on such a path, m/s
-  double narrow_centre_shift_m = 0.1;       ///< a narrow path's points move up to this far sideways to the middle
-                                            ///< of the passage, where they keep narrow_inflation_radius_m from the
-                                            ///< hazards' returns (a cell centre is up to half a cell off it);
-                                            ///< the search then admits cells half a cell nearer, metres (0 = off)
-  double clearance_radius_m = 1.0;          ///< beyond the inflation, cells this close to an observed hazard cost
-                                            ///< extra (like costmap_2d's inflation decay): the path keeps its
-                                            ///< distance where there is room and still takes a narrow gap, metres
-  double clearance_cost = 2.0;              ///< extra cost at the inflation edge, falling linearly to 0 at
-                                            ///< clearance_radius_m, dimensionless (0 = off)
-  double footprint_front_m = 0.49;          ///< base_link to the vehicle's front, metres
+  double inflation_radius_m = 0.45;          ///< observed hazards grown by this, metres: half the vehicle width
+                                             ///< (0.335) plus the sweep of its front corners 15 deg off the path
+                                             ///< heading (0.49 sin 15 + 0.335 cos 15 = 0.45); at 0.335 a vehicle
+                                             ///< passing a mound on the tuning seeds grazed its hazard contour
+  double narrow_inflation_radius_m = 0.345;  ///< when there is no path with inflation_radius_m, plan again with this
+                                             ///< (half the 0.669 m width + 1 cm): a passage little wider than the
+                                             ///< vehicle, taken straight and slowly, metres (0 = off)
+  double narrow_speed_mps = 0.3;             ///< speed limit on such a path, m/s
+  double narrow_measure_distance_m = 3.0;    ///< a passage measured too narrow farther than this from the robot is
+                                             ///< approached (the narrow path up to this short of where it failed)
+                                             ///< and measured again from there: from 9 m its faces' returns are
+                                             ///< sparse (narrow 14 measured a 0.78 m passage 7 cm narrower there).
+                                             ///< Nearer, or where one was refused from nearer, it is refused,
+                                             ///< metres (0 = off: refused from anywhere)
+  double narrow_centre_shift_m = 0.1;        ///< a narrow path's points move up to this far sideways to the middle
+                                             ///< of the passage, where they keep narrow_inflation_radius_m from the
+                                             ///< hazards' returns (a cell centre is up to half a cell off it);
+                                             ///< the search then admits cells half a cell nearer, metres (0 = off)
+  double clearance_radius_m = 1.0;           ///< beyond the inflation, cells this close to an observed hazard cost
+                                             ///< extra (like costmap_2d's inflation decay): the path keeps its
+                                             ///< distance where there is room and still takes a narrow gap, metres
+  double clearance_cost = 2.0;               ///< extra cost at the inflation edge, falling linearly to 0 at
+                                             ///< clearance_radius_m, dimensionless (0 = off)
+  double footprint_front_m = 0.49;           ///< base_link to the vehicle's front, metres
   // Search.
   double cost_weight = 1.0;             ///< k of the A* step cost length * (1 + k C), dimensionless (>= 0)
   double start_snap_radius_m = 0.5;     ///< an impassable robot cell moves to the nearest traversable one
@@ -211,7 +217,14 @@ private:
   std::vector<float> full_cost_;  // cost_ of the full inflation while the narrow one is searched (reused)
   // narrow_centre_shift_m: moves the path's points (beyond a vehicle length from the first, where it stands)
   // to the middle of the passage; false where one cannot keep narrow_inflation_radius_m (`why` says where).
-  bool centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path, std::string& why) const;
+  // `failed_at`: the index of the path point where it could not.
+  bool centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path, std::string& why,
+                       std::size_t& failed_at) const;
+  // narrow_measure_distance_m: the narrow path cut where it comes within that of `at`, its point too narrow,
+  // when `at` lies farther than that from the robot and no passage was refused near it; false (the path as it
+  // was) otherwise. refused_ holds where passages were refused from nearer (cleared by reset()).
+  bool approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at, std::vector<Eigen::Vector2d>& path);
+  std::vector<Eigen::Vector2d> refused_;
   double disc_res_ = 0.0;     // resolution the discs were built for, metres
   double disc_hard_ = 0.0;    // hard radius they were built for, metres
   std::vector<float> extra_;  // clearance cost per cell (reused)

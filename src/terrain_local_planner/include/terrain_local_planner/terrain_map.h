@@ -102,7 +102,7 @@ struct TerrainMapParams
                                ///< it elsewhere); 2 m covers every return the map keeps (max_point_above_sensor_m),
                                ///< so an overhang lower than that is forgotten once rays pass under it in
                                ///< clear_after_scans scans without hitting it (the simulated world has none)
-  double box_epoch_s = 0.0;    ///< a cell's ObstacleHull is that of its obstacle returns of its last two epochs of this
+  double box_epoch_s = 1.0;    ///< a cell's ObstacleHull is that of its obstacle returns of its last two epochs of this
                                ///< length with returns (the current one and the one before), not of all time: the
                                ///< face a passage is measured from then carries only seconds' worth of residual
                                ///< drift and of the range noise's extremes, seconds (0: every return since the

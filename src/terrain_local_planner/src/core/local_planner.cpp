@@ -221,6 +221,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.narrow_centre_shift_m >= 0.0 && p.narrow_centre_shift_m <= 0.5,
           "narrow_centre_shift_m must be in [0, 0.5] (metres; 0 = off)");
   require(p.narrow_speed_mps > 0.0, "narrow_speed_mps must be > 0 (m/s)");
+  require(p.narrow_measure_distance_m >= 0.0, "narrow_measure_distance_m must be >= 0 (metres; 0 = off)");
   require(p.keep_side_cost >= 0.0 && std::isfinite(p.keep_side_cost), "keep_side_cost must be finite and >= 0");
   require(p.keep_side_width_m > 0.0, "keep_side_width_m must be > 0 (metres)");
   require(p.max_speed_mps > 0.0 && p.decel_mps2 > 0.0, "max_speed_mps and decel_mps2 must be > 0");
@@ -251,6 +252,7 @@ void LocalPlanner::reset()
   episode_ = false;
   backout_points_ = 0;
   track_.clear();
+  refused_.clear();
 }
 
 void LocalPlanner::newRoute()
@@ -407,8 +409,32 @@ void LocalPlanner::keepOneSidedClosed(const TraversabilityGrid& grid, const dem_
     }
 }
 
-bool LocalPlanner::centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path,
-                                   std::string& why) const
+bool LocalPlanner::approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at,
+                                     std::vector<Eigen::Vector2d>& path)
+{
+  const double d = params_.narrow_measure_distance_m;
+  if (d <= 0.0)
+    return false;
+  const double same = 0.5;  // a refusal this close (metres) is the same passage's
+  for (const Eigen::Vector2d& r : refused_)
+    if ((r - at).norm() <= same)
+      return false;
+  if ((at - robot).norm() <= d)
+  {
+    refused_.push_back(at);  // measured from nearer: final, and no approach to it again
+    return false;
+  }
+  std::size_t keep = 0;
+  while (keep < path.size() && (path[keep] - at).norm() > d)
+    ++keep;
+  if (keep < 2)
+    return false;
+  path.resize(keep);
+  return true;
+}
+
+bool LocalPlanner::centreInPassage(const TraversabilityGrid& grid, std::vector<Eigen::Vector2d>& path, std::string& why,
+                                   std::size_t& failed_at) const
 {
   const double need = params_.narrow_inflation_radius_m, shift = params_.narrow_centre_shift_m;
   const double step = 0.005;                     // metres between the sideways positions tried
@@ -452,6 +478,7 @@ bool LocalPlanner::centreInPassage(const TraversabilityGrid& grid, std::vector<E
       s << "at (" << path[i].x() << ", " << path[i].y() << ") the middle keeps " << best
         << " m from the hazards' returns, under narrow_inflation_radius_m " << need;
       why = s.str();
+      failed_at = i;
       return false;
     }
     moved[i] = true;
@@ -935,13 +962,21 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   out.state = PlannerState::kOk;
   takePath(grid, r, goals_.size(), out);
   std::string off_centre;
-  if (narrow && params_.narrow_centre_shift_m > 0.0 && !centreInPassage(grid, out.path, off_centre))
-    return noPath(grid, robot, now, "narrow passage: " + off_centre);
+  std::size_t failed_at = 0;
+  bool measuring = false;
+  if (narrow && params_.narrow_centre_shift_m > 0.0 && !centreInPassage(grid, out.path, off_centre, failed_at))
+  {
+    measuring = approachToMeasure(robot, out.path[failed_at], out.path);
+    if (!measuring)
+      return noPath(grid, robot, now, "narrow passage: " + off_centre);
+  }
   limitSpeed(grid, out);
   if (narrow)
   {
     out.speed_limit_mps = std::min(out.speed_limit_mps, params_.narrow_speed_mps);
-    out.reason = "narrow passage: inflation " + std::to_string(params_.narrow_inflation_radius_m) + " m";
+    out.reason =
+        measuring ? "narrow passage: approaching to measure it from nearer (narrow_measure_distance_m): " + off_centre
+                  : "narrow passage: inflation " + std::to_string(params_.narrow_inflation_radius_m) + " m";
   }
   if (state_ == PlannerState::kBlocked && !observedFree(out))
     return noPath(grid, robot, now, "BLOCKED: the path found is not observed free for resume_free_distance_m");

@@ -145,6 +145,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "inflation_radius_m", l.inflation_radius_m);
   param(pnh, "narrow_inflation_radius_m", l.narrow_inflation_radius_m);
   param(pnh, "narrow_speed_mps", l.narrow_speed_mps);
+  param(pnh, "narrow_measure_distance_m", l.narrow_measure_distance_m);
   param(pnh, "narrow_centre_shift_m", l.narrow_centre_shift_m);
   param(pnh, "clearance_radius_m", l.clearance_radius_m);
   param(pnh, "clearance_cost", l.clearance_cost);
