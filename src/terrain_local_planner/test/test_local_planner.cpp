@@ -406,6 +406,39 @@ TEST(LocalPlanner, KeepsItsSideOfAnObstacleWhenTheOtherBecomesSlightlyCheaper)
   }
 }
 
+TEST(LocalPlanner, AnUnobservedCellThePriorSaysIsLethalIsGrownLikeAHazard)
+{
+  // The world ends at y = 1.0: beyond it nothing is observed and the prior is lethal (kUnknownFar, +inf), the
+  // ground up to it observed free; the global path runs along y = 0.9. The plan keeps the inflation from the
+  // edge's cells (their centres from y = 1.05) instead of running beside them.
+  TraversabilityGrid g = openGrid();
+  for (int r = 0; r < g.size; ++r)
+    for (int c = 0; c < g.size; ++c)
+      if (centre(g, r, c).y() > 1.0)
+      {
+        g.cls[g.index(r, c)] = CellClass::kUnknownFar;
+        g.cost[g.index(r, c)] = kInf;
+      }
+  const std::vector<Eigen::Vector2d> along_edge = { { -10.0, 0.9 }, { 40.0, 0.9 } };
+  LocalPlanner planner(noApproach());
+  const LocalPlan plan = planner.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, along_edge);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  const double keep = 1.05 - planner.params().inflation_radius_m;
+  for (const auto& p : plan.path)
+    EXPECT_LE(p.y(), keep + 1e-6) << "at " << p.transpose();
+  // Unobserved cells without a lethal prior (unknown_cost) are not grown: the path may run beside them.
+  for (std::size_t i = 0; i < g.cost.size(); ++i)
+    if (g.cls[i] == CellClass::kUnknownFar)
+      g.cost[i] = 5.0f;
+  LocalPlanner beside(noApproach());
+  const LocalPlan free_plan = beside.plan(g, Eigen::Vector2d(0.0, 0.0), 0.0, along_edge);
+  ASSERT_EQ(free_plan.state, PlannerState::kOk) << free_plan.reason;
+  double highest = -1e9;
+  for (const auto& p : free_plan.path)
+    highest = std::max(highest, p.y());
+  EXPECT_GT(highest, keep + 0.1);
+}
+
 TEST(LocalPlanner, APassageALittleWiderThanTheVehicleIsTakenSlowlyOnlyWhenThereIsNoOtherWay)
 {
   // A wall across the map at x = 3 with one 0.85 m gap at y = 0 (1.27 vehicle widths): with the full

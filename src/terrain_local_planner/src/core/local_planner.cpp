@@ -296,7 +296,13 @@ void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard, bool cle
   }
   cost_ = grid.cost;
   extra_.assign(cost_.size(), 0.0f);
-  const auto hazard = [&](int r, int c) { return isObservedHazard(grid.cls[grid.index(r, c)]); };
+  // An unobserved cell the prior says is untraversable (the world's or the DEM's edge, a lethal DEM cell) is
+  // grown too: a path beside it otherwise runs with half the vehicle over it (narrow 866 drove along the
+  // simulated world's edge, observed free up to it, and fell off).
+  const auto hazard = [&](int r, int c) {
+    const std::size_t i = grid.index(r, c);
+    return isObservedHazard(grid.cls[i]) || (grid.cls[i] == CellClass::kUnknownFar && std::isinf(grid.cost[i]));
+  };
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
     {
