@@ -173,7 +173,10 @@ def test_consecutive_trials_share_one_clean_master_and_reach_the_goal(tmp_path):
     # for it, ~start_after_messages: a start-up race of either master, not the master's)
     drive = [row["time_to_goal_s"] - _path_time(tmp_path / name) for row, name in ((rows[1], "t1"), (fresh, "fresh"))]
     assert abs(drive[0] - drive[1]) < 0.5, _drive_log(tmp_path / "t1") + _drive_log(tmp_path / "fresh")
-    assert abs(rows[1]["path_length_m"] - fresh["path_length_m"]) < 0.1
+    # (the baseline's follower is not lock-stepped to a planner: its commands land within the 0.02 s margin, and
+    # over the 7 m drive that moved the path by 0.108 m once in the full suite, 2026-12-25; a missed start or TF
+    # moves it by metres)
+    assert abs(rows[1]["path_length_m"] - fresh["path_length_m"]) < 0.2
 
 
 def _path_time(trial_dir) -> float:
