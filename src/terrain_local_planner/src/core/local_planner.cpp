@@ -58,13 +58,13 @@ struct HazardShape
     bool inside = true;
     for (std::size_t k = 0; k < v.size(); ++k)
     {
-      const Eigen::Vector2d& a = v[k];
-      const Eigen::Vector2d e = v[(k + 1) % v.size()] - a, q = p - a;
+      const Eigen::Vector2d &a = v[k], &b = v[(k + 1) % v.size()];
+      const Eigen::Vector2d e = b - a, q = p - a;
       const double len2 = e.squaredNorm();
       const double t = len2 > 0.0 ? std::clamp(q.dot(e) / len2, 0.0, 1.0) : 0.0;
       best = std::min(best, (q - t * e).squaredNorm());
       inside = inside && e.x() * q.y() - e.y() * q.x() >= 0.0;
-      area += a.x() * v[(k + 1) % v.size()].y() - a.y() * v[(k + 1) % v.size()].x();
+      area += a.x() * b.y() - a.y() * b.x();
     }
     return inside && area > 1e-12 ? 0.0 : best;  // a sliver of no area (a line of returns): its edges' distance
   }
