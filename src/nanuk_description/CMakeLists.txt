@@ -6,4 +6,4 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
 
-install(DIRECTORY urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY urdf meshes DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

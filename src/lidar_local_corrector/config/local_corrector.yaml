@@ -29,7 +29,7 @@ min_samples: 10              # fewer slopes in the window: NOMINAL unless above 
 max_slope: 0.5236            # theta above this is CRITICAL whatever the window says; <= 0 disables (rad, 30 deg)
 
 # --- Obstacle steering (section III.B.3, base_link: x forward, y left) ---
-corridor_half_width: 0.75    # corridor: |y| <= this, half the collision width (0.44) plus 0.3 margin (m)
+corridor_half_width: 0.75    # corridor: |y| <= this, half the vehicle width (0.335) plus a 0.415 margin (m)
 min_obstacle_points: 5       # fewer obstacle points in the corridor: no obstacle (count)
 tau_skew: 0.2                # tau: |S| >= tau is a skewed height distribution, eq. 9 (dimensionless)
 omega_max: 1.0               # omega_max: limit of the avoidance turn rate, eq. 11 (rad/s)

@@ -34,8 +34,8 @@ def test_local_planner_footprint_radius_is_the_circle_covering_the_footprint():
     assert LOCAL_PLANNER["footprint_radius_m"] == pytest.approx(VEHICLE.half_diagonal_m, abs=YAML_PRECISION_M)
 
 
-def test_corrector_corridor_is_half_the_collision_width_plus_its_margin():
-    # local_corrector.yaml: "half the collision width (0.44) plus 0.3 margin"; the collision width is the
-    # wheels' contact spheres' (0.885 m), wider than the tyres.
-    margin_m = 0.3
-    assert CORRECTOR["corridor_half_width"] == pytest.approx(VEHICLE.collision_width_m / 2 + margin_m, abs=0.01)
+def test_corrector_corridor_is_half_the_vehicle_width_plus_its_margin():
+    # local_corrector.yaml: "half the vehicle width (0.335) plus a 0.415 margin" (set when the wheels' collision
+    # spheres made the vehicle 0.885 m wide: half that + 0.3; kept, the paper method's tuning).
+    margin_m = 0.415
+    assert CORRECTOR["corridor_half_width"] == pytest.approx(VEHICLE.width_m / 2 + margin_m, abs=0.01)

@@ -58,8 +58,8 @@ def test_nanuk_dimensions_are_the_urdf_header_figures():
     assert d.wheel_radius_m == 0.165 and d.track_m == 0.555
     assert d.wheelbase_m == pytest.approx(0.512)
     assert (d.wheel_rate_limit_rps, d.wheel_effort_limit_nm) == (6.06, 40.0)
-    # The collision spheres (radius 0.165 at y = +-0.2775) stick out beyond the tyres.
-    assert d.collision_width_m == pytest.approx(2 * (0.2775 + 0.165))
+    # The tyres' collision shapes (spheres cut to the tyre width, meshes/tyre_collision.obj) are as wide as the tyres.
+    assert d.collision_width_m == pytest.approx(2 * (0.2775 + 0.114 / 2), abs=1e-4)
     assert d.half_diagonal_m == pytest.approx(math.hypot(0.49, 0.669 / 2))
 
 

@@ -11,9 +11,11 @@
     wheel joint limits     velocity 6.06 rad/s (= 1.0 m/s / 0.165 m), effort 40 N m per wheel
     friction               tyre friction 0.9 (Bullet multiplies it by the ground's 1.0), lateral (along the
                            axle) scaled by 0.5 with Bullet's anisotropic friction, rolling 0.0
-  Wheel COLLISION shapes are spheres of the tyre radius (visuals are cylinders): Bullet's cylinder-on-
-  heightfield contact jitters and made the skid-steer drift ~1 m sideways in 10 m of straight driving;
-  a sphere has one clean contact point per wheel. The spheres stick out 0.11 m beyond the tyre sides.
+  Wheel COLLISION shapes are spheres of the tyre radius cut to the tyre width (meshes/tyre_collision.obj,
+  made by python3 -m nanuk_description.tyre_mesh; visuals are cylinders): Bullet's cylinder-on-heightfield
+  contact jitters and made the skid-steer drift ~1 m sideways in 10 m of straight driving, a sphere's crown
+  has one clean contact point per wheel, and cut to the tyre's width it does not stick out beyond the tyre
+  sides (a whole sphere did, by 0.11 m: the vehicle was 0.885 m wide at axle height, not 0.669 m).
   Bullet reports the base pose at the centre of mass (inertial origin, z = +0.09 m); the simulator
   converts it back to the base_link origin.
   Frames: base_link origin at the middle of the four wheel centres (axle height: 0.165 m above flat
@@ -43,7 +45,7 @@
     <inertial><mass value="2.0"/><inertia ixx="0.0158" ixy="0" ixz="0" iyy="0.0272" iyz="0" izz="0.0158"/></inertial>
     <visual><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.165" length="0.114"/></geometry>
       <material name="black"><color rgba="0.1 0.1 0.1 1"/></material></visual>
-    <collision><geometry><sphere radius="0.165"/></geometry></collision>
+    <collision><geometry><mesh filename="package://nanuk_description/meshes/tyre_collision.obj"/></geometry></collision>
     <contact><lateral_friction value="0.9"/><rolling_friction value="0.0"/></contact>
   </link>
   <joint name="front_left_wheel_joint" type="continuous">
@@ -56,7 +58,7 @@
     <inertial><mass value="2.0"/><inertia ixx="0.0158" ixy="0" ixz="0" iyy="0.0272" iyz="0" izz="0.0158"/></inertial>
     <visual><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.165" length="0.114"/></geometry>
       <material name="black"><color rgba="0.1 0.1 0.1 1"/></material></visual>
-    <collision><geometry><sphere radius="0.165"/></geometry></collision>
+    <collision><geometry><mesh filename="package://nanuk_description/meshes/tyre_collision.obj"/></geometry></collision>
     <contact><lateral_friction value="0.9"/><rolling_friction value="0.0"/></contact>
   </link>
   <joint name="front_right_wheel_joint" type="continuous">
@@ -69,7 +71,7 @@
     <inertial><mass value="2.0"/><inertia ixx="0.0158" ixy="0" ixz="0" iyy="0.0272" iyz="0" izz="0.0158"/></inertial>
     <visual><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.165" length="0.114"/></geometry>
       <material name="black"><color rgba="0.1 0.1 0.1 1"/></material></visual>
-    <collision><geometry><sphere radius="0.165"/></geometry></collision>
+    <collision><geometry><mesh filename="package://nanuk_description/meshes/tyre_collision.obj"/></geometry></collision>
     <contact><lateral_friction value="0.9"/><rolling_friction value="0.0"/></contact>
   </link>
   <joint name="rear_left_wheel_joint" type="continuous">
@@ -82,7 +84,7 @@
     <inertial><mass value="2.0"/><inertia ixx="0.0158" ixy="0" ixz="0" iyy="0.0272" iyz="0" izz="0.0158"/></inertial>
     <visual><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.165" length="0.114"/></geometry>
       <material name="black"><color rgba="0.1 0.1 0.1 1"/></material></visual>
-    <collision><geometry><sphere radius="0.165"/></geometry></collision>
+    <collision><geometry><mesh filename="package://nanuk_description/meshes/tyre_collision.obj"/></geometry></collision>
     <contact><lateral_friction value="0.9"/><rolling_friction value="0.0"/></contact>
   </link>
   <joint name="rear_right_wheel_joint" type="continuous">

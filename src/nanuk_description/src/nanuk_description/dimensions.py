@@ -30,7 +30,7 @@ class VehicleDimensions:
     length_m: float               # footprint along x: extent of every link's visual, mirrored about base_link (m)
     width_m: float                # footprint along y, the same way (m)
     collision_length_m: float     # the same extent of the collision shapes (m)
-    collision_width_m: float      # ... along y (m): the wheels' contact spheres stick out beyond the tyres
+    collision_width_m: float      # ... along y (m): what the simulator's physics holds (the tyres' cut spheres)
     wheel_radius_m: float         # tyre radius: the wheels' visual cylinders (m)
     track_m: float                # distance between the left and right wheel centres (m)
     wheelbase_m: float            # distance between the front and rear wheel centres (m)
@@ -61,8 +61,44 @@ def _origin(el: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
     return xyz, _rpy_matrix(rpy)
 
 
-def _geometry_corners(geom: ET.Element) -> np.ndarray | None:
+def _package_file(uri: str, urdf: Path) -> Path:
+    """The file a URDF mesh's filename names: package://PKG/rest (PKG: the nearest directory above the URDF
+    whose package.xml names it), file:///abs, or a path relative to the URDF's directory."""
+    if uri.startswith("file://"):
+        return Path(uri[len("file://"):])
+    if not uri.startswith("package://"):
+        return urdf.parent / uri
+    pkg, _, rest = uri[len("package://"):].partition("/")
+    for d in urdf.resolve().parents:
+        manifest = d / "package.xml"
+        if manifest.is_file() and ET.parse(manifest).getroot().findtext("name", "").strip() == pkg:
+            return d / rest
+    raise FileNotFoundError(f"vehicle URDF {urdf}: mesh {uri}: no directory above it holds package {pkg!r}")
+
+
+def _mesh_bounds(geom: ET.Element, urdf: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest and highest corner (m) of a URDF <mesh>'s vertices (Wavefront OBJ), scaled."""
+    mesh = geom.find("mesh")
+    path = _package_file(mesh.get("filename", ""), urdf)
+    if path.suffix.lower() != ".obj":
+        raise ValueError(f"vehicle URDF {urdf}: mesh {path}: only Wavefront .obj meshes can be measured")
+    if not path.is_file():
+        raise FileNotFoundError(f"vehicle URDF {urdf}: mesh {path} not found")
+    verts = np.array([[float(v) for v in line.split()[1:4]] for line in path.read_text().splitlines()
+                      if line.startswith("v ")])
+    if verts.size == 0:
+        raise ValueError(f"vehicle URDF {urdf}: mesh {path} has no vertices")
+    scale = np.array([float(v) for v in mesh.get("scale", "1 1 1").split()])
+    verts = verts * scale
+    return verts.min(axis=0), verts.max(axis=0)
+
+
+def _geometry_corners(geom: ET.Element, urdf: Path) -> np.ndarray | None:
     """Corners [8, 3] of the bounding box of a URDF <geometry> in its own frame (None: unknown shape)."""
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    if geom.find("mesh") is not None:
+        lo, hi = _mesh_bounds(geom, urdf)
+        return np.where(signs < 0, lo, hi)
     if (box := geom.find("box")) is not None:
         half = np.array([float(v) for v in box.get("size").split()]) / 2
     elif (cyl := geom.find("cylinder")) is not None:   # axis along the shape's z
@@ -72,7 +108,6 @@ def _geometry_corners(geom: ET.Element) -> np.ndarray | None:
         half = np.full(3, float(sph.get("radius")))
     else:
         return None
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
     return signs * half
 
 
@@ -102,7 +137,7 @@ class _Robot:
         for link in self.root.findall("link"):
             lt, lR = self.link_pose(link.get("name"))
             for el in link.findall(shape):
-                corners = _geometry_corners(el.find("geometry"))
+                corners = _geometry_corners(el.find("geometry"), self.path)
                 if corners is None:
                     continue
                 vt, vR = _origin(el.find("origin"))
@@ -138,8 +173,8 @@ def _one_value(values: list[float], what: str, path: Path) -> float:
 def vehicle_footprint_m(urdf: str = str(URDF_PATH)) -> tuple[float, float]:
     """Length (along base_link x) and width (along y) of the vehicle's footprint (m): the horizontal
     extent of every link's VISUAL geometry (chassis box, tyre cylinders), mirrored about base_link so the
-    rectangle is centred on it. Visuals, not collisions: the wheels' collision spheres stick out 0.11 m
-    beyond the tyres (a Bullet contact work-around, see the URDF), the visual tyres are the real outline."""
+    rectangle is centred on it. Visuals, the real outline; the collision shapes the simulator's physics holds
+    are measured by vehicle_dimensions() (collision_length_m, collision_width_m)."""
     return _Robot(Path(urdf)).extent_m("visual")
 
 
