@@ -599,8 +599,9 @@ def required_passage_m(hazards: list[dict]) -> float:
 def passages_markdown(runs: list[tuple[str, list[dict]]]) -> str:
     """The passages of the walls each procedural trial of the runs had to pass, as this commit's generator draws
     its terrain with the default course (`generate(kind, seed)`), against how it ended; then the endings by
-    whether that passage is narrower than the vehicle's collision width (the wheels' contact spheres, wider
-    than its footprint: such a passage can only be squeezed through). '' when no trial had a wall spanning it."""
+    whether that passage is narrower than the vehicle's collision width as this commit's URDF holds it (the
+    footprint since the tyres' collision shapes are cut spheres; whole spheres made it 0.885 m before, and a
+    narrower passage could only be squeezed through). '' when no trial had a wall spanning it."""
     dims = vehicle_dimensions()
     course = CourseParams()
     lines = ["| Run | Trial | Walls spanning the terrain: passages (m) | Required (m) | Vehicle widths | Ending |",
