@@ -627,6 +627,29 @@ TEST(LocalPlanner, APassageInATurnedWallIsMeasuredFromItsFacesNotTheirCellsBound
   EXPECT_EQ(boxed.state, PlannerState::kNoPath) << boxed.reason;
 }
 
+TEST(LocalPlanner, ARobotStandingInALongPassageGoesOnThroughIt)
+{
+  // A passage 0.8 m wide through a wall 1.2 m thick, the robot in its middle: the full inflation (0.45 m) covers
+  // every cell of it and no cell outside lies within the start's snap radius (0.5 m), so the full search has no
+  // start. That is a case for the narrow search, not for "no traversable start" (narrow 883 stood still in such a
+  // passage until it was declared stuck).
+  LocalPlanner planner(noApproach());
+  const TurnedWall wall{ 0.0, 0.8, 1.2 };
+  const LocalPlan plan = planner.plan(wall.grid(false), wall.centre, 0.0, kStraightEast);
+  ASSERT_EQ(plan.state, PlannerState::kOk) << plan.reason;
+  EXPECT_NE(plan.reason.find("narrow passage"), std::string::npos) << plan.reason;
+  ASSERT_GE(plan.path.size(), 2u);
+  EXPECT_GT(plan.path.back().x(), wall.centre.x() + wall.t / 2) << "on through the passage, east";
+  for (const auto& p : plan.path)
+    EXPECT_GE(wall.clearance(p), planner.params().narrow_inflation_radius_m - 0.002) << "at " << p.transpose();
+  // Narrower than the narrow inflation too: no start with either, said as such.
+  LocalPlanner tight(noApproach());
+  const TurnedWall slot{ 0.0, 0.5, 1.2 };
+  const LocalPlan none = tight.plan(slot.grid(false), slot.centre, 0.0, kStraightEast);
+  EXPECT_EQ(none.state, PlannerState::kNoPath);
+  EXPECT_NE(none.reason.find("no traversable start"), std::string::npos) << none.reason;
+}
+
 TEST(LocalPlanner, ANarrowPathRunsDownThePassagesMiddleMeasuredFromTheFacesReturns)
 {
   // Faces 0.79 m apart at +-0.395: their cells' centres (+-0.35) say 0.70 m, closed at 0.37 m; the returns

@@ -712,8 +712,15 @@ bool LocalPlanner::approach(const TraversabilityGrid& grid, const dem_global_pla
   }
   if (goals_.empty())
     return false;
-  const dem_global_planner::AStarResult r =
-      astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size }, start, goals_);
+  dem_global_planner::AStarResult r;
+  try
+  {
+    r = astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size }, start, goals_);
+  }
+  catch (const std::invalid_argument&)
+  {
+    return false;  // the full inflation covers the robot (it stands in a passage): no approach from there
+  }
   if (!r.found)
     return false;
   takePath(grid, r, goals_.size(), out);
@@ -922,31 +929,38 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
       params_.keep_side_cost > 0.0 && previous_.size() >= 2 && pathDistance(grid, previous_, previous_distance_);
   dem_global_planner::AStarResult r;
   bool narrow = false;
-  try
-  {
-    searchCost(grid, corridor_half, keep_side);
-    r = astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size },
-                         dem_global_planner::Cell{ row, col }, goals_);
-    if (!r.found && params_.narrow_inflation_radius_m > 0.0 &&
-        params_.narrow_inflation_radius_m < params_.inflation_radius_m)
+  std::string no_start;  // why the robot's cell is impassable (AStar's words), "" when it is not
+  const auto search = [&] {
+    try
     {
-      // No way with the full inflation: a passage only a little wider than the vehicle, taken slowly and
-      // centred, with the inflation of half its width + a margin (from cell centres half a cell less, then
-      // centreInPassage moves the path's points to the middle).
-      const double centring = params_.narrow_centre_shift_m > 0.0 ? 0.5 * grid.resolution_m : 0.0;
-      full_cost_ = cost_;
-      narrowCost(grid, params_.narrow_inflation_radius_m - centring);
-      keepOneSidedClosed(grid, dem_global_planner::Cell{ row, col });
       searchCost(grid, corridor_half, keep_side);
       r = astar_.planToAny(dem_global_planner::CostGrid{ search_cost_.data(), grid.size, grid.size },
                            dem_global_planner::Cell{ row, col }, goals_);
-      narrow = r.found;
+      no_start.clear();
     }
-  }
-  catch (const std::invalid_argument& e)
+    catch (const std::invalid_argument& e)
+    {
+      r = dem_global_planner::AStarResult();
+      no_start = e.what();
+    }
+  };
+  search();
+  if (!r.found && params_.narrow_inflation_radius_m > 0.0 &&
+      params_.narrow_inflation_radius_m < params_.inflation_radius_m)
   {
-    return noPath(grid, robot, now, std::string("no traversable start near the robot: ") + e.what());
+    // No way with the full inflation (or it covers the robot: it stands in a passage narrower than twice the
+    // inflation, with no cell outside it within the snap radius): a passage only a little wider than the
+    // vehicle, taken slowly and centred, with the inflation of half its width + a margin (from cell centres half
+    // a cell less, then centreInPassage moves the path's points to the middle).
+    const double centring = params_.narrow_centre_shift_m > 0.0 ? 0.5 * grid.resolution_m : 0.0;
+    full_cost_ = cost_;
+    narrowCost(grid, params_.narrow_inflation_radius_m - centring);
+    keepOneSidedClosed(grid, dem_global_planner::Cell{ row, col });
+    search();
+    narrow = r.found;
   }
+  if (!no_start.empty())
+    return noPath(grid, robot, now, "no traversable start near the robot: " + no_start);
   LocalPlan out;
   if (!r.found)
   {
