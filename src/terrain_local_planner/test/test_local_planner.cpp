@@ -604,6 +604,48 @@ TEST(LocalPlanner, APassageTooNarrowFromAfarIsApproachedAndMeasuredAgainFromNear
   EXPECT_THROW(LocalPlanner{ p }, std::invalid_argument);
 }
 
+TEST(LocalPlanner, ARefusedPassageIsClosedForTheGlobalPlanner)
+{
+  // The passage of APassageTooNarrowFromAfar..., refused from nearer: a disc of narrow_closure_radius_m round where
+  // its path failed (in the wall's passage) is closed, until reset; nothing is closed while it is only approached.
+  LocalPlannerParams p = noApproach();
+  p.narrow_measure_distance_m = 3.0;
+  LocalPlanner planner(p);
+  const TraversabilityGrid g = wallWithFaces(-0.30, 0.37);
+  ASSERT_EQ(planner.plan(g, Eigen::Vector2d(-2.0, 0.0), 0.0, kStraightEast).state, PlannerState::kOk);
+  EXPECT_TRUE(planner.closedCells(g).empty()) << "approached, not refused";
+  ASSERT_EQ(planner.plan(g, Eigen::Vector2d(0.5, 0.0), 1.0, kStraightEast).state, PlannerState::kNoPath);
+  ASSERT_EQ(planner.refusedPassages().size(), 1u);
+  const Eigen::Vector2d at = planner.refusedPassages().front();
+  EXPECT_NEAR(at.y(), 0.0, 0.3);
+  EXPECT_GT(at.x(), 2.0);
+  EXPECT_LT(at.x(), 3.4) << "where the path failed: at the wall";
+  const std::vector<std::size_t> closed = planner.closedCells(g);
+  const double cell = M_PI * 0.5 * 0.5 / (0.1 * 0.1);
+  EXPECT_NEAR(static_cast<double>(closed.size()), cell, 0.1 * cell) << "a disc of 0.5 m";
+  bool across = false;  // the disc spans the passage: the cell of its middle at the wall's line is in it
+  for (const std::size_t i : closed)
+  {
+    const int r = static_cast<int>(i) / g.size, c = static_cast<int>(i) % g.size;
+    const Eigen::Vector2d q(g.origin_x + (c + 0.5) * 0.1, g.origin_y + (r + 0.5) * 0.1);
+    EXPECT_LE((q - at).norm(), 0.5 + 1e-9);
+    across = across || (std::abs(q.y() - 0.035) < 0.1 && q.x() > 2.9 && q.x() < 3.3);
+  }
+  EXPECT_TRUE(across);
+  // Refused again from elsewhere near it: the same passage, one disc.
+  planner.plan(g, Eigen::Vector2d(0.8, 0.1), 2.0, kStraightEast);
+  EXPECT_EQ(planner.refusedPassages().size(), 1u);
+  planner.reset();
+  EXPECT_TRUE(planner.closedCells(g).empty());
+  // Off: refused, nothing closed.
+  p.narrow_closure_radius_m = 0.0;
+  LocalPlanner open(p);
+  open.plan(g, Eigen::Vector2d(0.5, 0.0), 0.0, kStraightEast);
+  EXPECT_TRUE(open.closedCells(g).empty());
+  p.narrow_closure_radius_m = -0.1;
+  EXPECT_THROW(LocalPlanner{ p }, std::invalid_argument);
+}
+
 TEST(LocalPlanner, APassageInATurnedWallIsMeasuredFromItsFacesNotTheirCellsBoundingBoxes)
 {
   // A passage in a wall turned 20 deg 1.5 cm wider each side than the narrow inflation needs. Its sides cross their

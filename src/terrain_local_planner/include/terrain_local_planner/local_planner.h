@@ -38,6 +38,12 @@ struct LocalPlannerParams
                                              ///< sparse (narrow 14 measured a 0.78 m passage 7 cm narrower there).
                                              ///< Nearer, or where one was refused from nearer, it is refused,
                                              ///< metres (0 = off: refused from anywhere)
+  double narrow_closure_radius_m = 0.5;      ///< a passage refused as too narrow (from within narrow_measure_distance_m,
+                                             ///< or from anywhere when that is 0) is closed by a disc of this radius
+                                             ///< round where its path failed, in closedCells(): local_map/hazards
+                                             ///< gives the global planner's overlay a lethal plug there, so that its
+                                             ///< replan goes round it (without it, it blocked the route where the
+                                             ///< map was unobserved beyond the passage), metres (0 = off)
   double narrow_centre_shift_m = 0.1;        ///< a narrow path's points move up to this far sideways to the middle
                                              ///< of the passage, where they keep narrow_inflation_radius_m from the
                                              ///< hazards' returns (a cell centre is up to half a cell off it);
@@ -152,6 +158,11 @@ public:
   /// cost map to publish.
   const std::vector<float>& plannedCost() const { return cost_; }
   const std::vector<dem_global_planner::ExitGoal>& lastGoals() const { return goals_; }
+  /// Where narrow passages were refused (odom, metres), until reset().
+  const std::vector<Eigen::Vector2d>& refusedPassages() const { return refused_; }
+  /// The grid's cells (grid.index) within narrow_closure_radius_m of a refused passage: lethal for the global
+  /// planner (they close it in its overlay), whatever was observed there.
+  std::vector<std::size_t> closedCells(const TraversabilityGrid& grid) const;
   const LocalPlannerParams& params() const { return params_; }
   PlannerState state() const { return state_; }
   const std::deque<Eigen::Vector2d>& track() const { return track_; }
@@ -222,9 +233,11 @@ private:
                        std::size_t& failed_at) const;
   // narrow_measure_distance_m: the narrow path cut where it comes within that of `at`, its point too narrow,
   // when `at` lies farther than that from the robot and no passage was refused near it; false (the path as it
-  // was) otherwise. refused_ holds where passages were refused from nearer (cleared by reset()).
-  bool approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at, std::vector<Eigen::Vector2d>& path);
-  std::vector<Eigen::Vector2d> refused_;
+  // was) otherwise.
+  bool approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at,
+                         std::vector<Eigen::Vector2d>& path) const;
+  void refuse(const Eigen::Vector2d& at);  // remembers a refused passage (once within kSamePassageM)
+  std::vector<Eigen::Vector2d> refused_;   // where passages were refused (cleared by reset())
   double disc_res_ = 0.0;     // resolution the discs were built for, metres
   double disc_hard_ = 0.0;    // hard radius they were built for, metres
   std::vector<float> extra_;  // clearance cost per cell (reused)

@@ -222,6 +222,7 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
           "narrow_centre_shift_m must be in [0, 0.5] (metres; 0 = off)");
   require(p.narrow_speed_mps > 0.0, "narrow_speed_mps must be > 0 (m/s)");
   require(p.narrow_measure_distance_m >= 0.0, "narrow_measure_distance_m must be >= 0 (metres; 0 = off)");
+  require(p.narrow_closure_radius_m >= 0.0, "narrow_closure_radius_m must be >= 0 (metres; 0 = off)");
   require(p.keep_side_cost >= 0.0 && std::isfinite(p.keep_side_cost), "keep_side_cost must be finite and >= 0");
   require(p.keep_side_width_m > 0.0, "keep_side_width_m must be > 0 (metres)");
   require(p.max_speed_mps > 0.0 && p.decel_mps2 > 0.0, "max_speed_mps and decel_mps2 must be > 0");
@@ -415,21 +416,48 @@ void LocalPlanner::keepOneSidedClosed(const TraversabilityGrid& grid, const dem_
     }
 }
 
+namespace
+{
+constexpr double kSamePassageM = 0.5;  // refusals this close (metres) are the same passage's
+}  // namespace
+
+void LocalPlanner::refuse(const Eigen::Vector2d& at)
+{
+  for (const Eigen::Vector2d& r : refused_)
+    if ((r - at).norm() <= kSamePassageM)
+      return;
+  refused_.push_back(at);
+}
+
+std::vector<std::size_t> LocalPlanner::closedCells(const TraversabilityGrid& grid) const
+{
+  std::vector<std::size_t> out;
+  const double radius = params_.narrow_closure_radius_m, res = grid.resolution_m;
+  if (radius <= 0.0)
+    return out;
+  const int reach = static_cast<int>(std::ceil(radius / res));
+  for (const Eigen::Vector2d& at : refused_)
+  {
+    int row = 0, col = 0;
+    if (!grid.cellOf(at.x(), at.y(), row, col))
+      continue;  // beyond the map: it has moved on
+    for (int r = std::max(0, row - reach); r <= std::min(grid.size - 1, row + reach); ++r)
+      for (int c = std::max(0, col - reach); c <= std::min(grid.size - 1, col + reach); ++c)
+        if (std::hypot(grid.origin_x + (c + 0.5) * res - at.x(), grid.origin_y + (r + 0.5) * res - at.y()) <= radius)
+          out.push_back(grid.index(r, c));
+  }
+  return out;
+}
+
 bool LocalPlanner::approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at,
-                                     std::vector<Eigen::Vector2d>& path)
+                                     std::vector<Eigen::Vector2d>& path) const
 {
   const double d = params_.narrow_measure_distance_m;
-  if (d <= 0.0)
-    return false;
-  const double same = 0.5;  // a refusal this close (metres) is the same passage's
+  if (d <= 0.0 || (at - robot).norm() <= d)
+    return false;  // off, or measured from nearer: final
   for (const Eigen::Vector2d& r : refused_)
-    if ((r - at).norm() <= same)
-      return false;
-  if ((at - robot).norm() <= d)
-  {
-    refused_.push_back(at);  // measured from nearer: final, and no approach to it again
-    return false;
-  }
+    if ((r - at).norm() <= kSamePassageM)
+      return false;  // refused from nearer before: no approach to it again
   std::size_t keep = 0;
   while (keep < path.size() && (path[keep] - at).norm() > d)
     ++keep;
@@ -986,9 +1014,13 @@ LocalPlan LocalPlanner::plan(const TraversabilityGrid& grid, const Eigen::Vector
   bool measuring = false;
   if (narrow && params_.narrow_centre_shift_m > 0.0 && !centreInPassage(grid, out.path, off_centre, failed_at))
   {
-    measuring = approachToMeasure(robot, out.path[failed_at], out.path);
+    const Eigen::Vector2d at = out.path[failed_at];
+    measuring = approachToMeasure(robot, at, out.path);
     if (!measuring)
+    {
+      refuse(at);
       return noPath(grid, robot, now, "narrow passage: " + off_centre);
+    }
   }
   limitSpeed(grid, out);
   if (narrow)

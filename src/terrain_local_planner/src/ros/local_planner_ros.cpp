@@ -146,6 +146,7 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "narrow_inflation_radius_m", l.narrow_inflation_radius_m);
   param(pnh, "narrow_speed_mps", l.narrow_speed_mps);
   param(pnh, "narrow_measure_distance_m", l.narrow_measure_distance_m);
+  param(pnh, "narrow_closure_radius_m", l.narrow_closure_radius_m);
   param(pnh, "narrow_centre_shift_m", l.narrow_centre_shift_m);
   param(pnh, "clearance_radius_m", l.clearance_radius_m);
   param(pnh, "clearance_cost", l.clearance_cost);
@@ -747,7 +748,10 @@ void LocalPlannerRos::publishMap(const ros::Time& stamp)
   // local_map: the planned cost (hazards inflated); local_map/hazards: the hazards as seen, uninflated, for the
   // global planner's overlay (inflated ones closed every passage narrower than twice the inflation).
   map_pub_.publish(occupancyGrid(stamp, cost.size() == g.cost.size() ? cost : g.cost));
-  hazards_pub_.publish(occupancyGrid(stamp, g.cost));
+  auto hazards = occupancyGrid(stamp, g.cost);
+  for (const std::size_t i : planner_->closedCells(g))
+    hazards->data[i] = 100;  // a passage refused as too narrow: closed for the global planner's overlay
+  hazards_pub_.publish(hazards);
   if (cells_pub_.getNumSubscribers() == 0)
     return;
   // Observed cells as points: x, y, z = height, with cost, class, step, slope, roughness for RViz.
