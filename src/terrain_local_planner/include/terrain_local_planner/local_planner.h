@@ -38,12 +38,13 @@ struct LocalPlannerParams
                                              ///< sparse (narrow 14 measured a 0.78 m passage 7 cm narrower there).
                                              ///< Nearer, or where one was refused from nearer, it is refused,
                                              ///< metres (0 = off: refused from anywhere)
-  double narrow_closure_radius_m = 0.5;      ///< a passage refused as too narrow (from within narrow_measure_distance_m,
-                                             ///< or from anywhere when that is 0) is closed by a disc of this radius
-                                             ///< round where its path failed, in closedCells(): local_map/hazards
-                                             ///< gives the global planner's overlay a lethal plug there, so that its
-                                             ///< replan goes round it (without it, it blocked the route where the
-                                             ///< map was unobserved beyond the passage), metres (0 = off)
+  double narrow_closure_radius_m = 0.5;      ///< a passage refused as too narrow (nearer than
+                                             ///< narrow_measure_distance_m, or anywhere when that is 0) is closed
+                                             ///< by a disc of this radius round where its path failed, in
+                                             ///< closedCells(): local_map/hazards gives the global planner's
+                                             ///< overlay a lethal plug there, so that its replan goes round it
+                                             ///< (without it, it blocked the route where the map was unobserved
+                                             ///< beyond the passage), metres (0 = off)
   double narrow_centre_shift_m = 0.1;        ///< a narrow path's points move up to this far sideways to the middle
                                              ///< of the passage, where they keep narrow_inflation_radius_m from the
                                              ///< hazards' returns (a cell centre is up to half a cell off it);
@@ -238,9 +239,9 @@ private:
                          std::vector<Eigen::Vector2d>& path) const;
   void refuse(const Eigen::Vector2d& at);  // remembers a refused passage (once within kSamePassageM)
   std::vector<Eigen::Vector2d> refused_;   // where passages were refused (cleared by reset())
-  double disc_res_ = 0.0;     // resolution the discs were built for, metres
-  double disc_hard_ = 0.0;    // hard radius they were built for, metres
-  std::vector<float> extra_;  // clearance cost per cell (reused)
+  double disc_res_ = 0.0;                  // resolution the discs were built for, metres
+  double disc_hard_ = 0.0;                 // hard radius they were built for, metres
+  std::vector<float> extra_;               // clearance cost per cell (reused)
   std::vector<dem_global_planner::ExitGoal> goals_;
   struct RouteSample
   {
