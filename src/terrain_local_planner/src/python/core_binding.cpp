@@ -88,6 +88,7 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(narrow_inflation_radius_m),
                                                     FIELD(narrow_speed_mps),
                                                     FIELD(narrow_measure_distance_m),
+                                                    FIELD(narrow_closure_radius_m),
                                                     FIELD(narrow_centre_shift_m),
                                                     FIELD(clearance_radius_m),
                                                     FIELD(clearance_cost),
