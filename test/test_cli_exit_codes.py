@@ -98,6 +98,8 @@ ROWS = [
      "does not exist", None),
     ("bench-sim-unknown-terrain", "bench_sim", ["--terrain", "moon", "--no-node"], "moon", None),
     ("bench-sim-no-runs", "bench_sim", ["--runs", "0", "--no-node"], "--runs", None),
+    ("bench-sim-unknown-wheel-collision", "bench_sim", ["--wheel-collision", "cylinder", "--no-node"], "--wheel-collision",
+     None),
     ("bench-local-planner-no-runs", "bench_local_planner", ["--runs", "0"], "--runs", None),
     ("bench-local-planner-unknown-set", "bench_local_planner", ["--sets", "moon"], "unknown data set", None),
     ("replay-terrain-map-missing-bag", "replay_terrain_map", ["{tmp}/absent.bag"], "absent.bag", None),
