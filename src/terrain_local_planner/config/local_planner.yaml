@@ -99,7 +99,7 @@ inflation_radius_m: 0.45     # observed hazards grown by half the vehicle width 
 narrow_inflation_radius_m: 0.345 # no path with inflation_radius_m: plan again with this (half width + 1 cm) (m; 0 off)
 narrow_speed_mps: 0.3        # speed limit on such a narrow-passage path (m/s)
 narrow_measure_distance_m: 3.0  # a passage measured too narrow farther than this is approached and measured again (m; 0 off)
-narrow_closure_radius_m: 0.5  # a refused passage is closed by a disc this wide round where it failed, in local_map/hazards (m; 0 off)
+narrow_closure_radius_m: 0.0  # a refused passage is closed by a disc this wide round where it failed, in local_map/hazards (m; 0 off; e.g. 0.5)
 narrow_centre_shift_m: 0.1   # a narrow path's points move up to this far sideways to the passage's middle (m; 0 off)
 clearance_radius_m: 1.0     # beyond it, cells this close to an observed hazard cost extra, falling to 0 here (m)
 clearance_cost: 2.0          # the extra cost at the inflation edge (dimensionless; 0 off)

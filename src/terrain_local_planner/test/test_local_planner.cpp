@@ -610,6 +610,7 @@ TEST(LocalPlanner, ARefusedPassageIsClosedForTheGlobalPlanner)
   // its path failed (in the wall's passage) is closed, until reset; nothing is closed while it is only approached.
   LocalPlannerParams p = noApproach();
   p.narrow_measure_distance_m = 3.0;
+  p.narrow_closure_radius_m = 0.5;  // off by default
   LocalPlanner planner(p);
   const TraversabilityGrid g = wallWithFaces(-0.30, 0.37);
   ASSERT_EQ(planner.plan(g, Eigen::Vector2d(-2.0, 0.0), 0.0, kStraightEast).state, PlannerState::kOk);

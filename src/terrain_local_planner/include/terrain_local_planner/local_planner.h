@@ -38,13 +38,16 @@ struct LocalPlannerParams
                                              ///< sparse (narrow 14 measured a 0.78 m passage 7 cm narrower there).
                                              ///< Nearer, or where one was refused from nearer, it is refused,
                                              ///< metres (0 = off: refused from anywhere)
-  double narrow_closure_radius_m = 0.5;      ///< a passage refused as too narrow (nearer than
+  double narrow_closure_radius_m = 0.0;      ///< a passage refused as too narrow (nearer than
                                              ///< narrow_measure_distance_m, or anywhere when that is 0) is closed
                                              ///< by a disc of this radius round where its path failed, in
                                              ///< closedCells(): local_map/hazards gives the global planner's
                                              ///< overlay a lethal plug there, so that its replan goes round it
-                                             ///< (without it, it blocked the route where the map was unobserved
-                                             ///< beyond the passage), metres (0 = off)
+                                             ///< (without it, it blocks the route where the map is unobserved
+                                             ///< beyond the passage). Off by default: a refusal is often a
+                                             ///< passage measured a few cm too narrow, and closed it is final
+                                             ///< (held-out narrow 904, 906: NO_ROUTE at the first replan, their
+                                             ///< wall's one passage closed), metres (0 = off; e.g. 0.5)
   double narrow_centre_shift_m = 0.1;        ///< a narrow path's points move up to this far sideways to the middle
                                              ///< of the passage, where they keep narrow_inflation_radius_m from the
                                              ///< hazards' returns (a cell centre is up to half a cell off it);
