@@ -248,8 +248,9 @@ def test_passages_lists_each_trials_walls_and_tallies_endings_by_the_collision_w
     assert "| run | narrow__s3__fused | " in md and f"| {need[3]:.3f} | {need[3] / width:.2f} | goal |" in md
     assert f"| {need[5]:.3f} | {need[5] / width:.2f} | no_route |" in md
     assert "pits__s3" not in md
-    assert all(need[s] < vehicle_dimensions().collision_width_m for s in (3, 5))   # 0.841 and 0.743 m here
-    assert "| run | narrower than the collision width | 2 | goal 1, no_route 1 |" in md
+    # 0.841 and 0.743 m here: at least the tyres' 0.669 m (narrower than the 0.885 m of the former wheel spheres)
+    assert all(need[s] >= vehicle_dimensions().collision_width_m for s in (3, 5))
+    assert "| run | at least the collision width | 2 | goal 1, no_route 1 |" in md
     assert passages_markdown([("run", [row("fused", "pits", 3, 2, 0)])]) == ""
     (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     assert main(["passages", str(tmp_path)]) == 0
