@@ -240,11 +240,12 @@ private:
   // was) otherwise.
   bool approachToMeasure(const Eigen::Vector2d& robot, const Eigen::Vector2d& at,
                          std::vector<Eigen::Vector2d>& path) const;
-  void refuse(const Eigen::Vector2d& at);  // remembers a refused passage (once within kSamePassageM)
-  std::vector<Eigen::Vector2d> refused_;   // where passages were refused (cleared by reset())
-  double disc_res_ = 0.0;                  // resolution the discs were built for, metres
-  double disc_hard_ = 0.0;                 // hard radius they were built for, metres
-  std::vector<float> extra_;               // clearance cost per cell (reused)
+  bool refusedNear(const Eigen::Vector2d& at) const;  // a refusal within kSamePassageM: the same passage
+  void refuse(const Eigen::Vector2d& at);             // remembers a refused passage (once per passage)
+  std::vector<Eigen::Vector2d> refused_;              // where passages were refused (cleared by reset())
+  double disc_res_ = 0.0;                             // resolution the discs were built for, metres
+  double disc_hard_ = 0.0;                            // hard radius they were built for, metres
+  std::vector<float> extra_;                          // clearance cost per cell (reused)
   std::vector<dem_global_planner::ExitGoal> goals_;
   struct RouteSample
   {

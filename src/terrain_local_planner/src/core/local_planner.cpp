@@ -421,12 +421,16 @@ namespace
 constexpr double kSamePassageM = 0.5;  // refusals this close (metres) are the same passage's
 }  // namespace
 
+bool LocalPlanner::refusedNear(const Eigen::Vector2d& at) const
+{
+  return std::any_of(refused_.begin(), refused_.end(),
+                     [&](const Eigen::Vector2d& r) { return (r - at).norm() <= kSamePassageM; });
+}
+
 void LocalPlanner::refuse(const Eigen::Vector2d& at)
 {
-  for (const Eigen::Vector2d& r : refused_)
-    if ((r - at).norm() <= kSamePassageM)
-      return;
-  refused_.push_back(at);
+  if (!refusedNear(at))
+    refused_.push_back(at);
 }
 
 std::vector<std::size_t> LocalPlanner::closedCells(const TraversabilityGrid& grid) const
@@ -455,9 +459,8 @@ bool LocalPlanner::approachToMeasure(const Eigen::Vector2d& robot, const Eigen::
   const double d = params_.narrow_measure_distance_m;
   if (d <= 0.0 || (at - robot).norm() <= d)
     return false;  // off, or measured from nearer: final
-  for (const Eigen::Vector2d& r : refused_)
-    if ((r - at).norm() <= kSamePassageM)
-      return false;  // refused from nearer before: no approach to it again
+  if (refusedNear(at))
+    return false;  // refused from nearer before: no approach to it again
   std::size_t keep = 0;
   while (keep < path.size() && (path[keep] - at).norm() > d)
     ++keep;
