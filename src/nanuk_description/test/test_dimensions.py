@@ -6,20 +6,25 @@ import math
 
 import pytest
 
+from nanuk_description import tyre_mesh
 from nanuk_description.dimensions import URDF_PATH, vehicle_dimensions, vehicle_footprint_m
 
 WHEELS = """
   <link name="w{i}"><visual><origin rpy="1.5708 0 0"/><geometry><cylinder radius="{r}" length="0.1"/></geometry>
-    </visual><collision><geometry><sphere radius="{r}"/></geometry></collision></link>
+    </visual><collision><geometry>{collision}</geometry></collision></link>
   <joint name="j{i}" type="continuous"><parent link="base"/><child link="w{i}"/><origin xyz="{x} {y} 0"/>
     <axis xyz="0 1 0"/><limit effort="{effort}" velocity="5.0"/></joint>"""
 
 
-def write_robot(tmp_path, radii=(0.2, 0.2, 0.2, 0.2), efforts=(30, 30, 30, 30)):
+def write_robot(tmp_path, radii=(0.2, 0.2, 0.2, 0.2), efforts=(30, 30, 30, 30), collision='<sphere radius="{r}"/>'):
+    """A four-wheeled robot's URDF in tmp_path/urdf (tmp_path a package, my_robot); `collision`: each wheel's
+    collision geometry ({r}: its radius)."""
     corners = [(0.3, 0.25), (0.3, -0.25), (-0.3, 0.25), (-0.3, -0.25)]
-    wheels = "".join(WHEELS.format(i=i, r=r, x=x, y=y, effort=e)
+    wheels = "".join(WHEELS.format(i=i, r=r, x=x, y=y, effort=e, collision=collision.format(r=r))
                      for i, (r, e, (x, y)) in enumerate(zip(radii, efforts, corners)))
-    urdf = tmp_path / "robot.urdf"
+    (tmp_path / "urdf").mkdir(parents=True, exist_ok=True)
+    (tmp_path / "package.xml").write_text("<package><name>my_robot</name></package>")
+    urdf = tmp_path / "urdf" / "robot.urdf"
     urdf.write_text(f"""<robot name="t"><link name="base"><visual><geometry><box size="0.8 0.4 0.2"/></geometry>
   </visual></link>{wheels}</robot>""")
     return str(urdf)
@@ -84,3 +89,20 @@ def test_a_robot_without_wheels_is_an_error(tmp_path):
                     '</visual></link></robot>')
     with pytest.raises(ValueError, match="no wheel"):
         vehicle_dimensions(str(urdf))
+
+
+@pytest.mark.parametrize("filename", ["package://my_robot/meshes/w.obj", "../meshes/w.obj"])
+def test_a_mesh_collision_is_measured_from_its_vertices(tmp_path, filename):
+    (tmp_path / "meshes").mkdir()
+    tyre_mesh.write_obj(tmp_path / "meshes" / "w.obj", 0.2, 0.1)
+    d = vehicle_dimensions(write_robot(tmp_path, collision=f'<mesh filename="{filename}"/>'))
+    # cut spheres 0.1 wide at y = +-0.25: as wide as the tyres' visuals, 0.6 m; 0.2 m of radius beyond x = +-0.3
+    assert d.collision_width_m == pytest.approx(d.width_m, abs=1e-4) and d.width_m == pytest.approx(0.6, abs=1e-4)
+    assert d.collision_length_m == pytest.approx(1.0, abs=1e-4)
+
+
+def test_a_missing_mesh_or_package_is_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no directory above it holds package 'other'"):
+        vehicle_dimensions(write_robot(tmp_path / "a", collision='<mesh filename="package://other/meshes/w.obj"/>'))
+    with pytest.raises(FileNotFoundError, match="gone.obj not found"):
+        vehicle_dimensions(write_robot(tmp_path / "b", collision='<mesh filename="package://my_robot/meshes/gone.obj"/>'))
