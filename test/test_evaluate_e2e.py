@@ -52,8 +52,12 @@ def test_report_structure(evaluation: Path):
 def test_paper_result_ours_avoids_the_baseline_does_not(evaluation: Path):
     s = json.loads((evaluation / "summary.json").read_text())["by_group"]
     ours, base = s["paper/obstacle"], s["baseline/obstacle"]
-    assert ours["avoidance_rate"]["value"] >= 0.75, ours["avoidance_rate"]
+    # About 7 hazards are met in these two trials. At the paper method's measured rate (README Table II: 87 %
+    # [82, 91]) "at least 6 of 7" fails one run in four; "at least 4 of 7" fails under 1 %, and an
+    # implementation that does not avoid (the baseline's 0 %) still fails it.
+    assert ours["avoidance_rate"]["value"] >= 0.5, ours["avoidance_rate"]
     assert base["avoidance_rate"]["value"] <= 0.25, base["avoidance_rate"]
+    assert ours["avoidance_rate"]["value"] > base["avoidance_rate"]["value"] + 0.4
     assert ours["success_rate"]["value"] > base["success_rate"]["value"]
     # On non-rough terrain both reach the goal and stay on the path.
     for m in ("paper", "baseline"):
