@@ -14,5 +14,6 @@ install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   add_rostest(test/ros/goal_resend.test)
+  add_rostest(test/ros/goal_declared.test)   # a goal the adjuster reports reached, short in truth, ends the trial
   add_rostest(test/ros/mission_sim.test)   # the mission node (nanuk_mission) driving the simulated stack
 endif()

@@ -14,6 +14,7 @@
   <exec_depend>nav_geometry</exec_depend>       <!-- the reference path's geometry, yaw of a pose -->
   <exec_depend>lidar_local_corrector</exec_depend>  <!-- CorrectorState, GroundPlaneStamped (trial_recorder) -->
   <exec_depend>terrain_local_planner</exec_depend>  <!-- LocalPlannerState: a NO_ROUTE ends the trial (trial_recorder) -->
+  <exec_depend>path_adjuster</exec_depend>          <!-- AdjusterStatus: a goal declared short of the goal ends the trial (trial_recorder) -->
   <exec_depend>rospy</exec_depend>
   <exec_depend>roslib</exec_depend>
   <exec_depend>roslaunch</exec_depend>

@@ -210,6 +210,9 @@ def test_a_trial_the_stack_ended_with_no_route_ends_no_route_not_time_limit():
     m = evaluate_trial(t, straight(0, 20, 0.0), REFERENCE, NO_EVENTS, time_limit_s=100.0, end_reason="NO_ROUTE")
     assert m.end == "no_route" and not m.success and not m.reached_goal
     assert evaluate_trial(t, straight(0, 20, 0.0), REFERENCE, NO_EVENTS, time_limit_s=100.0).end == "time_limit"
+    # The stack stopped at its own estimate of the goal, beyond the tolerance in truth: missed_goal.
+    m = evaluate_trial(t, straight(0, 38, 0.0), REFERENCE, NO_EVENTS, time_limit_s=100.0, end_reason="GOAL_DECLARED")
+    assert m.end == "missed_goal" and not m.success and not m.reached_goal
     # The goal reached first wins (NO_ROUTE can only come after it if the recorder saw both).
     assert evaluate_trial(t, straight(0, 40, 0.0), REFERENCE, goal_at(40.0), time_limit_s=100.0,
                           end_reason="NO_ROUTE").end == "goal"

@@ -262,7 +262,7 @@ def test_write_report_files(tmp_path):
     write_report(rows, tmp_path, "scripts/evaluate --seeds 3", {"x": 1})
     md = (tmp_path / "report.md").read_text()
     assert md.count("| Metric |") == 3   # Table II, the paper's, Table II of the one terrain (pits)
-    assert "## Endings per terrain and method" in md and "| pits | Baseline | 3 | 0 | 3 | 0 | 0 | 0 | 0 | 3 |" in md
+    assert "## Endings per terrain and method" in md and "| pits | Baseline | 3 | 0 | 3 | 0 | 0 | 0 | 0 | 0 | 3 |" in md
     lines = (tmp_path / "trials.csv").read_text().splitlines()
     assert len(lines) == 7 and lines[0].startswith("key,terrain,seed,method,odometry,status")
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -308,7 +308,7 @@ def ended(method: str, terrain: str, seed: int, end: str, entered: int = 0) -> d
     return row(method, terrain, seed, max(1, entered), entered, reached=reached, end=end,
                stuck=end == "stuck", tipped=end == "tipped", success=reached and not entered,
                end_reason={"goal": "GOAL_REACHED", "stuck": "STUCK", "tipped": "TIPPED_OVER", "no_route": "NO_ROUTE",
-                           "time_limit": "TIME_LIMIT"}.get(end, end.upper()))
+                           "time_limit": "TIME_LIMIT", "missed_goal": "GOAL_DECLARED"}.get(end, end.upper()))
 
 
 def test_endings_per_family_and_method():
@@ -323,7 +323,7 @@ def test_endings_per_family_and_method():
     assert list(e["dead_end"]) == ["fused", "baseline"]        # the paper's column order
     pits = e["pits"]["fused"]
     assert {k: pits[k] for k, _ in ENDINGS} == {"goal": 1, "hazard_entered": 1, "tipped": 1, "stuck": 0,
-                                                "time_limit": 1, "no_route": 0}
+                                                "time_limit": 1, "no_route": 0, "missed_goal": 0}
     assert pits["trials"] == 4 and pits["any_hazard_entered"] == 2    # the failed-to-run trial is not counted
     de = e["dead_end"]["fused"]
     assert (de["no_route"], de["goal"], de["time_limit"], de["any_hazard_entered"]) == (1, 1, 1, 1)
@@ -335,16 +335,16 @@ def test_endings_per_family_and_method():
     md = endings_markdown(e)
     header = md.splitlines()[0]
     assert header == ("| Terrain | Method | Trials | Goal | Hazard entered | Tipped | Stuck | Time limit | No route | "
-                      "Blocked | Entered a hazard (any ending) | Changed sides of a hazard |")
-    assert "| pits | Fused | 4 | 1 | 1 | 1 | 0 | 1 | 0 | 0 | 2 | 1 |" in md
-    assert "| dead_end | Fused | 3 | 1 | 0 | 0 | 0 | 1 | 1 | 0 | 1 | * |" in md
-    assert "| trench | Our approach | 1 | 0 | 0 | 0 | 0 | 0 | 0 | 1 | 0 | * |" in md
+                      "Missed goal | Blocked | Entered a hazard (any ending) | Changed sides of a hazard |")
+    assert "| pits | Fused | 4 | 1 | 1 | 1 | 0 | 1 | 0 | 0 | 0 | 2 | 1 |" in md
+    assert "| dead_end | Fused | 3 | 1 | 0 | 0 | 0 | 1 | 1 | 0 | 0 | 1 | * |" in md
+    assert "| trench | Our approach | 1 | 0 | 0 | 0 | 0 | 0 | 0 | 0 | 1 | 0 | * |" in md
 
 
 def test_endings_table_has_a_no_route_column_without_such_trials():
     md = endings_markdown(endings([ended("fused", "flat", 0, "goal")]))
     assert md.splitlines()[0].split(" | ")[8] == "No route"
-    assert md.splitlines()[2] == "| flat | Fused | 1 | 1 | 0 | 0 | 0 | 0 | 0 | 0 | * |"
+    assert md.splitlines()[2] == "| flat | Fused | 1 | 1 | 0 | 0 | 0 | 0 | 0 | 0 | 0 | * |"
     # rows scored before `end` existed: the ending from the flags
     old = ended("paper", "pits", 0, "stuck")
     del old["end"]

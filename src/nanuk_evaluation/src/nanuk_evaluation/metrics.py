@@ -86,7 +86,7 @@ class TrialMetrics:
     success: bool                    # reached, and no hazard entered, not tipped, not stuck, no collision
     stuck: bool                      # the simulator's STUCK before the goal
     tipped: bool                     # the simulator's TIPPED_OVER before the goal
-    end: str                         # goal | tipped | stuck | no_route | time_limit: how the trial ended
+    end: str                         # goal | tipped | stuck | no_route | missed_goal | time_limit: how it ended
     hazards_met: int                 # hazards on the route the vehicle got as far as, plus any it entered
     hazards_entered: int             # hazards the footprint entered (anywhere)
     hazards_on_route: int            # hazards in the route's corridor that the vehicle got as far as
@@ -385,7 +385,8 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
     ({"t": s, "type": GOAL_REACHED|STUCK|TIPPED_OVER|HAZARD_ENTERED|..., "detail": ...}): goal, stuck and
     tipped are theirs alone; hazards entered = the events' plus those the recorded trajectory's footprint
     overlapped (the same rule, on denser poses than the simulator's 20 Hz checks). `end_reason` is the
-    recorder's: NO_ROUTE (the stack declared that no route is left) makes an unfinished trial's end no_route.
+    recorder's: NO_ROUTE (the stack declared that no route is left) makes an unfinished trial's end no_route,
+    GOAL_DECLARED (the stack stopped at its own estimate of the goal, beyond the goal tolerance) missed_goal.
     `movers` (rows t, id, x, y, yaw, size x, size y: the simulator's sim/movers) and `lethal` ((t, map x y of the
     lethal local_map cells) samples) give ghost_cells and time_lost_s; a COLLISION event fails the trial."""
     p = p or MetricParams()
@@ -417,7 +418,8 @@ def evaluate_trial(terrain: Terrain, traj: Trajectory, reference: np.ndarray, ev
         stuck=bool(stuck),
         tipped=bool(tipped),
         end=("goal" if reached else "tipped" if tipped else "stuck" if stuck
-             else "no_route" if end_reason == "NO_ROUTE" else "time_limit"),
+             else "no_route" if end_reason == "NO_ROUTE" else "missed_goal" if end_reason == "GOAL_DECLARED"
+             else "time_limit"),
         hazards_met=len(met),
         hazards_entered=len(entered),
         hazards_on_route=len(on_route),

@@ -429,7 +429,7 @@ def per_family_tables_markdown(agg: dict) -> str:
 # hazard_entered split the arrivals (reached the goal without / after entering a hazard: goal = success);
 # the others are metrics' `end` of a trial that did not arrive (tipped also when it tipped and arrived).
 ENDINGS = [("goal", "Goal"), ("hazard_entered", "Hazard entered"), ("tipped", "Tipped"), ("stuck", "Stuck"),
-           ("time_limit", "Time limit"), ("no_route", "No route")]
+           ("time_limit", "Time limit"), ("no_route", "No route"), ("missed_goal", "Missed goal")]
 TALLIES = ("trials", "any_hazard_entered", "any_side_swing", "swing_scored")   # endings' counts that are not endings
 
 
@@ -484,9 +484,10 @@ def endings_markdown(ends: dict[str, dict[str, dict[str, int]]]) -> str:
 
 ENDINGS_NOTE = ("One ending per trial: Goal = reached the goal without entering a hazard (a success); Hazard "
                 "entered = reached it after entering one; Tipped; Stuck (the simulator's stuck rule); Time limit "
-                "(not arrived by the limit); No route (the stack declared NO_ROUTE). Entered a hazard counts the "
-                "trials that entered one whatever their ending; Changed sides, the trials that changed sides of a "
-                "hazard while approaching it (metrics.side_swings; * when the rows predate it).")
+                "(not arrived by the limit); No route (the stack declared NO_ROUTE); Missed goal (the stack stopped at its "
+                "own estimate of the goal, farther than the goal tolerance in ground truth: localisation). Entered a "
+                "hazard counts the trials that entered one whatever their ending; Changed sides, the trials that "
+                "changed sides of a hazard while approaching it (metrics.side_swings; * when the rows predate it).")
 
 
 COMPARE_ROWS = [  # (label, key, format, scale): figures both scorings have

@@ -190,7 +190,7 @@ def plot_per_terrain(agg: dict, out: Path) -> None:
 
 
 ENDING_COLOURS = {"goal": "tab:green", "hazard_entered": "tab:orange", "tipped": "tab:red", "stuck": "tab:purple",
-                  "time_limit": "tab:gray", "no_route": "tab:blue"}
+                  "time_limit": "tab:gray", "no_route": "tab:blue", "missed_goal": "tab:brown"}
 
 
 def plot_endings(agg: dict, out: Path) -> None:
