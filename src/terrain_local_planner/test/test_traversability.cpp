@@ -620,39 +620,3 @@ TEST(Traversability, TheBandsBetweenRingLinesAreNoHoles)
   EXPECT_EQ(countClass(g, CellClass::kNegative), 0u);
   EXPECT_GT(countClass(g, CellClass::kUnknownFar), 1000u) << "the scene has bands to be mistaken";
 }
-
-TEST(Traversability, ANegativeCellKeepsItsReturnsAsItsShape)
-{
-  // The local planner measures a hazard cell from its returns' hull where the grid keeps it, else from its centre.
-  // A negative cell's returns lie where its surface is (a wall's cells classed negative from near, the centres of
-  // the faces' cells half a cell into a passage: narrow 915); the hull is kept for every negative cell with
-  // returns. A hole's rim (ground at 0.44 m over its wall's returns below it) and the floor beside it.
-  Returns returns;
-  for (double x = -1.5; x < 1.5; x += 0.025)
-    for (double y = -1.0; y < 1.2; y += 0.025)
-    {
-      if ((x >= -0.6 && x < -0.4) || (x >= 0.4 && x < 0.6))
-      {
-        returns.add(true, x, y, 0.44);
-        for (double z = 0.05; z < 0.42; z += 0.05)
-          returns.add(false, x, y, z);
-      }
-      else
-        returns.add(true, x, y, x < -0.4 || x >= 0.4 ? 0.44 : 0.0);
-    }
-  const TerrainMap map = returns.map(0.665);
-  Traversability trav;
-  const TraversabilityGrid& g = trav.compute(map, 0.0);
-  int negative_with_returns = 0;
-  for (int r = 0; r < g.size; ++r)
-    for (int c = 0; c < g.size; ++c)
-    {
-      const std::size_t i = g.index(r, c);
-      const terrain_local_planner::CellState s = map.cell(r, c);
-      if (g.cls[i] != CellClass::kNegative || s.count == s.ground_count)
-        continue;
-      ++negative_with_returns;
-      EXPECT_FALSE(g.obstacle_hull[i].empty()) << r << ", " << c;
-    }
-  EXPECT_GT(negative_with_returns, 0) << "the scene has negative cells holding returns";
-}

@@ -432,12 +432,11 @@ void Traversability::keepFaceHulls(int begin, int end)
 {
   for (std::size_t w = static_cast<std::size_t>(begin) * n_; w < static_cast<std::size_t>(end) * n_; ++w)
   {
-    // A step cell whose returns are a face (over its ground or alone), and a negative one with any returns: they
-    // are where its surface is (a wall's cells classed negative from near, their tops taken for ground: narrow
-    // 915 refused a 0.762 m passage, the centres of its faces' cells 6 cm into it). A step cell without a face
-    // (a ledge edge's stray return) is its centre, as before the hulls.
+    // A step cell whose returns are a face (over its ground or alone), a negative one holding a face over its
+    // ground (a wall's foot); elsewhere the returns need not lie where the hazard is (a pit floor's, a ledge
+    // edge's stray return): the cell's centre, as before the hulls.
     const CellClass cls = out_.cls[w];
-    if (!((cls == CellClass::kStep && face_[w] != 0) || cls == CellClass::kNegative))
+    if (!((cls == CellClass::kStep && face_[w] != 0) || (cls == CellClass::kNegative && face_[w] == kFaceOverGround)))
       out_.obstacle_hull[w] = ObstacleHull();
   }
 }
