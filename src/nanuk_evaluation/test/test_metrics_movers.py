@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nanuk_evaluation.metrics import MetricParams, Trajectory, cells_in_view, evaluate_trial, ghost_cells, mover_inputs
+from nanuk_evaluation.metrics import (MetricParams, Trajectory, cells_in_view, evaluate_trial, ghost_cells, mover_inputs,
+                                     worst_ghosts)
 from nanuk_sim.terrain import Terrain
 
 
@@ -88,3 +89,22 @@ def test_ghost_cells_count_only_cells_seen_free_again():
     pts = np.array([[9.05, 0.05], [9.05, 5.0], [30.0, 0.0], [6.0, 0.0], [8.0, 0.0]])
     assert cells_in_view(field(), traj, np.zeros((0, 7)), 12.0, pts, p).tolist() == [True, True, False, False, True]
     assert cells_in_view(field(), traj, screen, 12.0, pts, p).tolist() == [False, True, False, False, False]
+
+
+def test_the_worst_ghost_sample_says_which_body_left_them_and_when():
+    """worst_ghosts (what `report ghosts` prints): the sample with the most ghost cells, each with the body that
+    covered it last and how long before; the walker left the route's cell at 12.05 s (box grown by
+    ghost_margin_m), a second body at x 11 covered its cell until 10.9 s and left."""
+    traj, p = drive(10.0, 14.0), MetricParams()
+    t = np.arange(0.0, 11.0, 0.1)
+    other = np.stack([t, np.full_like(t, 7.0), np.full_like(t, 11.0), np.full_like(t, -1.0), np.zeros_like(t),
+                      np.full_like(t, 0.5), np.full_like(t, 0.5)], axis=1)
+    movers = np.vstack([walker_track(), other, [[11.0, 7.0, 11.0, 30.0, 0.0, 0.5, 0.5]]])   # then it leaves
+    cell, cell2 = np.array([[9.05, 0.05]]), np.array([[11.05, -1.05]])
+    g = worst_ghosts(field(), movers, [(12.5, np.vstack([cell2])), (13.5, np.vstack([cell, cell2])), (14.0, cell)],
+                     p, traj)
+    assert g.t == 13.5 and len(g.xy) == 2 and g.body.tolist() == [0, 7]
+    assert np.allclose(g.since_s, [13.5 - 12.0, 13.5 - 10.9], atol=0.11)
+    assert ghost_cells(field(), movers, [(13.5, np.vstack([cell, cell2]))], p, traj) == 2
+    none = worst_ghosts(field(), movers, [(11.5, cell)], p, traj)    # still within its grace
+    assert len(none.xy) == 0 and np.isnan(none.t)

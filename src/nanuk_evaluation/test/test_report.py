@@ -10,7 +10,7 @@ import pytest
 from scipy import stats
 
 from nanuk_evaluation.report import (ENDINGS, aggregate, censored_median, compare_markdown, ending, endings,
-                                     TALLIES, entered_markdown, passages_markdown, required_passage_m,
+                                     TALLIES, entered_markdown, ghosts_markdown, passages_markdown, required_passage_m,
                                      rerun_markdown,
                                      endings_markdown, main, mean_ci, per_family_tables_markdown, pooled_ratio_ci,
                                      table_markdown, wilson, write_report)
@@ -364,3 +364,32 @@ def test_table_ii_per_family():
     assert "| Success rate (%) | 100 [" in steps and "| Trials | 2 | 1 |" in steps
     assert "not reached (0/1)" in steps                         # the baseline's time to goal
     assert all(label in steps for label in ("Avoidance rate (%)", "Time to goal (s)", "Path deviation, mean (m)"))
+
+
+def test_ghosts_lists_each_trials_worst_sample_with_the_bodies_and_distances(tmp_path, capsys):
+    from nanuk_sim.geotiff import write_terrain_tif
+    from nanuk_sim.terrain import Terrain
+
+    t = Terrain(height=np.zeros((100, 300), np.float32), hazard=np.zeros((100, 300), bool), resolution=0.1,
+                x_west=-5.0, y_north=5.0, start=(0.0, 0.0, 0.0), goal=(20.0, 0.0))
+    d = tmp_path / "trials" / "dynamic__s3__fused"
+    d.mkdir(parents=True)
+    write_terrain_tif(t, d / "terrain.tif")
+    # the vehicle stands at x = 5 from t = 10 s; a walker crosses y = 0 at x = 9 from 8 to 14 s (as
+    # test_metrics_movers) and leaves a lethal cell on the route, 4 m ahead
+    ts = np.arange(0.0, 40.0, 0.1)
+    x = np.minimum(ts, 10.0) * 0.5
+    poses = np.stack([ts, x, np.zeros_like(ts), np.zeros_like(ts), np.zeros_like(ts)], axis=1)
+    movers = np.stack([ts, np.zeros_like(ts), np.full_like(ts, 9.0), np.clip(-3.0 + (ts - 8.0), -3.0, 3.0),
+                       np.full_like(ts, np.pi / 2), np.full_like(ts, 0.5), np.full_like(ts, 0.5)], axis=1)
+    cell = np.array([[9.05, 0.05]], np.float32)
+    np.savez_compressed(d / "recording.npz", poses=poses, movers=movers, lethal_t=np.array([13.5]),
+                        lethal_n=np.array([1]), lethal_xy=cell)
+    rows = [{**row("fused", "dynamic", 3, 0, 0), "ghost_cells": 1}, {**row("fused", "dynamic", 4, 0, 0), "ghost_cells": 0}]
+    md = ghosts_markdown(tmp_path, rows)
+    assert md.splitlines()[2:] == ["| dynamic__s3__fused | 1 | 13.5 | (5.0, 0.0) | 4.1 / 4.1 / 4.1 | 0: 0.50 × 0.50, 1 | "
+                                   "1.5 |"]
+    assert ghosts_markdown(tmp_path, rows[1:]) == ""
+    (tmp_path / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["ghosts", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.strip() == md

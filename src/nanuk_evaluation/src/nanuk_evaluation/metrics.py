@@ -319,14 +319,26 @@ def cells_in_view(terrain: Terrain, traj: Trajectory, movers: np.ndarray, t: flo
     return seen
 
 
-def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, np.ndarray]],
-                p: MetricParams, traj: Trajectory | None = None) -> int:
-    """Most ghost cells in one local_map sample: lethal cells (map x, y) that some moving body covered (its
+@dataclass
+class GhostSample:
+    """The local_map sample with the most ghost cells (worst_ghosts): when, the cells, and for each the moving
+    body that covered it last and how long before."""
+    t: float = math.nan
+    xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))   # map x, y of the ghost cells (m)
+    body: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # movers id that covered each last
+    since_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # sim s from then to t
+
+
+def worst_ghosts(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, np.ndarray]],
+                 p: MetricParams, traj: Trajectory | None = None) -> GhostSample:
+    """The local_map sample with the most ghost cells: lethal cells (map x, y) that some moving body covered (its
     box grown by ghost_margin_m, movers rows t, id, x, y, yaw, size x, size y) and that no body has covered
     for ghost_grace_s, away (ghost_margin_m) from every static hazard and from the terrain's edge. With the
     trajectory, only those seen free again for ghost_grace_s (cells_in_view at the sample and ghost_grace_s
-    and half of it before): what a map cannot clear out of view is no ghost (the issue's target)."""
+    and half of it before): what a map cannot clear out of view is no ghost (the issue's target). The first
+    such sample of the most; an empty one when there is none."""
     last = np.full(terrain.hazard.shape, -np.inf)
+    last_body = np.full(terrain.hazard.shape, -1, np.int64)
     near_static = ndimage.distance_transform_edt(~terrain.hazard) * terrain.resolution <= p.ghost_margin_m \
         if terrain.hazard.any() else np.zeros(terrain.hazard.shape, bool)
     # the world's edge is something too: the stack's prior marks it lethal (sim/prior_map, 1 m), inflated
@@ -334,25 +346,32 @@ def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, 
     near_static[:edge, :] = near_static[-edge:, :] = True
     near_static[:, :edge] = near_static[:, -edge:] = True
     movers = movers[np.argsort(movers[:, 0], kind="stable")] if len(movers) else movers
-    k, worst = 0, 0
+    k, worst = 0, GhostSample()
     for t, xy in sorted(lethal, key=lambda s: s[0]):
         while k < len(movers) and movers[k, 0] <= t:
-            _, _, x, y, yaw, sx, sy = movers[k]
+            _, body, x, y, yaw, sx, sy = movers[k]
             r, c = _box_cells(terrain, x, y, yaw, sx, sy, p.ghost_margin_m)
             last[r, c] = movers[k, 0]
+            last_body[r, c] = int(body)
             k += 1
         if len(xy) == 0:
             continue
         r, c, inside = terrain.to_cell(xy[:, 0], xy[:, 1])
         ghost = inside & (last[r, c] > -np.inf) & (last[r, c] < t - p.ghost_grace_s) & ~near_static[r, c]
-        if traj is not None and ghost.any():
-            g = np.flatnonzero(ghost)
+        g = np.flatnonzero(ghost)
+        if traj is not None and len(g):
             for back in (0.0, p.ghost_grace_s / 2, p.ghost_grace_s):
                 g = g[cells_in_view(terrain, traj, movers, t - back, xy[g], p)]
-            ghost = np.zeros(len(xy), bool)
-            ghost[g] = True
-        worst = max(worst, int(ghost.sum()))
+        if len(g) > len(worst.xy):
+            worst = GhostSample(t=float(t), xy=np.asarray(xy[g], np.float64), body=last_body[r[g], c[g]],
+                                since_s=t - last[r[g], c[g]])
     return worst
+
+
+def ghost_cells(terrain: Terrain, movers: np.ndarray, lethal: list[tuple[float, np.ndarray]],
+                p: MetricParams, traj: Trajectory | None = None) -> int:
+    """Most ghost cells in one local_map sample (worst_ghosts)."""
+    return len(worst_ghosts(terrain, movers, lethal, p, traj).xy)
 
 
 def time_lost_s(traj: Trajectory, movers: np.ndarray, end_t: float, p: MetricParams) -> float:

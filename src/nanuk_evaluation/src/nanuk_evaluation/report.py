@@ -35,6 +35,7 @@ import numpy as np
 from scipy import stats
 
 from nanuk_evaluation.evaluation import RunParams, load_rows, score_recording, terrain_label
+from nanuk_evaluation.metrics import MetricParams, Trajectory, mover_inputs, worst_ghosts
 from nanuk_sim.geotiff import read_terrain_tif
 from nanuk_sim.outcomes import entered_hazard_id
 from nanuk_description.dimensions import vehicle_dimensions
@@ -554,6 +555,37 @@ def rerun_markdown(first_rows: list[dict], second_rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def ghosts_markdown(out: Path, rows: list[dict], p: MetricParams | None = None) -> str:
+    """Each trial's worst local_map sample of ghost cells (metrics.worst_ghosts, from its recording.npz and
+    terrain.tif): when, how many, how far from the vehicle (its ground-truth pose then), which moving bodies
+    had covered them (id: size, cells) and how long before. What a ghost count is made of: a walker's trail
+    beside the vehicle or a body's 10 m away. '' when no trial had ghost cells."""
+    p = p or MetricParams()
+    lines = ["| Trial | Ghost cells | t (s) | Vehicle at (m) | From the vehicle, min / median / max (m) | "
+             "Bodies that covered them (id: size m, cells) | Since covered, median (s) |", "|---|---|---|---|---|---|---|"]
+    for r in sorted((r for r in rows if r.get("status") == "ok" and (r.get("ghost_cells") or 0) > 0),
+                    key=lambda r: (terrain_order(terrain_name(r)), seed_order(r), r["key"])):
+        d = out / "trials" / r["key"]
+        if not (d / "recording.npz").is_file() or not (d / "terrain.tif").is_file():
+            lines.append(f"| {r['key']} | {r['ghost_cells']} | * | (no recording.npz and terrain.tif in {d}) | | | |")
+            continue
+        rec = np.load(d / "recording.npz", allow_pickle=False)
+        poses = rec["poses"]
+        traj = Trajectory(t=poses[:, 0], x=poses[:, 1], y=poses[:, 2], yaw=poses[:, 3], tilt=poses[:, 4])
+        inputs = mover_inputs(rec)
+        g = worst_ghosts(read_terrain_tif(d / "terrain.tif"), inputs["movers"], inputs["lethal"], p, traj)
+        if not len(g.xy):
+            continue
+        j = int(np.clip(np.searchsorted(traj.t, g.t), 0, len(traj.t) - 1))
+        dist = np.hypot(g.xy[:, 0] - traj.x[j], g.xy[:, 1] - traj.y[j])
+        sizes = {int(m[1]): (m[5], m[6]) for m in inputs["movers"]}
+        ids, counts = np.unique(g.body, return_counts=True)
+        bodies = ", ".join(f"{b}: {sizes[b][0]:.2f} × {sizes[b][1]:.2f}, {n}" for b, n in zip(ids, counts) if b in sizes)
+        lines.append(f"| {r['key']} | {len(g.xy)} | {g.t:.1f} | ({traj.x[j]:.1f}, {traj.y[j]:.1f}) | {dist.min():.1f} / "
+                     f"{np.median(dist):.1f} / {dist.max():.1f} | {bodies} | {np.median(g.since_s):.1f} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 def entered_markdown(out: Path, rows: list[dict]) -> str:
     """Each hazard the simulator saw entered (its first HAZARD_ENTERED event per trial), from the trials' own
     recording.npz and terrain.tif: when, where the body centre was, and the hazard (its label in the terrain's
@@ -784,6 +816,9 @@ def main(argv: list[str]) -> int:
     h = sub.add_parser("entered", help="each hazard the simulator saw entered: trial, sim time (s), where, the "
                        "hazard's cells, extent (m) and ground heights (m)")
     h.add_argument("out", type=Path, help="the evaluation's output folder (trials.jsonl, trials/KEY/)")
+    gh = sub.add_parser("ghosts", help="each trial's worst sample of ghost cells (lethal local_map cells moving bodies "
+                        "left): when, how many, how far from the vehicle, which bodies, how long since")
+    gh.add_argument("out", type=Path, help="the evaluation's output folder (trials.jsonl, trials/KEY/)")
     g = sub.add_parser("passages", help="the passages (m) of the walls each trial had to pass (walls spanning its "
                        "terrain), the one it needed, and its ending; endings by that passage against the vehicle's "
                        "collision width")
@@ -807,6 +842,8 @@ def main(argv: list[str]) -> int:
         elif a.command == "passages":
             runs = [(str(o), trial_rows(o / "trials.jsonl")) for o in a.outs]
             print(passages_markdown(runs) or "no trial had a wall spanning its terrain")
+        elif a.command == "ghosts":
+            print(ghosts_markdown(a.out, trial_rows(a.out / "trials.jsonl")) or "no trial had ghost cells")
         elif a.command == "entered":
             print(entered_markdown(a.out, trial_rows(a.out / "trials.jsonl")) or "no hazard was entered")
         else:
