@@ -19,6 +19,7 @@ Intervals (every one seeded, so a report is repeatable):
     python3 -m nanuk_evaluation.report rerun RUN1/trials.jsonl RUN2/trials.jsonl   # same endings, trial by trial
     python3 -m nanuk_evaluation.report entered OUT            # each hazard the simulator saw entered, and its size
     python3 -m nanuk_evaluation.report passages OUT...        # the passages each trial had to take, and its ending
+    python3 -m nanuk_evaluation.report ghosts OUT             # each trial's worst sample of ghost cells, and the bodies
 """
 from __future__ import annotations
 
