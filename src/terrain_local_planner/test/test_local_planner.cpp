@@ -895,3 +895,61 @@ TEST(LocalPlanner, ABackOutGoesOnToGroundItCanStandOnAndSaysSoWhereThereIsNone)
   EXPECT_NEAR(robot.x(), 0.0, 0.2);
   EXPECT_NE(back.reason.find("standing on a 15 deg slope"), std::string::npos) << back.reason;
 }
+
+TEST(LocalPlanner, APathBesideAHazardAheadIsDrivenSlowly)
+{
+  // A 1.2 m corridor through a wall across the map (cell centres 0.6 m from its middle, where the path runs), its
+  // mouth `from` m ahead of the robot; everything else observed free, so only the hazards limit the speed.
+  const auto corridor = [](double from) {
+    TraversabilityGrid g = openGrid();
+    for (double x = from + 0.05; x < from + 1.0; x += 0.1)
+      for (double y = 0.05; y < 9.4; y += 0.1)
+      {
+        setCell(g, x, -0.5 - y, CellClass::kStep, kInf);
+        setCell(g, x, 0.6 + y, CellClass::kStep, kInf);
+      }
+    return g;
+  };
+  // The oracle: the nearest hazard cell centre to the path's points within the look-ahead, by brute force.
+  const auto nearest = [](const TraversabilityGrid& g, const LocalPlan& plan, double lookahead) {
+    double best = std::numeric_limits<double>::infinity(), along = 0.0;
+    for (std::size_t i = 0; i < plan.path.size() && along <= lookahead; ++i)
+    {
+      along += i > 0 ? (plan.path[i] - plan.path[i - 1]).norm() : 0.0;
+      for (int r = 0; r < g.size; ++r)
+        for (int c = 0; c < g.size; ++c)
+          if (g.cls[g.index(r, c)] == CellClass::kStep)
+            best = std::min(best, (plan.path[i] - centre(g, r, c)).norm());
+    }
+    return best;
+  };
+  const Eigen::Vector2d robot(0.05, 0.05);
+  LocalPlannerParams p;
+  const TraversabilityGrid near = corridor(1.0);
+  const LocalPlan slow = LocalPlanner(p).plan(near, robot, 0.0, kStraightEast);
+  ASSERT_EQ(slow.state, PlannerState::kOk) << slow.reason;
+  const double oracle = nearest(near, slow, p.hazard_slow_lookahead_m);
+  ASSERT_LT(oracle, p.hazard_slow_radius_m);
+  EXPECT_NEAR(slow.hazard_distance_m, oracle, 1e-9);
+  EXPECT_NEAR(slow.speed_limit_mps, p.hazard_slow_speed_mps, 1e-9);
+  EXPECT_NE(slow.reason.find("hazard_slow_radius_m"), std::string::npos) << slow.reason;
+
+  LocalPlannerParams off = p;
+  off.hazard_slow_radius_m = 0.0;
+  const LocalPlan fast = LocalPlanner(off).plan(near, robot, 0.0, kStraightEast);
+  ASSERT_EQ(fast.state, PlannerState::kOk);
+  EXPECT_TRUE(std::isinf(fast.hazard_distance_m));
+  EXPECT_NEAR(fast.speed_limit_mps, p.max_speed_mps, 1e-9);
+
+  // The same corridor beyond the look-ahead: not slowed yet.
+  const TraversabilityGrid far = corridor(3.0);
+  const LocalPlan later = LocalPlanner(p).plan(far, robot, 0.0, kStraightEast);
+  ASSERT_EQ(later.state, PlannerState::kOk);
+  EXPECT_GT(nearest(far, later, p.hazard_slow_lookahead_m), p.hazard_slow_radius_m);
+  EXPECT_TRUE(std::isinf(later.hazard_distance_m));
+  EXPECT_NEAR(later.speed_limit_mps, p.max_speed_mps, 1e-9);
+
+  LocalPlannerParams bad = p;
+  bad.hazard_slow_speed_mps = 0.0;
+  EXPECT_THROW(LocalPlanner{ bad }, std::invalid_argument);
+}

@@ -86,6 +86,14 @@ struct LocalPlannerParams
                                     ///< linearly from 1 at 0 deg, dimensionless (0..1)
   double slope_lookahead_m = 2.0;   ///< slopes this far along the path slow the vehicle, metres
   double max_tip_deg = 25.0;        ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
+  double hazard_slow_radius_m = 0.7;     ///< a path passing this close to an observed hazard (cell centres) within
+                                        ///< hazard_slow_lookahead_m: speed limit hazard_slow_speed_mps, and the
+                                        ///< path follower's look-ahead shrinks with it, so it does not cut the
+                                        ///< corner round a wall's end or a pit's rim (the disc inflation does
+                                        ///< not hold a turning vehicle: a corner turned 56 deg reaches 0.59 m
+                                        ///< sideways), metres (0 = off)
+  double hazard_slow_speed_mps = 0.4;    ///< that speed limit, m/s
+  double hazard_slow_lookahead_m = 2.0;  ///< hazards beside this much of the path ahead slow the vehicle, metres
   // No path.
   double stop_before_backout_s = 1.0;    ///< stand still this long before backing out, seconds
   double backout_distance_m = 1.0;       ///< back out this far along the driven track per attempt, metres
@@ -131,6 +139,9 @@ struct LocalPlan
   double speed_limit_mps = 0.0;       ///< 0 when stopped
   double free_distance_m = 0.0;       ///< path length from the robot over observed traversable cells, metres
   double max_slope_deg = 0.0;         ///< steepest cell within slope_lookahead_m along the path, degrees
+  double hazard_distance_m = std::numeric_limits<double>::infinity();  ///< nearest observed hazard (cell centre)
+                                      ///< to the path within hazard_slow_lookahead_m, when nearer than
+                                      ///< hazard_slow_radius_m (+inf otherwise), metres
   double cost = std::numeric_limits<double>::infinity();  ///< A* cost + exit cost, metres-equivalent
   std::size_t expansions = 0;                             ///< A* expansions
   std::size_t goals = 0;                                  ///< exit goals given to the A*
@@ -191,6 +202,8 @@ private:
   // approach_shadow_m of them through unobserved cells; +inf elsewhere. True when there is any.
   bool markShadows(const TraversabilityGrid& grid);
   void limitSpeed(const TraversabilityGrid& grid, LocalPlan& plan) const;
+  // hazard_slow_radius_m: the nearest hazard to the path's first hazard_slow_lookahead_m, metres (+inf: none within).
+  double hazardNearPath(const TraversabilityGrid& grid, const std::vector<Eigen::Vector2d>& path) const;
   void recordTrack(const Eigen::Vector2d& robot);
   bool observedFree(const LocalPlan& plan) const;  // free_distance_m covers resume_free_distance_m (or the path)
   LocalPlan noPath(const TraversabilityGrid& grid, const Eigen::Vector2d& robot, double now, std::string reason);

@@ -36,6 +36,14 @@ void takePath(const TraversabilityGrid& grid, const dem_global_planner::AStarRes
     out.path.push_back(cellCentre(grid, c.row, c.col));
 }
 
+// A cell the inflation grows: an observed hazard, or an unobserved cell the prior says is untraversable (the world's
+// or the DEM's edge, a lethal DEM cell): a path beside it otherwise runs with half the vehicle over it (narrow 866
+// drove along the simulated world's edge, observed free up to it, and fell off).
+bool isGrownHazard(const TraversabilityGrid& grid, std::size_t i)
+{
+  return isObservedHazard(grid.cls[i]) || (grid.cls[i] == CellClass::kUnknownFar && std::isinf(grid.cost[i]));
+}
+
 // An observed hazard as inflate and centreInPassage measure it: a face cell's obstacle returns (the polygon of
 // their hull's support points), any other hazard cell's centre; metres, in the frame of the cell's lower-left
 // corner given to shapeOf.
@@ -229,6 +237,9 @@ LocalPlanner::LocalPlanner(const LocalPlannerParams& p) : params_(p)
   require(p.stop_margin_m >= 0.0, "stop_margin_m must be >= 0 (metres)");
   require(p.slope_speed_factor >= 0.0 && p.slope_speed_factor <= 1.0, "slope_speed_factor must be in [0, 1]");
   require(p.max_tip_deg > 0.0, "max_tip_deg must be > 0 (degrees)");
+  require(p.hazard_slow_radius_m >= 0.0, "hazard_slow_radius_m must be >= 0 (metres; 0 = off)");
+  require(p.hazard_slow_speed_mps > 0.0, "hazard_slow_speed_mps must be > 0 (m/s)");
+  require(p.hazard_slow_lookahead_m >= 0.0, "hazard_slow_lookahead_m must be >= 0 (metres)");
   require(p.stop_before_backout_s >= 0.0 && p.blocked_after_s >= 0.0, "the no-path times must be >= 0 (seconds)");
   require(p.backout_distance_m >= 0.0 && p.backout_speed_mps >= 0.0,
           "backout_distance_m and backout_speed_mps must be >= 0");
@@ -297,13 +308,7 @@ void LocalPlanner::inflate(const TraversabilityGrid& grid, double hard, bool cle
   }
   cost_ = grid.cost;
   extra_.assign(cost_.size(), 0.0f);
-  // An unobserved cell the prior says is untraversable (the world's or the DEM's edge, a lethal DEM cell) is
-  // grown too: a path beside it otherwise runs with half the vehicle over it (narrow 866 drove along the
-  // simulated world's edge, observed free up to it, and fell off).
-  const auto hazard = [&](int r, int c) {
-    const std::size_t i = grid.index(r, c);
-    return isObservedHazard(grid.cls[i]) || (grid.cls[i] == CellClass::kUnknownFar && std::isinf(grid.cost[i]));
-  };
+  const auto hazard = [&](int r, int c) { return isGrownHazard(grid, grid.index(r, c)); };
   for (int r = 0; r < n; ++r)
     for (int c = 0; c < n; ++c)
     {
@@ -791,6 +796,37 @@ void LocalPlanner::limitSpeed(const TraversabilityGrid& grid, LocalPlan& out) co
                                : std::max(0.0, free - params_.footprint_front_m - params_.stop_margin_m);
   const double factor = 1.0 - (1.0 - params_.slope_speed_factor) * std::min(1.0, max_slope / params_.max_tip_deg);
   out.speed_limit_mps = std::min(params_.max_speed_mps, std::sqrt(2.0 * params_.decel_mps2 * room)) * factor;
+  out.hazard_distance_m = hazardNearPath(grid, out.path);
+  if (std::isfinite(out.hazard_distance_m) && out.speed_limit_mps > params_.hazard_slow_speed_mps)
+  {
+    out.speed_limit_mps = params_.hazard_slow_speed_mps;
+    std::ostringstream why;
+    why.precision(2);
+    why << "a hazard " << out.hazard_distance_m << " m from the path ahead (hazard_slow_radius_m)";
+    out.reason = why.str();
+  }
+}
+
+double LocalPlanner::hazardNearPath(const TraversabilityGrid& grid, const std::vector<Eigen::Vector2d>& path) const
+{
+  const double radius = params_.hazard_slow_radius_m, res = grid.resolution_m;
+  double nearest = std::numeric_limits<double>::infinity(), along = 0.0;
+  if (radius <= 0.0)
+    return nearest;
+  const int reach = static_cast<int>(std::ceil(radius / res));
+  for (std::size_t i = 0; i < path.size() && along <= params_.hazard_slow_lookahead_m; ++i)
+  {
+    if (i > 0)
+      along += (path[i] - path[i - 1]).norm();
+    int row = 0, col = 0;
+    if (!grid.cellOf(path[i].x(), path[i].y(), row, col))
+      continue;
+    for (int r = std::max(0, row - reach); r <= std::min(grid.size - 1, row + reach); ++r)
+      for (int c = std::max(0, col - reach); c <= std::min(grid.size - 1, col + reach); ++c)
+        if (isGrownHazard(grid, grid.index(r, c)))
+          nearest = std::min(nearest, (cellCentre(grid, r, c) - path[i]).norm());
+  }
+  return nearest <= radius ? nearest : std::numeric_limits<double>::infinity();
 }
 
 bool LocalPlanner::observedFree(const LocalPlan& plan) const

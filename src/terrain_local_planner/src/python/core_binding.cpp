@@ -109,6 +109,9 @@ const FieldTable<LocalPlannerParams>& plannerFields()
                                                     FIELD(slope_speed_factor),
                                                     FIELD(slope_lookahead_m),
                                                     FIELD(max_tip_deg),
+                                                    FIELD(hazard_slow_radius_m),
+                                                    FIELD(hazard_slow_speed_mps),
+                                                    FIELD(hazard_slow_lookahead_m),
                                                     FIELD(stop_before_backout_s),
                                                     FIELD(backout_distance_m),
                                                     FIELD(backout_speed_mps),
@@ -463,6 +466,7 @@ PYBIND11_MODULE(core, m)
             d["speed_limit_mps"] = out.speed_limit_mps;
             d["free_distance_m"] = out.free_distance_m;
             d["max_slope_deg"] = out.max_slope_deg;
+            d["hazard_distance_m"] = out.hazard_distance_m;
             d["cost"] = out.cost;
             d["expansions"] = out.expansions;
             d["goals"] = out.goals;

@@ -161,6 +161,9 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "keep_side_width_m", l.keep_side_width_m);
   param(pnh, "off_path_exit_penalty", l.off_path_exit_penalty);
   param(pnh, "max_speed_mps", l.max_speed_mps);
+  param(pnh, "hazard_slow_radius_m", l.hazard_slow_radius_m);
+  param(pnh, "hazard_slow_speed_mps", l.hazard_slow_speed_mps);
+  param(pnh, "hazard_slow_lookahead_m", l.hazard_slow_lookahead_m);
   param(pnh, "decel_mps2", l.decel_mps2);
   param(pnh, "stop_margin_m", l.stop_margin_m);
   param(pnh, "slope_speed_factor", l.slope_speed_factor);
@@ -294,6 +297,8 @@ void LocalPlannerRos::onReconfigure(terrain_local_planner::LocalPlannerConfig& c
   l.clearance_radius_m = config.clearance_radius_m;
   l.clearance_cost = config.clearance_cost;
   l.max_speed_mps = config.max_speed_mps;
+  l.hazard_slow_radius_m = config.hazard_slow_radius_m;
+  l.hazard_slow_speed_mps = config.hazard_slow_speed_mps;
   l.decel_mps2 = config.decel_mps2;
   l.blocked_after_s = config.blocked_after_s;
   l.corridor_half_width_m = config.corridor_half_width_m;
