@@ -79,19 +79,19 @@ struct LocalPlannerParams
                                         ///< looking for its end (when the robot is farther from the path,
                                         ///< its own distance + 1 m)
   // Speed.
-  double max_speed_mps = 1.0;       ///< speed limit on open ground, m/s (vehicle: 1.0 m/s)
-  double decel_mps2 = 1.0;          ///< braking assumed for the limit, m/s^2 (vehicle limit 1.5)
-  double stop_margin_m = 0.2;       ///< left free in front of the vehicle after braking, metres
-  double slope_speed_factor = 0.4;  ///< speed factor at the traversability's max_tip_deg, falling
-                                    ///< linearly from 1 at 0 deg, dimensionless (0..1)
-  double slope_lookahead_m = 2.0;   ///< slopes this far along the path slow the vehicle, metres
-  double max_tip_deg = 25.0;        ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
+  double max_speed_mps = 1.0;            ///< speed limit on open ground, m/s (vehicle: 1.0 m/s)
+  double decel_mps2 = 1.0;               ///< braking assumed for the limit, m/s^2 (vehicle limit 1.5)
+  double stop_margin_m = 0.2;            ///< left free in front of the vehicle after braking, metres
+  double slope_speed_factor = 0.4;       ///< speed factor at the traversability's max_tip_deg, falling
+                                         ///< linearly from 1 at 0 deg, dimensionless (0..1)
+  double slope_lookahead_m = 2.0;        ///< slopes this far along the path slow the vehicle, metres
+  double max_tip_deg = 25.0;             ///< slope of slope_speed_factor, degrees (= TraversabilityParams)
   double hazard_slow_radius_m = 0.7;     ///< a path passing this close to an observed hazard (cell centres) within
-                                        ///< hazard_slow_lookahead_m: speed limit hazard_slow_speed_mps, and the
-                                        ///< path follower's look-ahead shrinks with it, so it does not cut the
-                                        ///< corner round a wall's end or a pit's rim (the disc inflation does
-                                        ///< not hold a turning vehicle: a corner turned 56 deg reaches 0.59 m
-                                        ///< sideways), metres (0 = off)
+                                         ///< hazard_slow_lookahead_m: speed limit hazard_slow_speed_mps, and the
+                                         ///< path follower's look-ahead shrinks with it, so it does not cut the
+                                         ///< corner round a wall's end or a pit's rim (the disc inflation does
+                                         ///< not hold a turning vehicle: a corner turned 56 deg reaches 0.59 m
+                                         ///< sideways), metres (0 = off)
   double hazard_slow_speed_mps = 0.4;    ///< that speed limit, m/s
   double hazard_slow_lookahead_m = 2.0;  ///< hazards beside this much of the path ahead slow the vehicle, metres
   // No path.
@@ -139,9 +139,9 @@ struct LocalPlan
   double speed_limit_mps = 0.0;       ///< 0 when stopped
   double free_distance_m = 0.0;       ///< path length from the robot over observed traversable cells, metres
   double max_slope_deg = 0.0;         ///< steepest cell within slope_lookahead_m along the path, degrees
-  double hazard_distance_m = std::numeric_limits<double>::infinity();  ///< nearest observed hazard (cell centre)
-                                      ///< to the path within hazard_slow_lookahead_m, when nearer than
-                                      ///< hazard_slow_radius_m (+inf otherwise), metres
+  /// nearest observed hazard (cell centre) to the path within hazard_slow_lookahead_m, when nearer than
+  /// hazard_slow_radius_m (+inf otherwise), metres
+  double hazard_distance_m = std::numeric_limits<double>::infinity();
   double cost = std::numeric_limits<double>::infinity();  ///< A* cost + exit cost, metres-equivalent
   std::size_t expansions = 0;                             ///< A* expansions
   std::size_t goals = 0;                                  ///< exit goals given to the A*
