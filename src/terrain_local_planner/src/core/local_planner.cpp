@@ -1,5 +1,7 @@
 #include "terrain_local_planner/local_planner.h"
 
+#include "chamfer_distance.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -126,43 +128,6 @@ double clearanceAmong(const std::vector<HazardShape>& hazards, const Eigen::Vect
   return std::sqrt(best2);
 }
 
-// Two-pass chamfer distance transform in place (Borgefors 1986, weights 1 and sqrt 2): each cell's
-// distance, in cells, to the nearest cell that holds 0 (within 8 % of the Euclidean distance).
-void chamferDistance(std::vector<float>& d, int n)
-{
-  constexpr float kDiag = 1.41421356f;
-  const auto at = [&](int r, int c) -> float& { return d[static_cast<std::size_t>(r) * n + c]; };
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c)
-    {
-      float& v = at(r, c);
-      if (c > 0)
-        v = std::min(v, at(r, c - 1) + 1.0f);
-      if (r > 0)
-      {
-        v = std::min(v, at(r - 1, c) + 1.0f);
-        if (c > 0)
-          v = std::min(v, at(r - 1, c - 1) + kDiag);
-        if (c + 1 < n)
-          v = std::min(v, at(r - 1, c + 1) + kDiag);
-      }
-    }
-  for (int r = n - 1; r >= 0; --r)
-    for (int c = n - 1; c >= 0; --c)
-    {
-      float& v = at(r, c);
-      if (c + 1 < n)
-        v = std::min(v, at(r, c + 1) + 1.0f);
-      if (r + 1 < n)
-      {
-        v = std::min(v, at(r + 1, c) + 1.0f);
-        if (c + 1 < n)
-          v = std::min(v, at(r + 1, c + 1) + kDiag);
-        if (c > 0)
-          v = std::min(v, at(r + 1, c - 1) + kDiag);
-      }
-    }
-}
 // d = each cell's distance (cells, chamfer) from the cells the polyline crosses (half-cell steps; segments
 // whose box lies outside the grid skipped); false (d all +inf) when it crosses none.
 bool pathDistance(const TraversabilityGrid& grid, const std::vector<Eigen::Vector2d>& path, std::vector<float>& d)
