@@ -59,7 +59,6 @@ clear_after_scans: 3         # forgetting: a cell's obstacle returns that rays e
 clear_margin_m: 0.1          # such a ray passes this far below their top / above their bottom (m; range noise, grazing)
 clear_stand_m: 2.0           # returns starting within this above the ray's ground stood on it: skimming rays clear them
                              # (m; 2: every kept return, a walker's upper body too; a lower overhang seen under is forgotten)
-ghost_ground_reach_m: 0.3    # a cleared cell's neighbours this close forget old ground standing above the clearing ray (m; 0 = off)
 box_epoch_s: 1.0             # a face's hull (where its returns lie in the cell, what passages are measured from) is that of
                              # the returns of its last two epochs of this length, not of all time (s; 0: all of them)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)

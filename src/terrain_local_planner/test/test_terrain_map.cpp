@@ -941,34 +941,3 @@ TEST(TerrainMap, WithBoxEpochsAFacesBoxHoldsOnlyItsLastTwoEpochsOfReturns)
       }(),
       std::invalid_argument);
 }
-
-TEST(TerrainMap, ABodysLowestReturnsTakenForGroundBesideItAreForgottenWithIt)
-{
-  // A body at (3.95, 1.05) seen once from (0, 0, 0.7), its lowest returns 0.25 m up in the cell beside it
-  // (y 1.1-1.2) taken for ground by the segmenter; then three scans of the ground beyond it, whose rays pass
-  // low through its cell (clearing it) and never over the cell beside: no ray proves that ground stale, so it
-  // stood as a step (issue 22's ghost cells). With ghost_ground_reach_m it goes with the body; the true ground
-  // two cells further (0.02 m, below the clearing ray + stale_ground_margin_m) and a static face's foot (ground
-  // in a cell with obstacle returns, 0.1 m from the body) stay; with 0 the step stays too.
-  for (const double reach : { 0.3, 0.0 })
-  {
-    TerrainMapParams p;
-    p.ghost_ground_reach_m = reach;
-    TerrainMap map(p);
-    const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
-    map.moveTo(0.0, 0.0);
-    std::vector<float> ground{ 3.95f, 1.15f, 0.25f, 3.95f, 1.35f, 0.02f, 3.95f, 0.95f, 0.25f };
-    for (float x = 0.55f; x < 3.9f; x += 0.1f)
-      ground.insert(ground.end(), { x, 1.05f, 0.0f });
-    const std::vector<float> first{ 3.95f, 1.05f, 0.1f, 3.95f, 1.05f, 1.1f, 3.95f, 0.95f, 0.3f, 3.95f, 0.95f, 0.9f };
-    map.update(view(ground), view(first), sensor, 0.0);
-    ASSERT_GT(at(map, 3.95, 1.15).ground_count, 0);
-    const std::vector<float> beyond{ 4.05f, 1.05f, 0.0f };
-    for (int k = 1; k <= p.clear_after_scans; ++k)
-      map.update(view(beyond), view({}), sensor, 0.1 * k);
-    ASSERT_EQ(at(map, 3.95, 1.05).count, at(map, 3.95, 1.05).ground_count) << "the body was not cleared";
-    EXPECT_EQ(at(map, 3.95, 1.15).ground_count > 0, reach == 0.0) << "ghost_ground_reach_m " << reach;
-    EXPECT_GT(at(map, 3.95, 1.35).ground_count, 0) << "true ground forgotten, ghost_ground_reach_m " << reach;
-    EXPECT_GT(at(map, 3.95, 0.95).ground_count, 0) << "a face's foot forgotten, ghost_ground_reach_m " << reach;
-  }
-}

@@ -102,16 +102,11 @@ struct TerrainMapParams
                                ///< it elsewhere); 2 m covers every return the map keeps (max_point_above_sensor_m),
                                ///< so an overhang lower than that is forgotten once rays pass under it in
                                ///< clear_after_scans scans without hitting it (the simulated world has none)
-  /// When a cell's obstacle returns are cleared, the ground-only cells this close to it (centre to centre) forget
-  /// ground returns of earlier updates standing more than stale_ground_margin_m above the clearing ray: a body's
-  /// lowest returns that the segmenter took for ground beside where it stood, which no ray at 10 m passes low
-  /// enough over to prove stale (issue 22's ghost cells), metres (0 = off; >= 0)
-  double ghost_ground_reach_m = 0.3;
-  double box_epoch_s = 1.0;  ///< a cell's ObstacleHull is that of its obstacle returns of its last two epochs of this
-                             ///< length with returns (the current one and the one before), not of all time: the
-                             ///< face a passage is measured from then carries only seconds' worth of residual
-                             ///< drift and of the range noise's extremes, seconds (0: every return since the
-                             ///< cell was last cleared; >= 0)
+  double box_epoch_s = 1.0;    ///< a cell's ObstacleHull is that of its obstacle returns of its last two epochs of this
+                               ///< length with returns (the current one and the one before), not of all time: the
+                               ///< face a passage is measured from then carries only seconds' worth of residual
+                               ///< drift and of the range noise's extremes, seconds (0: every return since the
+                               ///< cell was last cleared; >= 0)
 };
 
 /// What update() did, for diagnostics and benchmarks.
@@ -287,8 +282,7 @@ private:
   void addReturn(std::size_t i, float z, bool ground, double stamp, std::uint8_t fx = 0, std::uint8_t fy = 0);
   // A ray ending on ground at height end_z passed over cell i at heights [lo, hi] (metres): counts against
   // its obstacle returns when it passed through where they were (see the class comment).
-  void contradict(std::size_t i, float lo, float hi, float end_z, double stamp, int band, UpdateStats& stats);
-  void forgetGhostGround();  // the cleared cells' neighbours (ghost_ground_reach_m), after the bands
+  void contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats);
   // The two ways a ray at heights from lo over a cell, ending on ground at end_z, passes through obstacle
   // returns whose lowest is `bottom` (metres): through their span, or under them where they stood on that ground.
   bool throughSpan(float lo, float bottom, float end_z) const;
@@ -373,29 +367,23 @@ private:
   std::int64_t epoch_now_ = 0;                               // the epoch of the update running
   std::vector<std::uint32_t> ground_count_, count_;
   std::vector<double> last_seen_;
-  std::vector<std::uint8_t> contradictions_;  // updates that contradicted the cell's obstacle returns
-  std::vector<std::uint32_t> hit_seq_;        // update_seq_ of the cell's last obstacle return
-  std::vector<std::uint32_t> ground_seq_;     // update_seq_ of the cell's last ground return
-  std::vector<std::uint32_t> ub_seq_;         // update_seq_ of the rays that set its upper bound
-  std::vector<std::uint32_t> miss_seq_;       // update_seq_ of its last contradiction
-  std::vector<double> cleared_at_;            // stamp its obstacle returns were last cleared by rays (-inf: never)
-  std::vector<float> cleared_rise_;           // how far those returns rose above the clearing ray's end, metres
-  struct Cleared
-  {
-    std::size_t storage;  // the cell cleared in this update
-    float ray_low;        // the clearing ray's lowest height over it, metres
-  };
-  std::array<std::vector<Cleared>, kMaxThreads> cleared_now_;  // per band, this update's (buffers reused)
-  std::uint32_t update_seq_ = 0;                               // update() calls so far (wraps)
-  std::array<PointChunk, kMaxThreads> chunks_;                 // planRays' output, buffers reused
-  int point_chunks_ = 0;                                       // chunks of the last planRays
-  std::vector<int> band_of_row_;           // update()'s band of each window row (set at construction)
-  std::vector<RaySegment> rays_;           // by azimuth bin
-  std::vector<int> bin_begin_;             // rays_ of bin b: [bin_begin_[b], bin_begin_[b + 1])
-  std::vector<int> bin_cursor_;            // where the next ray of bin b goes, during the sort
-  std::vector<int> bin_owner_;             // the thread that sorts bin b (set at construction)
-  int sort_threads_ = 1, bin_ranges_ = 1;  // threads of the sort, and the interleaved ranges of bins they own
-  std::size_t live_rays_ = 0;              // rays with a part to walk
+  std::vector<std::uint8_t> contradictions_;    // updates that contradicted the cell's obstacle returns
+  std::vector<std::uint32_t> hit_seq_;          // update_seq_ of the cell's last obstacle return
+  std::vector<std::uint32_t> ground_seq_;       // update_seq_ of the cell's last ground return
+  std::vector<std::uint32_t> ub_seq_;           // update_seq_ of the rays that set its upper bound
+  std::vector<std::uint32_t> miss_seq_;         // update_seq_ of its last contradiction
+  std::vector<double> cleared_at_;              // stamp its obstacle returns were last cleared by rays (-inf: never)
+  std::vector<float> cleared_rise_;             // how far those returns rose above the clearing ray's end, metres
+  std::uint32_t update_seq_ = 0;                // update() calls so far (wraps)
+  std::array<PointChunk, kMaxThreads> chunks_;  // planRays' output, buffers reused
+  int point_chunks_ = 0;                        // chunks of the last planRays
+  std::vector<int> band_of_row_;                // update()'s band of each window row (set at construction)
+  std::vector<RaySegment> rays_;                // by azimuth bin
+  std::vector<int> bin_begin_;                  // rays_ of bin b: [bin_begin_[b], bin_begin_[b + 1])
+  std::vector<int> bin_cursor_;                 // where the next ray of bin b goes, during the sort
+  std::vector<int> bin_owner_;                  // the thread that sorts bin b (set at construction)
+  int sort_threads_ = 1, bin_ranges_ = 1;       // threads of the sort, and the interleaved ranges of bins they own
+  std::size_t live_rays_ = 0;                   // rays with a part to walk
 };
 
 }  // namespace terrain_local_planner

@@ -59,8 +59,6 @@ TerrainMap::TerrainMap(const TerrainMapParams& p) : params_(p)
   require(std::isfinite(p.clear_margin_m) && p.clear_margin_m >= 0.0, "clear_margin_m must be >= 0 (metres)");
   require(std::isfinite(p.clear_stand_m) && p.clear_stand_m >= 0.0, "clear_stand_m must be >= 0 (metres)");
   require(std::isfinite(p.box_epoch_s) && p.box_epoch_s >= 0.0, "box_epoch_s must be >= 0 (seconds; 0 = off)");
-  require(std::isfinite(p.ghost_ground_reach_m) && p.ghost_ground_reach_m >= 0.0,
-          "ghost_ground_reach_m must be >= 0 (metres; 0 = off)");
   require(
       p.num_threads >= 1 && p.num_threads <= kMaxThreads,
       "num_threads must be in [1, " + std::to_string(kMaxThreads) + "] (threads of one update, the caller's included)");
@@ -258,8 +256,7 @@ inline bool TerrainMap::underStanding(float lo, float bottom, float end_z) const
          bottom <= end_z + static_cast<float>(params_.clear_stand_m);
 }
 
-inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, double stamp, int band,
-                                   UpdateStats& stats)
+inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_z, double stamp, UpdateStats& stats)
 {
   // Only cells with obstacle returns, none of them from this update, counted once per update.
   if (count_[i] == ground_count_[i] || hit_seq_[i] == update_seq_ || miss_seq_[i] == update_seq_)
@@ -289,33 +286,7 @@ inline void TerrainMap::contradict(std::size_t i, float lo, float hi, float end_
   contradictions_[i] = 0;
   cleared_at_[i] = stamp;
   cleared_rise_[i] = top - end_z;
-  if (params_.ghost_ground_reach_m > 0.0)
-    cleared_now_[static_cast<std::size_t>(band)].push_back({ i, lo });
   ++stats.cells_cleared;
-}
-
-void TerrainMap::forgetGhostGround()
-{
-  // Run after the bands: a neighbour may lie in another band's rows.
-  const int reach = static_cast<int>(std::floor(params_.ghost_ground_reach_m * inv_res_));
-  const long long reach2 = static_cast<long long>(std::floor(std::pow(params_.ghost_ground_reach_m * inv_res_, 2)));
-  for (const auto& band : cleared_now_)
-    for (const Cleared& cell : band)
-    {
-      // Window row and column of the storage cell (the storage is the window rotated by its offsets).
-      const int sr = static_cast<int>(cell.storage / n_), sc = static_cast<int>(cell.storage % n_);
-      const int row = (sr - storage_row0_ + n_) % n_, col = (sc - storage_col0_ + n_) % n_;
-      for (int r = std::max(0, row - reach); r <= std::min(n_ - 1, row + reach); ++r)
-        for (int c = std::max(0, col - reach); c <= std::min(n_ - 1, col + reach); ++c)
-        {
-          const long long dr = r - row, dc = c - col;
-          const std::size_t j = storageIndex(r, c);
-          // Ground-only cells: a static face's foot, ground in a cell of its returns, is not judged from beside it.
-          if (dr * dr + dc * dc <= reach2 && ground_count_[j] > 0 && count_[j] == ground_count_[j] &&
-              ground_seq_[j] != update_seq_)
-            forgetStaleGround(j, cell.ray_low);
-        }
-    }
 }
 
 std::size_t TerrainMap::clearedNear(double x, double y, double radius_m, double since, double apart_m,
@@ -439,7 +410,7 @@ void TerrainMap::walkRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
       // Lowest point of the ray over this cell.
       const float low = static_cast<float>(from.z() + dzdt * (dzdt >= 0.0 ? t : t_out));
       if (clears && count_[i] != ground_count_[i])
-        contradict(i, low, bound - margin, static_cast<float>(to.z()), stamp, band.index, stats);
+        contradict(i, low, bound - margin, static_cast<float>(to.z()), stamp, stats);
       if (ground_count_[i] > 0 && last_seen_[i] != stamp)
         forgetStaleGround(i, low);
       float& ub = upper_bound_[i];
@@ -687,8 +658,6 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
   if (params_.box_epoch_s > 0.0)
     epoch_now_ = static_cast<std::int64_t>(std::floor(stamp / params_.box_epoch_s));
   planRays(ground, obstacle, sensor_origin);
-  for (auto& cleared : cleared_now_)
-    cleared.clear();
   // One band of rows per thread: each bins the returns and walks the parts of the rays that fall in its
   // rows, so no cell is written by two threads and the result does not depend on num_threads.
   std::array<UpdateStats, kMaxThreads> band_stats{};
@@ -697,7 +666,6 @@ UpdateStats TerrainMap::update(const PointsView& ground, const PointsView& obsta
     updateBand(sensor_origin, stamp, no_return_directions, RowBand{ begin, end, b }, band);
     band_stats[static_cast<std::size_t>(b)] = band;
   });
-  forgetGhostGround();
   UpdateStats stats;
   for (int c = 0; c < point_chunks_; ++c)
     stats.points_outside += chunks_[static_cast<std::size_t>(c)].outside;

@@ -51,7 +51,6 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(clear_after_scans),
                                                   FIELD(clear_margin_m),
                                                   FIELD(clear_stand_m),
-                                                  FIELD(ghost_ground_reach_m),
                                                   FIELD(box_epoch_s) };
   return t;
 }

@@ -109,7 +109,6 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "clear_after_scans", m.clear_after_scans);  // forgetting (issue 22): updates; dynamic_reconfigure too
   param(pnh, "clear_margin_m", m.clear_margin_m);
   param(pnh, "clear_stand_m", m.clear_stand_m);
-  param(pnh, "ghost_ground_reach_m", m.ghost_ground_reach_m);
   param(pnh, "box_epoch_s", m.box_epoch_s);
   param(pnh, "mover_memory_s", w.mover_memory_s);  // moving bodies ahead (issue 22): LocalPlannerRosParams
   param(pnh, "mover_wait_distance_m", w.mover_wait_distance_m);
