@@ -63,7 +63,6 @@ box_epoch_s: 1.0             # a face's hull (where its returns lie in the cell,
                              # the returns of its last two epochs of this length, not of all time (s; 0: all of them)
 ray_end_skip_m: 0.1          # the last part of a ray before its return bounds nothing (m, horizontal)
 ray_walk_height_m: 0.5       # rays are walked only where at most this above their return (m)
-walk_rays_beyond_map: true   # walk the in-map part of rays whose return lies beyond the map (the far rings' ground)
 max_ray_length_m: 40.0       # no-return beams are walked this far (m)
 max_point_above_sensor_m: 0.5  # returns higher than this above the sensor are ignored: overhangs (m)
 ray_decimation: 1            # walk the ray of every n-th return (count, >= 1)

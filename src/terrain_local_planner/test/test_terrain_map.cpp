@@ -941,29 +941,3 @@ TEST(TerrainMap, WithBoxEpochsAFacesBoxHoldsOnlyItsLastTwoEpochsOfReturns)
       }(),
       std::invalid_argument);
 }
-
-TEST(TerrainMap, RaysToGroundBeyondTheMapClearABodyInItsOuterBand)
-{
-  // A body at 13.55 m, in the band beyond the -3 deg ring's ground (12.7 m from 0.665 m): the only rays ending
-  // on ground that pass over it are the far ring's, whose returns lie 30 m out, beyond the map's 15 m. Their
-  // in-map part clears it (passing 0.38 m up through returns 0.1-1.1 m up); without them it stays.
-  for (const bool beyond : { true, false })
-  {
-    TerrainMapParams p;
-    p.walk_rays_beyond_map = beyond;
-    TerrainMap map(p);
-    const Eigen::Vector3d sensor(0.0, 0.0, 0.7);
-    map.moveTo(0.0, 0.0);
-    const std::vector<float> body{ 13.55f, 0.05f, 0.1f, 13.55f, 0.05f, 1.1f };
-    map.update(view({}), view(body), sensor, 0.0);
-    ASSERT_GT(at(map, 13.55, 0.05).count, 0);
-    const std::vector<float> far_ground{ 30.0f, 0.11f, 0.0f };
-    for (int k = 1; k <= p.clear_after_scans; ++k)
-    {
-      const terrain_local_planner::UpdateStats stats = map.update(view(far_ground), view({}), sensor, 0.1 * k);
-      EXPECT_EQ(stats.points_outside, 1u);
-      EXPECT_EQ(stats.rays_walked, beyond ? 1u : 0u);
-    }
-    EXPECT_EQ(at(map, 13.55, 0.05).count == 0, beyond) << "walk_rays_beyond_map " << beyond;
-  }
-}

@@ -79,8 +79,6 @@ struct TerrainMapParams
   double ray_walk_height_m = 0.5;         ///< a ray is walked only where it is at most this far above its return
                                           ///< (higher it bounds nothing a vehicle cares about: pits that matter are
                                           ///< shallower than this below their rim; keeps the walk short), metres
-  bool walk_rays_beyond_map = true;       ///< walk the part inside the map of the rays whose return lies beyond it
-                                          ///< (the far rings' ground: what lets the outer band be seen free)
   double max_ray_length_m = 40.0;         ///< no-return beams are walked this far from the sensor, metres
   double max_point_above_sensor_m = 0.5;  ///< returns higher than this above the sensor are ignored
                                           ///< (overhangs the vehicle passes under), metres

@@ -530,27 +530,19 @@ void TerrainMap::locatePoints(const PointsView& ground, const PointsView& obstac
     const bool is_ground = i < ground.count;
     const Eigen::Vector3f pf = is_ground ? ground.at(i) : obstacle.at(i - ground.count);
     int row = 0, col = 0;
-    const bool usable = pf.allFinite() && pf.z() <= z_max;
-    if (usable && cellOf(pf.x(), pf.y(), row, col))
-    {
-      const std::size_t b = static_cast<std::size_t>(band_of_row[row]);
-      BandPoint& point = chunk.band[b][count[b]++];
-      point.storage = static_cast<std::uint32_t>(storageIndex(row, col));
-      point.z = pf.z();
-      point.fx = subCell(pf.x() * inv_res_ - static_cast<double>(origin_col_ + col));
-      point.fy = subCell(pf.y() * inv_res_ - static_cast<double>(origin_row_ + row));
-      if (is_ground)
-        ground_count[b] = count[b];
-    }
-    else
+    if (!(pf.allFinite() && pf.z() <= z_max && cellOf(pf.x(), pf.y(), row, col)))
     {
       ++outside;
-      // A return beyond the window is not binned, but its ray still crossed the window (walkRay clips it): a
-      // VLP-16's -1 deg ring lands 38 m out, so without these rays no ray ending on ground ever passes over the
-      // band beyond the -3 deg ring's 12.7 m, and a body's trail there is never seen free.
-      if (!(usable && params_.walk_rays_beyond_map))
-        continue;
+      continue;
     }
+    const std::size_t b = static_cast<std::size_t>(band_of_row[row]);
+    BandPoint& point = chunk.band[b][count[b]++];
+    point.storage = static_cast<std::uint32_t>(storageIndex(row, col));
+    point.z = pf.z();
+    point.fx = subCell(pf.x() * inv_res_ - static_cast<double>(origin_col_ + col));
+    point.fy = subCell(pf.y() * inv_res_ - static_cast<double>(origin_row_ + row));
+    if (is_ground)
+      ground_count[b] = count[b];
     const double drop = sensor_origin.z() - pf.z();
     // A ray rising to its return bounds nothing below the sensor's height: skip it.
     if (i % decimation != 0 || !(drop > 0.0))

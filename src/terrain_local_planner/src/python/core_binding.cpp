@@ -43,7 +43,6 @@ const FieldTable<TerrainMapParams>& mapFields()
                                                   FIELD(stale_ground_margin_m),
                                                   FIELD(ray_end_skip_m),
                                                   FIELD(ray_walk_height_m),
-                                                  FIELD(walk_rays_beyond_map),
                                                   FIELD(max_ray_length_m),
                                                   FIELD(max_point_above_sensor_m),
                                                   FIELD(ray_decimation),

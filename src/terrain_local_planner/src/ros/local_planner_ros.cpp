@@ -101,7 +101,6 @@ void readParams(const ros::NodeHandle& pnh, LocalPlannerRosParams& w, TerrainMap
   param(pnh, "stale_ground_margin_m", m.stale_ground_margin_m);
   param(pnh, "ray_end_skip_m", m.ray_end_skip_m);
   param(pnh, "ray_walk_height_m", m.ray_walk_height_m);
-  param(pnh, "walk_rays_beyond_map", m.walk_rays_beyond_map);
   param(pnh, "max_ray_length_m", m.max_ray_length_m);
   param(pnh, "max_point_above_sensor_m", m.max_point_above_sensor_m);
   param(pnh, "ray_decimation", m.ray_decimation);
