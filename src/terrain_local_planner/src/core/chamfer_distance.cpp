@@ -13,14 +13,9 @@ constexpr float kDiag = 1.41421356f;
 // row = min(row, its three neighbours in `prev`, the row the pass came from). No cell depends on another of
 // the same row here and the rows are distinct (restrict, which GCC honours on parameters), so the loop
 // vectorises; min(a, b) + k equals min(a + k, b + k) exactly (rounding is monotone), so the result is bit
-// for bit that of the cell-by-cell scan.
+// for bit that of the cell-by-cell scan. n >= 2 (a grid of one row has no row before).
 void fromRow(float* __restrict row, const float* __restrict prev, int n)
 {
-  if (n == 1)
-  {
-    row[0] = std::min(row[0], prev[0] + 1.0f);
-    return;
-  }
   row[0] = std::min(row[0], std::min(prev[0] + 1.0f, prev[1] + kDiag));
   for (int c = 1; c + 1 < n; ++c)
     row[c] = std::min(row[c], std::min(prev[c] + 1.0f, std::min(prev[c - 1], prev[c + 1]) + kDiag));

@@ -1,5 +1,5 @@
-// The two-pass chamfer distance transform the local planner measures its corridor and its previous plan's
-// side with. Internal to the core.
+// The two-pass chamfer distance transform the local planner measures its corridor, its previous plan's side
+// and the approach's standoff from hazards with. Internal to the core.
 #pragma once
 
 #include <vector>
